@@ -1,0 +1,141 @@
+"""Plain scene description handed to the renderer core.
+
+Everything here is numpy and dataclasses: no ``bpy``. The Blender bridge fills it from an
+evaluated depsgraph; tests build it by hand. Units are Blender's: metres, Watts for point,
+spot and area lights, W/m^2 for the sun, linear scene-referred colour.
+
+Conventions
+- Matrices are 4x4 float, row-major numpy, column vectors (``world = M @ local``), exactly
+  as ``mathutils.Matrix`` prints them (``np.array(obj.matrix_world)``).
+- Lights shine down their local -Z axis, as in Blender.
+- Image rows are bottom-up (row 0 is the bottom of the frame), as in Blender's render
+  result ``rect``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+LIGHT_TYPES = ("POINT", "SUN", "SPOT", "AREA")
+
+
+@dataclass
+class Mesh:
+    """Triangle mesh in object space. Vertices are corners: split where normals differ."""
+
+    name: str
+    positions: np.ndarray  # (V, 3) float32
+    normals: np.ndarray  # (V, 3) float32
+    indices: np.ndarray  # (T, 3) uint32
+    material_indices: np.ndarray  # (T,) uint32, slot index into Instance.materials
+
+    def __post_init__(self):
+        self.positions = np.ascontiguousarray(self.positions, dtype=np.float32).reshape(-1, 3)
+        self.normals = np.ascontiguousarray(self.normals, dtype=np.float32).reshape(-1, 3)
+        self.indices = np.ascontiguousarray(self.indices, dtype=np.uint32).reshape(-1, 3)
+        mat = np.asarray(self.material_indices, dtype=np.uint32).reshape(-1)
+        if mat.size == 0 and len(self.indices):
+            mat = np.zeros(len(self.indices), np.uint32)
+        self.material_indices = np.ascontiguousarray(mat)
+        if len(self.positions) != len(self.normals):
+            raise ValueError(f"Mesh '{self.name}': {len(self.positions)} positions but "
+                             f"{len(self.normals)} normals")
+        if len(self.material_indices) != len(self.indices):
+            raise ValueError(f"Mesh '{self.name}': {len(self.indices)} triangles but "
+                             f"{len(self.material_indices)} material indices")
+        if len(self.indices) and int(self.indices.max()) >= len(self.positions):
+            raise ValueError(f"Mesh '{self.name}': triangle index out of range")
+
+
+@dataclass
+class Material:
+    name: str = "Material"
+    base_color: tuple = (0.8, 0.8, 0.8)  # linear albedo
+    emission_color: tuple = (0.0, 0.0, 0.0)
+    emission_strength: float = 0.0
+
+    @property
+    def emission(self) -> np.ndarray:
+        return np.asarray(self.emission_color, np.float32) * np.float32(self.emission_strength)
+
+
+@dataclass
+class Instance:
+    """One placement of a mesh. Many instances may share one Mesh (drawn instanced)."""
+
+    mesh: int  # index into Scene.meshes
+    matrix: np.ndarray  # (4, 4) object-to-world
+    materials: tuple = ()  # slot -> index into Scene.materials; empty or out of range -> default
+    cast_shadow: bool = True  # Blender's visible_shadow
+    visible_camera: bool = True
+    name: str = ""
+
+
+@dataclass
+class Light:
+    type: str  # one of LIGHT_TYPES
+    matrix: np.ndarray  # (4, 4) object-to-world; position is the translation, -Z the direction
+    color: tuple = (1.0, 1.0, 1.0)
+    power: float = 1000.0  # W (point, spot, area) or W/m^2 (sun strength)
+    spot_size: float = 0.785398  # full cone angle, radians (Blender's spot_size)
+    spot_blend: float = 0.15
+    cast_shadow: bool = True  # Blender's use_shadow
+    shadow_map_size: int = 0  # 0: use Settings.shadow_map_size
+    blur_radius: float = -1.0  # < 0: use Settings.blur_radius
+    name: str = "Light"
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.asarray(self.matrix, np.float64)[:3, 3]
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector the light shines along (local -Z in world space)."""
+        d = -np.asarray(self.matrix, np.float64)[:3, 2]
+        n = np.linalg.norm(d)
+        return d / n if n > 0 else np.array([0.0, 0.0, -1.0])
+
+
+@dataclass
+class Camera:
+    view_matrix: np.ndarray  # (4, 4) world-to-view (inverse of the camera's matrix_world)
+    projection_matrix: np.ndarray  # (4, 4) OpenGL clip-space projection
+    clip_start: float = 0.1
+    clip_end: float = 100.0
+
+    @property
+    def is_ortho(self) -> bool:
+        return abs(float(np.asarray(self.projection_matrix)[3, 3]) - 1.0) < 1e-6
+
+
+@dataclass
+class World:
+    color: tuple = (0.0, 0.0, 0.0)  # background radiance, also the uniform ambient light
+
+
+@dataclass
+class Scene:
+    camera: Camera
+    meshes: list = field(default_factory=list)
+    instances: list = field(default_factory=list)
+    materials: list = field(default_factory=list)
+    lights: list = field(default_factory=list)
+    world: World = field(default_factory=World)
+
+
+@dataclass
+class Settings:
+    """Render settings; defaults are the physically meaningful ones."""
+
+    resolution: tuple = (640, 360)  # (width, height) in pixels
+    samples: int = 400  # RSM samples per gathered pixel
+    sample_radius: float = 0.3  # r_max as a fraction of the RSM width
+    indirect_strength: float = 1.0  # 1.0 = physically one diffuse bounce
+    indirect_resolution: int = 4  # indirect light is gathered on a grid 1/N of the frame
+    shadow_map_size: int = 1024
+    blur_radius: float = 2.0  # VSM Gaussian blur radius in shadow-map texels
+    light_bleed_reduction: float = 0.2
+    min_variance: float = 1e-6
+    film_transparent: bool = False
+    debug_rsm: bool = False  # also return the first shadow light's flux buffer

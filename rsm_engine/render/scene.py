@@ -77,10 +77,13 @@ class Light:
     type: str  # one of LIGHT_TYPES
     matrix: np.ndarray  # (4, 4) object-to-world; position is the translation, -Z the direction
     color: tuple = (1.0, 1.0, 1.0)
-    power: float = 1000.0  # W (point, spot, area) or W/m^2 (sun strength)
+    power: float = 1000.0  # W (point, spot, area) or W/m^2 (sun strength); the bridge folds
+    # in exposure and an un-normalized area light's size, see docs/light_units.md
     spot_size: float = 0.785398  # full cone angle, radians (Blender's spot_size)
     spot_blend: float = 0.15
     cast_shadow: bool = True  # Blender's use_shadow
+    radius: float = 0.0  # Blender's shadow_soft_size (point, spot), metres
+    soft_falloff: bool = True  # Blender's use_soft_falloff: intensity * d^2 / (d^2 + r^2)
     shadow_map_size: int = 0  # 0: use Settings.shadow_map_size
     blur_radius: float = -1.0  # < 0: use Settings.blur_radius
     name: str = "Light"

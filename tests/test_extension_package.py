@@ -181,7 +181,7 @@ def test_full_build_splits_platforms(tmp_path):
 
 # --- installing it ----------------------------------------------------------------------
 
-# Runs in a fresh interpreter: argv = zip, phase ("install" | "restart"), png path.
+# Runs in a fresh interpreter: argv = zip, phase ("install" | "restart" | "render"), png path.
 _PROBE = r'''
 import json, sys
 zip_path, phase, png = sys.argv[1:4]
@@ -204,7 +204,7 @@ except TypeError as ex:
     out["engine"] = str(ex)
 import moderngl
 out["moderngl"] = moderngl.__file__
-if phase == "restart" and out["engine"] == "RSM_VSM":
+if phase == "render" and out["engine"] == "RSM_VSM":
     render.resolution_x, render.resolution_y, render.resolution_percentage = 32, 24, 100
     render.image_settings.file_format = "PNG"
     render.filepath = png
@@ -226,20 +226,37 @@ def _probe(zip_path: Path, phase: str, tmp: Path) -> dict:
     return json.loads(lines[-1][len("RESULT "):])
 
 
-def test_install_zip_into_pip_bpy(linux_zip, tmp_path):
-    user = tmp_path / "user"
-    first = _probe(linux_zip, "install", tmp_path)
+@pytest.fixture(scope="module")
+def installed(linux_zip, tmp_path_factory):
+    """The linux zip installed into a fresh Blender user dir by bpy's own operator."""
+    tmp = tmp_path_factory.mktemp("bpy_user")
+    return tmp, _probe(linux_zip, "install", tmp)
+
+
+def test_install_zip_into_pip_bpy(installed):
+    tmp, first = installed
+    user = tmp / "user"
     assert first["install"] == ["FINISHED"]
     assert first["module"] == str(user / "extensions/user_default/rsm_vsm/__init__.py")
     site = user / "extensions/.local/lib/python3.11/site-packages"
     assert (site / "moderngl").is_dir() and (site / "glcontext").is_dir()  # bundled wheels extracted
     assert first["engine"] == "RSM_VSM", first["engine"]
 
-    # A new session: the bundled moderngl (not the venv's) is the one imported, and it renders.
-    again = _probe(linux_zip, "restart", tmp_path)
+
+def test_installed_zip_uses_bundled_moderngl(linux_zip, installed):
+    # A new session: the extension's moderngl (from the cp311 wheel) wins over the venv's.
+    tmp, _ = installed
+    again = _probe(linux_zip, "restart", tmp)
     assert again["engine"] == "RSM_VSM", again["engine"]
+    site = tmp / "user/extensions/.local/lib/python3.11/site-packages"
     assert again["moderngl"].startswith(str(site)), again["moderngl"]
-    assert again["lum_max"] - again["lum_min"] > 0.05, again  # not a blank frame
+
+
+def test_installed_zip_renders(linux_zip, installed):
+    tmp, _ = installed
+    result = _probe(linux_zip, "render", tmp)
+    assert result["engine"] == "RSM_VSM", result["engine"]
+    assert result["lum_max"] - result["lum_min"] > 0.05, result  # not a blank frame
 
 
 # --- a real Blender binary (BLENDER=/path/to/blender) -------------------------------------

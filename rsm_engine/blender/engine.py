@@ -1,0 +1,189 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The RenderEngine: extract the evaluated scene, run the core, write every pass."""
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+
+import bpy
+import numpy as np
+
+from ..render.errors import RenderCancelled, RenderError
+from . import extract, properties
+
+# One renderer (one EGL context) per process, shared by final renders, previews and the
+# preferences' OpenGL check; the lock keeps them from using it at the same time.
+_renderer = None
+_lock = threading.RLock()
+
+
+def get_renderer():
+    global _renderer
+    if _renderer is None:
+        # Imported late so the add-on registers (and can report) without moderngl.
+        from ..render.renderer import Renderer
+        _renderer = Renderer()
+    return _renderer
+
+
+def release():
+    global _renderer
+    with _lock:
+        if _renderer is not None:
+            try:
+                _renderer.release()
+            finally:
+                _renderer = None
+
+
+def gl_info():
+    with _lock:
+        return get_renderer().gl_info()
+
+
+def describe_error(e) -> str:
+    """One user-facing line for any failure."""
+    if isinstance(e, (RenderError, extract.ExtractError)):
+        return str(e)
+    if isinstance(e, ImportError):
+        return (f"RSM + VSM cannot load its OpenGL module ({e}). Reinstall the extension "
+                f"for this platform")
+    return f"RSM + VSM: unexpected {type(e).__name__}: {e} (details in the console)"
+
+
+def list_passes(scene, view_layer):
+    """(name, channels, chanid, type) of every pass this engine writes for view_layer."""
+    yield "Combined", 4, "RGBA", 'COLOR'
+    if view_layer.use_pass_z:
+        yield "Depth", 1, "Z", 'VALUE'
+    if view_layer.use_pass_normal:
+        yield "Normal", 3, "XYZ", 'VECTOR'
+    yield "Direct", 3, "RGB", 'COLOR'
+    yield "Indirect", 3, "RGB", 'COLOR'
+    yield "Shadow", 1, "X", 'VALUE'
+    if scene.rsm_vsm.debug_rsm:
+        yield "RSM", 3, "RGB", 'COLOR'
+
+
+class RSMVSMRenderEngine(bpy.types.RenderEngine):
+    bl_idname = "RSM_VSM"
+    bl_label = "RSM + VSM"
+    # Our own headless EGL context (moderngl) instead of Blender's: works under -b with no
+    # display, and a moderngl context made while Blender's is current aborts Blender.
+    bl_use_gpu_context = False
+    # Keep the Shader Editor and Principled BSDF node trees (we read them).
+    bl_use_shading_nodes_custom = False
+    # Material Preview viewport mode uses EEVEE.
+    bl_use_eevee_viewport = True
+    # Material and light thumbnails go through render() with is_preview, on a cheap path.
+    bl_use_preview = True
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)  # required since Blender 4.4
+        self._stage_start = 0.0
+
+    def update_render_passes(self, scene=None, renderlayer=None):
+        for name, channels, chanid, ptype in list_passes(scene, renderlayer):
+            self.register_pass(scene, renderlayer, name, channels, chanid, ptype)
+
+    def render(self, depsgraph):
+        # Nothing may escape: Blender would save a blank frame and call it a success.
+        try:
+            self._render(depsgraph)
+        except RenderCancelled:
+            pass
+        except Exception as e:
+            if not isinstance(e, (RenderError, extract.ExtractError)):
+                traceback.print_exc()
+            self._fail(describe_error(e))
+
+    def _fail(self, message):
+        self.error_set(message)
+        self.report({'ERROR'}, message)
+
+    def _stats(self, info):
+        self.update_stats("", f"RSM + VSM | {info}")
+
+    def _render(self, depsgraph):
+        scene = depsgraph.scene
+        view_layer = depsgraph.view_layer
+        render = scene.render
+        width, height = self.resolution_x, self.resolution_y
+
+        camera = self.camera_override or scene.camera
+        if camera is None:
+            self._fail(f'No camera found in scene "{scene.name}"')
+            return
+
+        window = extract.border_pixels(render, width, height)
+        if window is None:
+            x0, y0, w, h = 0, 0, width, height
+        else:
+            x0, y0, w, h = window[0], window[1], window[2] - window[0], window[3] - window[1]
+
+        self._stats("Synchronizing scene")
+        self.update_progress(0.0)
+        t0 = time.perf_counter()
+        core_scene, stats = extract.extract_scene(depsgraph, camera, width, height, window,
+                                                  should_stop=self.test_break)
+        if core_scene is None or self.test_break():
+            return
+        t_extract = time.perf_counter() - t0
+        settings = properties.to_settings(scene.rsm_vsm, render, w, h, preview=self.is_preview)
+        summary = (f"{stats.instances} objects, {stats.triangles:,} triangles, "
+                   f"{stats.lights} lights")
+        self._stats(f"{summary} | synced in {t_extract:.2f}s")
+
+        def progress(stage, fraction):
+            self.update_progress(max(0.0, min(1.0, float(fraction))))
+            self._stats(f"{summary} | {stage}")
+
+        with _lock:
+            res = get_renderer().render(core_scene, settings, progress=progress,
+                                        should_stop=self.test_break)
+        if self.test_break():
+            return
+
+        for w_msg in res.warnings:
+            self.report({'WARNING'}, w_msg)
+
+        # begin_result clips to the border; (0, 0) is the border's own corner.
+        result = self.begin_result(0, 0, w, h, layer=view_layer.name)
+        try:
+            self._write_passes(result, res.passes, w, h)
+        except BaseException:
+            self.end_result(result, cancel=True)
+            raise
+        self.end_result(result)
+        self.update_progress(1.0)
+        total = sum(res.timings.values()) if res.timings else 0.0
+        self._stats(f"{summary} | rendered in {total:.2f}s")
+
+    def _write_passes(self, result, passes, w, h):
+        layer = result.layers[0]
+        if (result.resolution_x, result.resolution_y) != (w, h):
+            raise RenderError(f"Render result is {result.resolution_x}x{result.resolution_y}"
+                              f" but the frame is {w}x{h} pixels")
+        for rpass in layer.passes:
+            data = passes.get(rpass.name)
+            if data is None:
+                continue
+            if data.size != w * h * rpass.channels:
+                raise RenderError(f"Pass '{rpass.name}' has {data.size} values, expected "
+                                  f"{w}x{h}x{rpass.channels}")
+            rpass.rect.foreach_set(np.ascontiguousarray(data, np.float32).reshape(-1))
+
+
+classes = (RSMVSMRenderEngine,)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
+    release()

@@ -1,0 +1,385 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Evaluated depsgraph -> the core's plain ``Scene``. The only module that reads Blender data.
+
+Geometry is copied with ``foreach_get`` into numpy arrays (no per-vertex Python), once per
+evaluated mesh: instances of the same data share one ``Mesh``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+
+from ..render.scene import Camera, Instance, Light, Material, Mesh, Scene, World
+
+# Object types whose evaluated geometry we read through Object.to_mesh().
+_TO_MESH_TYPES = {'CURVE', 'SURFACE', 'FONT', 'META'}
+_ALWAYS_NODES = bpy.app.version >= (5, 0, 0)
+DEFAULT_MATERIAL = Material(name="Default", base_color=(0.8, 0.8, 0.8))
+
+
+class ExtractError(Exception):
+    """Scene data we cannot render; the message is for the user."""
+
+
+@dataclass
+class Stats:
+    meshes: int = 0
+    instances: int = 0
+    triangles: int = 0  # summed over instances
+    lights: int = 0
+    skipped: list = field(default_factory=list)
+
+
+# --------------------------------------------------------------------------- geometry
+
+def _get(collection, attr, n, dtype, width=1):
+    out = np.empty(n * width, dtype)
+    if n:
+        collection.foreach_get(attr, out)
+    return out.reshape(-1, width) if width > 1 else out
+
+
+def mesh_from_blender(me, name="") -> Mesh | None:
+    """An evaluated bpy Mesh -> core Mesh, or None when it has no faces."""
+    tris = me.loop_triangles
+    nt = len(tris)
+    if nt == 0:
+        return None
+    corners = _get(tris, "loops", nt, np.int32, 3)  # (T, 3) corner indices
+    mat_idx = _get(tris, "material_index", nt, np.int32)
+    corner_vert = _get(me.loops, "vertex_index", len(me.loops), np.int32)
+    co = _get(me.vertices, "co", len(me.vertices), np.float32, 3)
+    domain = getattr(me, "normals_domain", 'CORNER')
+    if domain == 'POINT':
+        # All smooth, no custom normals: share vertices.
+        normals = _get(me.vertex_normals, "vector", len(me.vertices), np.float32, 3)
+        positions, indices = co, corner_vert[corners]
+    else:
+        # Flat faces, sharp edges or custom split normals: one vertex per face corner.
+        normals = _get(me.corner_normals, "vector", len(me.loops), np.float32, 3)
+        positions, indices = co[corner_vert], corners
+    return Mesh(name=name or me.name, positions=positions, normals=normals,
+                indices=indices.astype(np.uint32), material_indices=mat_idx.astype(np.uint32))
+
+
+# --------------------------------------------------------------------------- shading nodes
+
+def _linked_node(socket):
+    """The node feeding ``socket`` through reroutes, or None when unlinked or muted."""
+    while socket is not None and socket.is_linked:
+        link = socket.links[0]
+        if getattr(link, "is_muted", False) or not link.is_valid:
+            return None
+        node = link.from_node
+        if node.type != 'REROUTE':
+            return node
+        socket = node.inputs[0] if node.inputs else None
+    return None
+
+
+def _output_surface(node_tree, output_type):
+    if node_tree is None:
+        return None
+    out = None
+    for target in ('EEVEE', 'ALL'):
+        try:
+            out = node_tree.get_output_node(target)
+        except (AttributeError, TypeError):
+            out = None
+        if out is not None:
+            break
+    if out is None:
+        out = next((n for n in node_tree.nodes if n.type == output_type), None)
+    if out is None or "Surface" not in out.inputs:
+        return None
+    return _linked_node(out.inputs["Surface"])
+
+
+def _socket_color(node, names, fallback):
+    for name in names:
+        sock = node.inputs.get(name)
+        if sock is None:
+            continue
+        if not sock.is_linked:
+            return tuple(float(c) for c in sock.default_value[:3])
+        src = _linked_node(sock)
+        if src is not None and src.type == 'RGB':
+            return tuple(float(c) for c in src.outputs[0].default_value[:3])
+        return fallback
+    return fallback
+
+
+def _socket_value(node, name, fallback):
+    sock = node.inputs.get(name)
+    if sock is None or sock.is_linked:
+        return fallback
+    return float(sock.default_value)
+
+
+def _uses_nodes(idblock):
+    if idblock.node_tree is None:
+        return False
+    # Blender 5.0 always uses the node tree (use_nodes is deprecated and always True).
+    return _ALWAYS_NODES or getattr(idblock, "use_nodes", True)
+
+
+def material_from_blender(mat) -> Material:
+    """Principled BSDF / Diffuse / Emission read from the node tree, else diffuse_color."""
+    if mat is None:
+        return DEFAULT_MATERIAL
+    base = tuple(float(c) for c in mat.diffuse_color[:3])
+    emission, strength = (0.0, 0.0, 0.0), 0.0
+    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL') if _uses_nodes(mat) else None
+    if node is not None:
+        if node.type == 'BSDF_PRINCIPLED':
+            base = _socket_color(node, ("Base Color",), base)
+            emission = _socket_color(node, ("Emission Color", "Emission"), (0.0, 0.0, 0.0))
+            strength = _socket_value(node, "Emission Strength", 1.0)
+        elif node.type == 'BSDF_DIFFUSE':
+            base = _socket_color(node, ("Color",), base)
+        elif node.type == 'EMISSION':
+            base = (0.0, 0.0, 0.0)
+            emission = _socket_color(node, ("Color",), (1.0, 1.0, 1.0))
+            strength = _socket_value(node, "Strength", 1.0)
+    return Material(name=mat.name, base_color=base, emission_color=emission,
+                    emission_strength=strength)
+
+
+def world_from_blender(world) -> World:
+    """Background node Color x Strength, else world.color; no world is black."""
+    if world is None:
+        return World(color=(0.0, 0.0, 0.0))
+    color = tuple(float(c) for c in world.color[:3])
+    node = _output_surface(world.node_tree, 'OUTPUT_WORLD') if _uses_nodes(world) else None
+    if node is not None and node.type == 'BACKGROUND':
+        c = _socket_color(node, ("Color",), color)
+        s = _socket_value(node, "Strength", 1.0)
+        color = tuple(x * s for x in c)
+    return World(color=color)
+
+
+# --------------------------------------------------------------------------- lights, camera
+
+def light_from_blender(obj, matrix) -> Light | None:
+    light = obj.data
+    if light.type not in ('POINT', 'SUN', 'SPOT', 'AREA'):
+        return None
+    color = np.asarray(light.color[:3], np.float64)
+    if getattr(light, "use_temperature", False):  # Blender 4.5+: blackbody tint
+        color = color * np.asarray(light.temperature_color[:3], np.float64)
+    # docs/light_units.md: Cycles scales by 2^exposure; an un-normalized area light's
+    # energy is per square metre of its surface.
+    power = float(light.energy) * 2.0 ** float(getattr(light, "exposure", 0.0))
+    if light.type == 'AREA' and not getattr(light, "normalize", True):
+        power *= area_light_area(light)
+    radius, soft = 0.0, True
+    if light.type in ('POINT', 'SPOT'):
+        radius = float(light.shadow_soft_size)
+        soft = bool(getattr(light, "use_soft_falloff", True))
+    ov = getattr(light, "rsm_vsm", None)
+    return Light(
+        type=light.type,
+        matrix=np.array(matrix, np.float64),
+        color=tuple(float(c) for c in color),
+        power=power,
+        spot_size=float(getattr(light, "spot_size", 0.785398)),
+        spot_blend=float(getattr(light, "spot_blend", 0.15)),
+        cast_shadow=bool(light.use_shadow),
+        radius=radius,
+        soft_falloff=soft,
+        shadow_map_size=int(ov.shadow_map_size) if ov and ov.use_shadow_map_size else 0,
+        blur_radius=float(ov.blur_radius) if ov and ov.use_blur_radius else -1.0,
+        name=obj.name,
+    )
+
+
+def area_light_area(light) -> float:
+    """Surface area of an area light in its local units (``size`` is a diameter for discs)."""
+    a = float(light.size)
+    b = float(light.size_y) if light.shape in ('RECTANGLE', 'ELLIPSE') else a
+    return a * b * (np.pi / 4.0 if light.shape in ('DISK', 'ELLIPSE') else 1.0)
+
+
+def border_pixels(render, width, height):
+    """The border render window in pixels (x0, y0, x1, y1), bottom-up, as Blender
+    computes it (float-to-int truncation, pipeline.cc), or None for a full frame."""
+    if not render.use_border:
+        return None
+    x0, x1 = int(render.border_min_x * width), int(render.border_max_x * width)
+    y0, y1 = int(render.border_min_y * height), int(render.border_max_y * height)
+    if x1 - x0 < 1 or y1 - y0 < 1:
+        raise ExtractError("Border render region is empty")
+    if (x0, y0, x1, y1) == (0, 0, width, height):
+        return None
+    return x0, y0, x1, y1
+
+
+def crop_matrix(window, width, height):
+    """Clip-space matrix mapping the NDC sub-rectangle of ``window`` onto [-1, 1]^2."""
+    x0, y0, x1, y1 = window
+    nx0, nx1 = 2.0 * x0 / width - 1.0, 2.0 * x1 / width - 1.0
+    ny0, ny1 = 2.0 * y0 / height - 1.0, 2.0 * y1 / height - 1.0
+    c = np.eye(4)
+    c[0, 0], c[0, 3] = 2.0 / (nx1 - nx0), -(nx1 + nx0) / (nx1 - nx0)
+    c[1, 1], c[1, 3] = 2.0 / (ny1 - ny0), -(ny1 + ny0) / (ny1 - ny0)
+    return c
+
+
+def camera_from_blender(cam_obj, depsgraph, width, height, render, window=None) -> Camera:
+    proj = np.array(cam_obj.calc_matrix_camera(
+        depsgraph, x=int(width), y=int(height),
+        scale_x=float(render.pixel_aspect_x), scale_y=float(render.pixel_aspect_y)), np.float64)
+    if window is not None:
+        proj = crop_matrix(window, width, height) @ proj
+    # Blender renders from the camera matrix with its scale removed.
+    m = np.array(cam_obj.matrix_world, np.float64)
+    m[:3, :3] /= np.linalg.norm(m[:3, :3], axis=0)
+    clip_start, clip_end = 0.1, 100.0
+    if cam_obj.type == 'CAMERA':
+        clip_start, clip_end = float(cam_obj.data.clip_start), float(cam_obj.data.clip_end)
+    return Camera(view_matrix=np.linalg.inv(m), projection_matrix=proj,
+                  clip_start=clip_start, clip_end=clip_end)
+
+
+# --------------------------------------------------------------------------- the scene
+
+class _Builder:
+    def __init__(self):
+        self.scene_meshes = []
+        self.mesh_index = {}  # geometry key -> index into scene_meshes, or None (empty)
+        self.materials = []
+        self.material_index = {}  # material pointer (0 = none) -> index
+        self.slots = {}  # (object, data) key -> materials tuple
+        self.stats = Stats()
+
+    def material(self, mat):
+        key = mat.original.as_pointer() if mat is not None else 0
+        idx = self.material_index.get(key)
+        if idx is None:
+            idx = self.material_index[key] = len(self.materials)
+            self.materials.append(material_from_blender(mat))
+        return idx
+
+    def mesh_for(self, obj):
+        """Index of obj's evaluated geometry in scene_meshes (None when it has no faces)."""
+        data = obj.data
+        if obj.type == 'MESH':
+            key = data.as_pointer()
+        else:  # to_mesh() depends on the object's own evaluation, not only its data
+            key = (obj.original.as_pointer(), data.as_pointer() if data else 0)
+        if key in self.mesh_index:
+            return self.mesh_index[key]
+        if obj.type == 'MESH':
+            mesh = mesh_from_blender(data, name=data.name)
+        else:
+            try:
+                me = obj.to_mesh()
+            except RuntimeError:
+                me = None
+            try:
+                mesh = mesh_from_blender(me, name=obj.name) if me is not None else None
+            finally:
+                obj.to_mesh_clear()
+        idx = None
+        if mesh is not None:
+            idx = len(self.scene_meshes)
+            self.scene_meshes.append(mesh)
+            self.stats.meshes += 1
+        self.mesh_index[key] = idx
+        return idx
+
+    def slots_for(self, obj):
+        key = (obj.original.as_pointer(), obj.data.as_pointer() if obj.data else 0)
+        mats = self.slots.get(key)
+        if mats is None:
+            mats = self.slots[key] = tuple(self.material(slot.material)
+                                           for slot in obj.material_slots)
+        return mats
+
+
+def _visibility(inst, attr):
+    """Ray visibility of an instance: its own object's and, for instances, the
+    instancer's (as Cycles combines them)."""
+    visible = getattr(inst.object, attr, True)
+    if inst.is_instance and inst.parent is not None:
+        visible = visible and getattr(inst.parent, attr, True)
+    return bool(visible)
+
+
+def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop=None):
+    """Build the core Scene for ``depsgraph`` seen from ``camera_obj``.
+
+    ``width``/``height`` are the full frame in pixels (resolution % applied), ``window`` the
+    border render rectangle from ``border_pixels`` or None. Returns (Scene, Stats), or
+    (None, Stats) when ``should_stop()`` asked to cancel.
+    """
+    scene_eval = depsgraph.scene_eval
+    b = _Builder()
+    instances, lights = [], []
+
+    def add(obj, matrix, cam_vis, shadow_vis):
+        idx = b.mesh_for(obj)
+        if idx is None:
+            return
+        instances.append(Instance(
+            mesh=idx, matrix=np.array(matrix, np.float64), materials=b.slots_for(obj),
+            cast_shadow=shadow_vis, visible_camera=cam_vis, name=obj.name))
+        b.stats.triangles += len(b.scene_meshes[idx].indices)
+
+    # Curves, text and metaballs evaluate to a mesh that the depsgraph yields as an instance
+    # right after the object (parent = the object), as Blender 3.3+ does. Only when no such
+    # mesh follows is the object read through to_mesh(): ``pending`` holds it till then.
+    pending = None
+
+    def flush():
+        nonlocal pending
+        if pending is not None:
+            add(*pending)
+            pending = None
+
+    for n, inst in enumerate(depsgraph.object_instances):
+        if should_stop is not None and n % 1024 == 1023 and should_stop():
+            return None, b.stats
+        obj = inst.object
+        otype = obj.type
+        if pending is not None:
+            parent = inst.parent
+            if (inst.is_instance and parent is not None and otype == 'MESH'
+                    and parent.original == pending[0].original):
+                pending = None  # its evaluated mesh, handled below as any mesh instance
+            else:
+                flush()
+        # Objects hidden from render are already left out of a render depsgraph; the
+        # check is for viewport depsgraphs. Instanced objects may be hidden on purpose
+        # (the usual geometry-nodes setup) and still render through their instancer.
+        if not inst.is_instance and obj.hide_render:
+            continue
+        if otype == 'LIGHT':
+            light = light_from_blender(obj, inst.matrix_world)
+            if light is not None:
+                lights.append(light)
+            continue
+        if otype != 'MESH' and otype not in _TO_MESH_TYPES:
+            continue
+        if not inst.show_self:
+            continue
+        cam_vis = _visibility(inst, "visible_camera")
+        shadow_vis = _visibility(inst, "visible_shadow")
+        if not (cam_vis or shadow_vis):
+            continue
+        if otype == 'MESH':
+            add(obj, inst.matrix_world, cam_vis, shadow_vis)
+        elif not inst.is_instance:  # instanced ones bring their mesh as nested instances
+            pending = (obj, inst.matrix_world.copy(), cam_vis, shadow_vis)
+    flush()
+
+    b.stats.instances = len(instances)
+    b.stats.lights = len(lights)
+    camera = camera_from_blender(camera_obj, depsgraph, width, height, scene_eval.render,
+                                 window)
+    scene = Scene(camera=camera, meshes=b.scene_meshes, instances=instances,
+                  materials=b.materials, lights=lights,
+                  world=world_from_blender(scene_eval.world))
+    return scene, b.stats

@@ -1,0 +1,170 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Scene and light settings (saved in the .blend) and the defaults new scenes take."""
+from __future__ import annotations
+
+import bpy
+from bpy.props import BoolProperty, FloatProperty, IntProperty, PointerProperty
+
+from ..render.scene import Settings
+
+# Inside the installed extension this package is ``bl_ext.<repo>.rsm_vsm.rsm_engine.blender``;
+# the add-on itself (what AddonPreferences.bl_idname must name) is the part before it.
+ADDON_PACKAGE = __package__.rpartition(".rsm_engine.blender")[0]
+
+# Bumped whenever a setting is renamed or changes meaning; see version_update.py.
+SETTINGS_VERSION = 1
+
+_D = Settings()
+
+
+def settings_annotations():
+    """The render settings, shared by the scene PropertyGroup and the preference defaults."""
+    return {
+        "samples": IntProperty(
+            name="Samples", default=_D.samples, min=1, max=4096, soft_max=1024,
+            description="Reflective shadow map texels gathered per pixel for the indirect "
+                        "bounce. More samples give smoother indirect light and cost linearly"),
+        "sample_radius": FloatProperty(
+            name="Sample Radius", default=_D.sample_radius, min=0.01, max=1.0,
+            subtype='FACTOR',
+            description="How far from a pixel indirect light is gathered, as a fraction of "
+                        "the reflective shadow map width"),
+        "indirect_strength": FloatProperty(
+            name="Indirect Strength", default=_D.indirect_strength, min=0.0, max=100.0,
+            soft_max=4.0,
+            description="Multiplier on the bounced light; 1.0 is one physically based "
+                        "diffuse bounce"),
+        "indirect_resolution": IntProperty(
+            name="Indirect Downscale", default=_D.indirect_resolution, min=1, max=16,
+            description="Gather indirect light on a grid this many times coarser than the "
+                        "frame and upsample it; 1 gathers at every pixel"),
+        "shadow_map_size": IntProperty(
+            name="Shadow Map Size", default=_D.shadow_map_size, min=64, max=16384,
+            soft_max=8192, subtype='PIXEL',
+            description="Resolution of each light's shadow and reflective shadow maps "
+                        "(clamped to what the OpenGL driver allows)"),
+        "blur_radius": FloatProperty(
+            name="Softness", default=_D.blur_radius, min=0.0, max=64.0, soft_max=16.0,
+            description="Gaussian blur radius of the variance shadow map in texels: "
+                        "larger values give softer shadow edges"),
+        "light_bleed_reduction": FloatProperty(
+            name="Light Bleed Reduction", default=_D.light_bleed_reduction, min=0.0,
+            max=0.99, subtype='FACTOR',
+            description="Cuts off the low tail of the variance shadow test to remove light "
+                        "leaking through overlapping occluders; high values harden shadows"),
+        "min_variance": FloatProperty(
+            name="Minimum Variance", default=_D.min_variance, min=0.0, max=0.01,
+            precision=6, step=0.0001,
+            description="Variance floor of the shadow test, against shadow acne on lit "
+                        "surfaces"),
+    }
+
+
+def _settings_class():
+    ann = settings_annotations()
+    ann["debug_rsm"] = BoolProperty(
+        name="RSM Debug Pass", default=False,
+        description="Also output the first shadow-casting light's reflective shadow map "
+                    "flux buffer as an \"RSM\" pass")
+    ann["initialized"] = BoolProperty(
+        default=False, options={'HIDDEN'},
+        description="Set once this scene took its defaults from the add-on preferences")
+    ann["settings_version"] = IntProperty(
+        default=SETTINGS_VERSION, options={'HIDDEN'},
+        description="Version of these settings, for upgrading older files")
+    return type("RSMVSM_SceneSettings", (bpy.types.PropertyGroup,), {"__annotations__": ann})
+
+
+RSMVSM_SceneSettings = _settings_class()
+
+
+class RSMVSM_LightSettings(bpy.types.PropertyGroup):
+    __annotations__ = {
+        "use_shadow_map_size": BoolProperty(
+            name="Custom Shadow Map Size", default=False,
+            description="Use a shadow map size for this light instead of the scene's"),
+        "shadow_map_size": IntProperty(
+            name="Shadow Map Size", default=_D.shadow_map_size, min=64, max=16384,
+            soft_max=8192, subtype='PIXEL',
+            description="Resolution of this light's shadow map"),
+        "use_blur_radius": BoolProperty(
+            name="Custom Softness", default=False,
+            description="Use a shadow softness for this light instead of the scene's"),
+        "blur_radius": FloatProperty(
+            name="Softness", default=_D.blur_radius, min=0.0, max=64.0, soft_max=16.0,
+            description="Gaussian blur radius of this light's variance shadow map in texels"),
+    }
+
+
+def addon_preferences(context=None):
+    """The add-on's preferences, or None (not enabled as an add-on, or prefs not loaded)."""
+    prefs = (context or bpy.context).preferences
+    addon = prefs.addons.get(ADDON_PACKAGE) if ADDON_PACKAGE else None
+    return addon.preferences if addon else None
+
+
+def initialize_scene(scene, prefs=None) -> bool:
+    """Give a scene that never had our settings the defaults from the preferences, once."""
+    if scene.library is not None or scene.override_library is not None:
+        return False  # linked data cannot be edited
+    s = scene.rsm_vsm
+    if s.initialized:
+        return False
+    prefs = prefs if prefs is not None else addon_preferences()
+    if prefs is not None:
+        for name in settings_annotations():
+            setattr(s, name, getattr(prefs, "default_" + name))
+    s.initialized = True
+    s.settings_version = SETTINGS_VERSION
+    return True
+
+
+def initialize_all_scenes(*_args):
+    try:
+        scenes = bpy.data.scenes
+    except AttributeError:  # bpy.data is restricted while add-ons load at startup
+        return
+    for scene in scenes:
+        initialize_scene(scene)
+
+
+def to_settings(s, render, width, height, preview=False) -> Settings:
+    """scene.rsm_vsm + scene.render -> the core's Settings for a width x height frame."""
+    st = Settings(
+        resolution=(int(width), int(height)),
+        samples=s.samples,
+        sample_radius=s.sample_radius,
+        indirect_strength=s.indirect_strength,
+        indirect_resolution=s.indirect_resolution,
+        shadow_map_size=s.shadow_map_size,
+        blur_radius=s.blur_radius,
+        light_bleed_reduction=s.light_bleed_reduction,
+        min_variance=s.min_variance,
+        film_transparent=bool(render.film_transparent),
+        debug_rsm=bool(s.debug_rsm),
+    )
+    if preview:  # material/light thumbnails: small and fast, never the debug pass
+        st.samples = min(st.samples, 32)
+        st.shadow_map_size = min(st.shadow_map_size, 512)
+        st.indirect_resolution = max(st.indirect_resolution, 4)
+        st.debug_rsm = False
+    return st
+
+
+classes = (RSMVSM_SceneSettings, RSMVSM_LightSettings)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.Scene.rsm_vsm = PointerProperty(
+        type=RSMVSM_SceneSettings, name="RSM + VSM", description="RSM + VSM render settings")
+    bpy.types.Light.rsm_vsm = PointerProperty(
+        type=RSMVSM_LightSettings, name="RSM + VSM", description="RSM + VSM light settings")
+
+
+def unregister():
+    del bpy.types.Light.rsm_vsm
+    del bpy.types.Scene.rsm_vsm
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

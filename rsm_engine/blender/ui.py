@@ -1,0 +1,179 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Render, light and pass panels, and Blender's own panels enabled for our engine."""
+from __future__ import annotations
+
+import bpy
+from bpy.types import Panel
+
+ENGINE = "RSM_VSM"
+
+# Blender panels tagged for BLENDER_RENDER that we do not want (Cycles' recipe, ui.py
+# get_panels): DATA_PT_light is replaced by the fuller DATA_PT_EEVEE_light below.
+_EXCLUDE = {
+    'DATA_PT_light',
+    'VIEWLAYER_PT_filter',
+    'VIEWLAYER_PT_layer_passes',
+}
+
+# EEVEE-only panels that show plain Blender data we honour (materials, world, light),
+# looked up by name since they differ between Blender versions.
+_EXTRA = (
+    'EEVEE_MATERIAL_PT_context_material',
+    'EEVEE_MATERIAL_PT_surface',
+    'MATERIAL_PT_preview',
+    'EEVEE_WORLD_PT_surface',
+    'DATA_PT_EEVEE_light',
+    'DATA_PT_preview',
+    'WORLD_PT_viewport_display',
+    'MATERIAL_PT_viewport',
+)
+
+
+def get_panels():
+    panels = []
+    for panel in bpy.types.Panel.__subclasses__():
+        engines = getattr(panel, 'COMPAT_ENGINES', None)
+        if engines is not None and 'BLENDER_RENDER' in engines \
+                and panel.__name__ not in _EXCLUDE:
+            panels.append(panel)
+    for name in _EXTRA:
+        panel = getattr(bpy.types, name, None)
+        if panel is not None and hasattr(panel, 'COMPAT_ENGINES') and panel not in panels:
+            panels.append(panel)
+    return panels
+
+
+class RSMVSMButtonsPanel:
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "render"
+    COMPAT_ENGINES = {ENGINE}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine in cls.COMPAT_ENGINES
+
+
+class RSMVSM_RENDER_PT_indirect(RSMVSMButtonsPanel, Panel):
+    bl_label = "Indirect Light"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        s = context.scene.rsm_vsm
+        col = layout.column()
+        col.prop(s, "indirect_strength", text="Strength")
+        col.prop(s, "samples")
+        col.prop(s, "sample_radius", text="Radius")
+        col.prop(s, "indirect_resolution", text="Downscale")
+
+
+class RSMVSM_RENDER_PT_shadows(RSMVSMButtonsPanel, Panel):
+    bl_label = "Shadows"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        s = context.scene.rsm_vsm
+        col = layout.column()
+        col.prop(s, "shadow_map_size", text="Map Size")
+        col.prop(s, "blur_radius")
+        col = layout.column(align=True)
+        col.prop(s, "light_bleed_reduction", text="Light Bleed Reduction")
+        col.prop(s, "min_variance")
+
+
+class RSMVSM_RENDER_PT_film(RSMVSMButtonsPanel, Panel):
+    bl_label = "Film"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(context.scene.render, "film_transparent", text="Transparent")
+
+
+class RSMVSM_RENDER_PT_passes(RSMVSMButtonsPanel, Panel):
+    bl_label = "Passes"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        view_layer = context.view_layer
+        col = layout.column(heading="Data", align=True)
+        col.prop(view_layer, "use_pass_z")
+        col.prop(view_layer, "use_pass_normal")
+        col = layout.column(heading="Light", align=True)
+        col.label(text="Direct, Indirect and Shadow are always written", icon='INFO')
+        col = layout.column(heading="Debug")
+        col.prop(context.scene.rsm_vsm, "debug_rsm", text="Reflective Shadow Map")
+
+
+class RSMVSM_LIGHT_PT_shadow(Panel):
+    bl_label = "RSM + VSM Shadow"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "data"
+    COMPAT_ENGINES = {ENGINE}
+
+    @classmethod
+    def poll(cls, context):
+        return context.light is not None and context.engine in cls.COMPAT_ENGINES
+
+    def draw_header(self, context):
+        self.layout.prop(context.light, "use_shadow", text="")
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        light = context.light
+        ov = light.rsm_vsm
+        layout.active = light.use_shadow
+
+        col = layout.column(heading="Map Size")
+        row = col.row(align=True)
+        row.prop(ov, "use_shadow_map_size", text="")
+        sub = row.row(align=True)
+        sub.active = ov.use_shadow_map_size
+        sub.prop(ov, "shadow_map_size", text="")
+
+        col = layout.column(heading="Softness")
+        row = col.row(align=True)
+        row.prop(ov, "use_blur_radius", text="")
+        sub = row.row(align=True)
+        sub.active = ov.use_blur_radius
+        sub.prop(ov, "blur_radius", text="")
+
+
+classes = (
+    RSMVSM_RENDER_PT_indirect,
+    RSMVSM_RENDER_PT_shadows,
+    RSMVSM_RENDER_PT_film,
+    RSMVSM_RENDER_PT_passes,
+    RSMVSM_LIGHT_PT_shadow,
+)
+
+_added = []  # panels we added our engine to, so unregister removes exactly those
+
+
+def register():
+    for panel in get_panels():
+        if ENGINE not in panel.COMPAT_ENGINES:
+            panel.COMPAT_ENGINES.add(ENGINE)
+            _added.append(panel)
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
+    for panel in _added:
+        panel.COMPAT_ENGINES.discard(ENGINE)
+    _added.clear()

@@ -1,0 +1,63 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Upgrade settings saved by older versions of the add-on, as Cycles' version_update.py.
+
+``scene.rsm_vsm.settings_version`` is stored when a scene takes its defaults. When a setting
+is renamed or changes meaning, bump ``properties.SETTINGS_VERSION`` and add a step below that
+reads the old raw value (``settings.get("old_name")``) and writes the new property.
+"""
+from __future__ import annotations
+
+import bpy
+from bpy.app.handlers import persistent
+
+from . import properties
+
+
+def _upgrade(settings, version):
+    # Version 1 is the first release: nothing to migrate yet. Future steps look like:
+    #   if version < 2 and "softness" in settings:
+    #       settings.blur_radius = settings["softness"]
+    return properties.SETTINGS_VERSION
+
+
+@persistent
+def do_versions(_):
+    for scene in bpy.data.scenes:
+        if scene.library is not None:
+            continue
+        s = scene.rsm_vsm
+        if s.initialized and s.settings_version < properties.SETTINGS_VERSION:
+            s.settings_version = _upgrade(s, s.settings_version)
+
+
+@persistent
+def load_post(_):
+    """Scenes from files (and the startup file) that never had our settings take the
+    preference defaults once; after that the .blend holds them."""
+    properties.initialize_all_scenes()
+
+
+@persistent
+def depsgraph_update_post(scene, _depsgraph=None):
+    """Catches scenes made with Scene > New, which fire no load handler."""
+    if scene is not None and not scene.rsm_vsm.initialized:
+        properties.initialize_scene(scene)
+
+
+_handlers = (
+    (bpy.app.handlers.version_update, do_versions),
+    (bpy.app.handlers.load_post, load_post),
+    (bpy.app.handlers.depsgraph_update_post, depsgraph_update_post),
+)
+
+
+def register():
+    for handlers, fn in _handlers:
+        if fn not in handlers:
+            handlers.append(fn)
+
+
+def unregister():
+    for handlers, fn in _handlers:
+        if fn in handlers:
+            handlers.remove(fn)

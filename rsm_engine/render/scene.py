@@ -134,6 +134,8 @@ class Settings:
     resolution: tuple = (640, 360)  # (width, height) in pixels
     samples: int = 400  # RSM samples per gathered pixel
     sample_radius: float = 0.3  # r_max as a fraction of the RSM width
+    local_fraction: float = 0.5  # share of samples near the pixel's RSM projection; the
+    # rest spread over the whole map (see shaders/indirect.frag)
     indirect_strength: float = 1.0  # 1.0 = physically one diffuse bounce
     indirect_resolution: int = 4  # indirect light is gathered on a grid 1/N of the frame
     shadow_map_size: int = 1024

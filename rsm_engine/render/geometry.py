@@ -1,0 +1,178 @@
+"""Scene geometry on the GPU: one vertex and index buffer per mesh, drawn instanced.
+
+Mesh buffers stay cached between frames for as long as the host hands in the same Mesh
+object (the Blender bridge keeps unchanged meshes across animation frames). Triangles are
+sorted by material slot once, so each slot is one ranged, instanced draw call.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import moderngl
+import numpy as np
+
+from .scene import Material, Scene
+
+DEFAULT_MATERIAL = Material(name="Default")
+INSTANCE_FORMAT = "4f 4f 4f 4f 3f 3f 3f/i"
+INSTANCE_ATTRIBUTES = ("i_m0", "i_m1", "i_m2", "i_m3", "i_n0", "i_n1", "i_n2")
+
+
+@dataclass
+class GpuMesh:
+    vbo: moderngl.Buffer
+    ibo: moderngl.Buffer
+    ranges: list  # (slot, first triangle, triangle count), sorted by slot
+    lo: np.ndarray  # object-space bounds
+    hi: np.ndarray
+
+    def release(self):
+        self.vbo.release()
+        self.ibo.release()
+
+
+@dataclass
+class Batch:
+    """Instances sharing a mesh, materials and visibility flags: one draw per slot."""
+
+    mesh: GpuMesh
+    instances: moderngl.Buffer
+    count: int
+    materials: list  # Material per range of mesh.ranges
+    cast_shadow: bool
+    visible_camera: bool
+
+
+def upload_mesh(ctx, mesh) -> GpuMesh | None:
+    """Buffers for one mesh; triangles touching a non-finite vertex are left out, so no
+    NaN can reach a pixel (the bridge reports them by object name)."""
+    finite = np.isfinite(mesh.positions).all(axis=1)
+    keep = finite[mesh.indices].all(axis=1)
+    if not keep.any():
+        return None
+    tris, slots_per_tri = mesh.indices[keep], mesh.material_indices[keep]
+    order = np.argsort(slots_per_tri, kind="stable")
+    indices = np.ascontiguousarray(tris[order])
+    slots, first = np.unique(slots_per_tri[order], return_index=True)
+    counts = np.diff(np.append(first, len(order)))
+    normals = np.where(np.isfinite(mesh.normals), mesh.normals, 0.0)
+    positions = np.where(finite[:, None], mesh.positions, 0.0)
+    referenced = np.zeros(len(positions), bool)
+    referenced[indices.ravel()] = True
+    used = positions[referenced]
+    return GpuMesh(
+        vbo=ctx.buffer(np.hstack([positions, normals]).astype(np.float32).tobytes()),
+        ibo=ctx.buffer(indices.tobytes()),
+        ranges=[(int(s), int(f), int(c)) for s, f, c in zip(slots, first, counts)],
+        lo=used.min(axis=0).astype(np.float64),
+        hi=used.max(axis=0).astype(np.float64),
+    )
+
+
+def instance_data(matrices: np.ndarray) -> np.ndarray:
+    """Per-instance columns of the model matrix and of its cofactor (normal) matrix.
+    The cofactor matrix is the inverse transpose up to a scale the shaders normalise away,
+    and it exists for singular matrices too."""
+    m = np.asarray(matrices, np.float64).reshape(-1, 4, 4)
+    c0, c1, c2 = m[:, :3, 0], m[:, :3, 1], m[:, :3, 2]
+    normal = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=1)
+    model_columns = np.transpose(m, (0, 2, 1)).reshape(-1, 16)
+    return np.hstack([model_columns, normal.reshape(-1, 9)]).astype(np.float32)
+
+
+class GeometryCache:
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self._meshes: dict = {}  # id(mesh) -> (mesh, GpuMesh | None)
+        self._frame: list = []  # per-frame buffers and vertex arrays
+
+    def prepare(self, scene: Scene):
+        """Upload what is new, drop what is gone, and group instances into batches.
+        Returns the batches and the world bounds (lo, hi) of all of them, or None."""
+        live = {}
+        for mesh in scene.meshes:
+            key = id(mesh)
+            entry = self._meshes.pop(key, None)
+            if entry is None or entry[0] is not mesh:
+                if entry is not None and entry[1] is not None:
+                    entry[1].release()
+                entry = (mesh, upload_mesh(self.ctx, mesh))
+            live[key] = entry
+        for _, gpu in self._meshes.values():
+            if gpu is not None:
+                gpu.release()
+        self._meshes = live
+
+        groups: dict = {}
+        for inst in scene.instances:
+            if not (inst.cast_shadow or inst.visible_camera):
+                continue
+            key = (inst.mesh, tuple(inst.materials), inst.cast_shadow, inst.visible_camera)
+            groups.setdefault(key, []).append(inst.matrix)
+        batches = []
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        for (mesh_index, slots, cast, visible), matrices in groups.items():
+            gpu = self._meshes[id(scene.meshes[mesh_index])][1]
+            if gpu is None:
+                continue
+            matrices = np.asarray(matrices, np.float64).reshape(-1, 4, 4)
+            world = np.einsum("nij,cj->nci", matrices, _corners(gpu.lo, gpu.hi))[..., :3]
+            lo = np.minimum(lo, world.reshape(-1, 3).min(axis=0))
+            hi = np.maximum(hi, world.reshape(-1, 3).max(axis=0))
+            buffer = self.ctx.buffer(instance_data(matrices).tobytes())
+            self._frame.append(buffer)
+            materials = [_material(scene, slots, slot) for slot, _, _ in gpu.ranges]
+            batches.append(Batch(gpu, buffer, len(matrices), materials, cast, visible))
+        bounds = (lo, hi) if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) else None
+        return batches, bounds
+
+    def draw(self, program, batches, uniforms_for_material):
+        """Draw each batch's slots with per-material uniforms set by the callback."""
+        for batch in batches:
+            vao = self.ctx.vertex_array(
+                program,
+                [(batch.mesh.vbo, "3f 3f", "in_position", "in_normal"),
+                 (batch.instances, INSTANCE_FORMAT, *INSTANCE_ATTRIBUTES)],
+                index_buffer=batch.mesh.ibo, index_element_size=4, skip_errors=True,
+            )
+            self._frame.append(vao)
+            for (slot, first, count), material in zip(batch.mesh.ranges, batch.materials):
+                uniforms_for_material(material)
+                vao.render(moderngl.TRIANGLES, vertices=count * 3, first=first * 3,
+                           instances=batch.count)
+
+    def frame_buffer(self, data: bytes):
+        """A buffer released at the end of the frame."""
+        buffer = self.ctx.buffer(data)
+        self._frame.append(buffer)
+        return buffer
+
+    def frame_vertex_array(self, program, content):
+        vao = self.ctx.vertex_array(program, content)
+        self._frame.append(vao)
+        return vao
+
+    def end_frame(self):
+        for obj in self._frame:
+            obj.release()
+        self._frame.clear()
+
+    def release(self):
+        self.end_frame()
+        for _, gpu in self._meshes.values():
+            if gpu is not None:
+                gpu.release()
+        self._meshes.clear()
+
+
+def _material(scene, slots, slot) -> Material:
+    if slot < len(slots):
+        index = slots[slot]
+        if index is not None and 0 <= index < len(scene.materials):
+            return scene.materials[index]
+    return DEFAULT_MATERIAL
+
+
+def _corners(lo, hi) -> np.ndarray:
+    return np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                     for z in (lo[2], hi[2])])

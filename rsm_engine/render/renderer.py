@@ -1,0 +1,589 @@
+"""The frame: light maps, G-buffer, direct and indirect light, composite, readback.
+
+Per frame:
+1. Camera G-buffer (position + view depth, normal, albedo, emission).
+2. The interpolation mask: which pixels may take indirect light from the low-resolution
+   grid, and which need a full gather (marked in a depth buffer).
+3. Per light, reusing one set of targets: RSM + VSM moments from the light (2D or cube),
+   the separable blur of the moments, direct light, and the RSM gather on the low-resolution
+   grid and on the marked full-resolution pixels.
+4. Composite into the passes, read back once each as float32.
+"""
+from __future__ import annotations
+
+import math
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import moderngl
+import numpy as np
+
+from . import gl
+from .errors import RenderCancelled, RenderError
+from .geometry import GeometryCache
+from .light_views import LightView, intensity_factor, light_view, spot_smooth, uses_cube
+from .sampling import sample_pattern
+from .scene import LIGHT_TYPES, Scene, Settings
+
+LIGHT_TYPE_IDS = {"POINT": 0, "SUN": 1, "SPOT": 2, "AREA": 3}
+MAX_SHADOW_MAP_SIZE = 8192  # 8192^2 maps already take 3.6 GB; larger only wastes memory
+MAX_SAMPLES = 16384
+LIST_WIDTH = 1024  # texels per row of the compact pixel list
+
+# Light-map attachments: position + texel area, normal, reflected flux, moments.
+LIGHT_MAP_FORMATS = ((4, "f4"), (4, "f4"), (4, "f4"), (2, "f4"))
+
+
+@dataclass
+class RenderResult:
+    passes: dict = field(default_factory=dict)  # name -> float32 (H, W, C), rows bottom-up
+    timings: dict = field(default_factory=dict)  # stage -> seconds
+    warnings: list = field(default_factory=list)
+
+
+class Renderer:
+    """Renders Scenes. Holds one GL context and reuses its targets from frame to frame."""
+
+    def __init__(self):
+        self.ctx = None
+        self.programs = None
+        self.geometry = None
+        self._targets: dict = {}
+        self._pattern = None
+        self._fullscreen: dict = {}
+
+    # -- context -------------------------------------------------------------------------
+    def _context(self):
+        if self.ctx is None:
+            self.ctx = gl.create_context()
+            self.programs = gl.Programs(self.ctx)
+            self.geometry = GeometryCache(self.ctx)
+            self.ctx.enable_direct(0x884F)  # GL_TEXTURE_CUBE_MAP_SEAMLESS
+        return self.ctx
+
+    def gl_info(self) -> dict:
+        info = self._context().info
+        return {"renderer": info["GL_RENDERER"], "version": info["GL_VERSION"],
+                "vendor": info["GL_VENDOR"], "max_texture_size": info["GL_MAX_TEXTURE_SIZE"]}
+
+    def release(self):
+        if self.ctx is None:
+            return
+        self.geometry.release()
+        for target in self._targets.values():
+            target.release()
+        self._targets.clear()
+        for vao in self._fullscreen.values():
+            vao.release()
+        self._fullscreen.clear()
+        if self._pattern is not None:
+            self._pattern[1].release()
+            self._pattern = None
+        self.programs.release()
+        self.ctx.release()
+        self.ctx = None
+
+    # -- the frame -----------------------------------------------------------------------
+    def render(self, scene: Scene, settings: Settings, progress=None,
+               should_stop=None) -> RenderResult:
+        ctx = self._context()
+        result = RenderResult()
+        frame = _Frame(self, scene, settings, result, progress, should_stop)
+        try:
+            frame.run()
+        except moderngl.Error as exc:
+            raise RenderError(f"OpenGL error while rendering: {exc}") from exc
+        finally:
+            self.geometry.end_frame()
+            ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
+        return result
+
+    def capture_light_maps(self, scene: Scene, settings: Settings, light_index: int = 0) -> dict:
+        """One light's RSM and blurred VSM moments as numpy arrays, for tests and debugging:
+        'position' (xyz + texel area), 'normal', 'flux', 'moments'; cube maps stack 6 faces
+        in GL order. Also 'view', the LightView."""
+        self._context()
+        frame = _Frame(self, scene, settings, RenderResult(), None, None)
+        try:
+            frame.prepare()
+            view, maps = frame.light_maps(scene.lights[light_index])
+            out = {"view": view}
+            for name, texture in maps.items():
+                comps = 2 if name == "moments" else 4
+                n = view.size
+                faces = [texture.read(f) for f in range(6)] if view.cube else [texture.read()]
+                arrays = [np.frombuffer(b, np.float32).reshape(n, n, comps) for b in faces]
+                out[name] = np.stack(arrays) if view.cube else arrays[0].copy()
+            return out
+        finally:
+            self.geometry.end_frame()
+
+    # -- resources shared by the passes ---------------------------------------------------
+    def target(self, name, size, formats, depth=False):
+        """A framebuffer of float textures, reused while its size and layout hold."""
+        key = (tuple(size), tuple(formats), depth)
+        target = self._targets.get(name)
+        if target is None or target.key != key:
+            if target is not None:
+                target.release()
+            target = _Target(self.ctx, key, size, formats, depth)
+            self._targets[name] = target
+        return target
+
+    def cube(self, name, size, components, linear):
+        key = ("cube", size, components, linear)
+        cube = self._targets.get(name)
+        if cube is None or cube.key != key:
+            if cube is not None:
+                cube.release()
+            cube = _Cube(self.ctx, key, size, components, linear)
+            self._targets[name] = cube
+        return cube
+
+    def pattern(self, samples: int, local: int):
+        if self._pattern is None or self._pattern[0] != (samples, local):
+            if self._pattern is not None:
+                self._pattern[1].release()
+            data = sample_pattern(samples, local).tobytes()
+            texture = self.ctx.texture((samples, 1), 4, data, dtype="f4")
+            texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._pattern = ((samples, local), texture)
+        return self._pattern[1]
+
+    def fullscreen(self, program):
+        vao = self._fullscreen.get(id(program))
+        if vao is None:
+            vao = self.ctx.vertex_array(program, [])
+            self._fullscreen[id(program)] = vao
+        return vao
+
+
+class _Target:
+    def __init__(self, ctx, key, size, formats, depth):
+        self.key = key
+        self.size = tuple(size)
+        self.textures = []
+        for components, dtype in formats:
+            tex = ctx.texture(self.size, components, dtype=dtype)
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            tex.repeat_x = tex.repeat_y = False
+            self.textures.append(tex)
+        self.depth = ctx.depth_texture(self.size) if depth else None
+        self.fbo = ctx.framebuffer(self.textures, self.depth)
+
+    def read(self, attachment, components):
+        data = self.fbo.read(components=components, attachment=attachment, dtype="f4")
+        w, h = self.size
+        return np.frombuffer(data, np.float32).reshape(h, w, components).copy()
+
+    def release(self):
+        self.fbo.release()
+        for tex in self.textures:
+            tex.release()
+        if self.depth is not None:
+            self.depth.release()
+
+
+class _Cube:
+    def __init__(self, ctx, key, size, components, linear):
+        self.key = key
+        self.texture = ctx.texture_cube((size, size), components, dtype="f4")
+        mode = moderngl.LINEAR if linear else moderngl.NEAREST
+        self.texture.filter = (mode, mode)
+        self.staging = ctx.buffer(reserve=size * size * components * 4)
+
+    def copy_face(self, face, target: _Target, attachment, components):
+        """GPU-side copy of a 2D attachment into one face, through a pixel buffer."""
+        target.fbo.read_into(self.staging, components=components, attachment=attachment,
+                             dtype="f4")
+        self.texture.write(face, self.staging)
+
+    def release(self):
+        self.texture.release()
+        self.staging.release()
+
+
+def _set(program, **uniforms):
+    """Set the uniforms a program uses; the GLSL compiler drops unused ones."""
+    for name, value in uniforms.items():
+        if value is None or program.get(name, None) is None:
+            continue
+        if isinstance(value, np.ndarray) and value.shape == (4, 4):
+            program[name].write(np.ascontiguousarray(value.T, dtype=np.float32).tobytes())
+        elif isinstance(value, np.ndarray):
+            program[name].value = tuple(float(v) for v in value)
+        else:
+            program[name].value = value
+
+
+def _bind(program, **textures):
+    """Bind textures to consecutive units and point the samplers at them."""
+    for unit, (name, texture) in enumerate(textures.items()):
+        texture.use(location=unit)
+        if program.get(name, None) is not None:
+            program[name].value = unit
+
+
+class _Frame:
+    """One render call: the passes in order, with timing, progress and cancellation."""
+
+    def __init__(self, renderer, scene, settings, result, progress, should_stop):
+        self.r = renderer
+        self.ctx = renderer.ctx
+        self.programs = renderer.programs
+        self.scene = scene
+        self.s = settings
+        self.result = result
+        self.progress = progress
+        self.should_stop = should_stop
+        self._fraction = 0.0
+
+    @contextmanager
+    def stage(self, name, fraction):
+        if self.should_stop is not None and self.should_stop():
+            raise RenderCancelled(name)
+        if self.progress is not None:
+            self.progress(name, self._fraction)
+        start = time.perf_counter()
+        yield
+        self.ctx.finish()  # so the time is this stage's, not queued work
+        key = name.split(":")[0]
+        self.result.timings[key] = self.result.timings.get(key, 0.0) + time.perf_counter() - start
+        self._fraction = fraction
+
+    def warn(self, message):
+        if message not in self.result.warnings:
+            self.result.warnings.append(message)
+
+    # -- orchestration -------------------------------------------------------------------
+    def prepare(self):
+        """Check the settings against this device, upload geometry."""
+        s = self.s
+        width, height = (int(v) for v in s.resolution)
+        limit = int(self.ctx.info["GL_MAX_TEXTURE_SIZE"])
+        if width < 1 or height < 1:
+            raise RenderError(f"Resolution {width}x{height} is empty")
+        if width > limit or height > limit:
+            raise RenderError(
+                f"Resolution {width}x{height} exceeds this OpenGL device's maximum texture "
+                f"size of {limit} pixels; lower the resolution or its percentage")
+        self.size = (width, height)
+        self.samples = int(min(max(s.samples, 1), MAX_SAMPLES))
+        self.local_samples = int(round(self.samples * min(max(s.local_fraction, 0.0), 1.0)))
+        self.scale = int(min(max(s.indirect_resolution, 1), 16))
+        self.map_limit = min(limit, MAX_SHADOW_MAP_SIZE)
+        for light in self.scene.lights:
+            if light.type not in LIGHT_TYPES:
+                raise RenderError(f"Light '{light.name}' has unsupported type {light.type!r}")
+
+        with self.stage("Geometry", 0.05):
+            self.batches, self.bounds = self.r.geometry.prepare(self.scene)
+            self.casters = [b for b in self.batches if b.cast_shadow]
+            self.visible = [b for b in self.batches if b.visible_camera]
+
+    def run(self):
+        self.prepare()
+        s = self.s
+        width, height = self.size
+        with self.stage("G-buffer", 0.1):
+            self.gbuffer_pass()
+        self.indirect = s.indirect_strength != 0.0 and self.bounds is not None
+        with self.stage("Interpolation", 0.12):
+            self.prepare_accumulators()
+        lights = [l for l in self.scene.lights if l.power > 0.0 and self.bounds is not None]
+        debug_light = next((l for l in lights if l.cast_shadow), None) if s.debug_rsm else None
+        for i, light in enumerate(lights):
+            span = 0.8 / len(lights)
+            base = 0.12 + i * span
+            label = f"{light.name} ({i + 1}/{len(lights)})"
+            with self.stage(f"Light maps: {label}", base + 0.3 * span):
+                view, maps = self.light_maps(light)
+            if light is debug_light:
+                self.result.passes["RSM"] = self.debug_flux(view, maps)
+            with self.stage(f"Direct: {label}", base + 0.45 * span):
+                self.direct_pass(view, maps)
+            if self.indirect:
+                with self.stage(f"Indirect: {label}", base + span):
+                    self.indirect_pass(view, maps)
+        if s.debug_rsm and "RSM" not in self.result.passes:
+            self.result.passes["RSM"] = np.zeros((height, width, 3), np.float32)
+        with self.stage("Composite", 0.95):
+            if self.indirect:
+                self.scatter_list()
+            self.composite_pass()
+        with self.stage("Readback", 1.0):
+            self.readback()
+
+    # -- passes --------------------------------------------------------------------------
+    def gbuffer_pass(self):
+        cam = self.scene.camera
+        self.gbuffer = self.r.target("gbuffer", self.size, [(4, "f4")] * 4, depth=True)
+        self.gbuffer.fbo.use()
+        self.gbuffer.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.depth_func = "<"
+        program = self.programs.get("scene.vert", "gbuffer.frag")
+        view = np.asarray(cam.view_matrix, np.float64)
+        cam_to_world = np.linalg.inv(view)
+        _set(program, u_view_proj=np.asarray(cam.projection_matrix, np.float64) @ view,
+             u_camera_pos=cam_to_world[:3, 3], u_camera_forward=-cam_to_world[:3, 2],
+             u_ortho=cam.is_ortho)
+
+        def material(m):
+            _set(program, u_albedo=np.asarray(m.base_color[:3], np.float64),
+                 u_emission=m.emission.astype(np.float64))
+
+        self.r.geometry.draw(program, self.visible, material)
+        self.ctx.disable(moderngl.DEPTH_TEST)
+
+    def prepare_accumulators(self):
+        w, h = self.size
+        self.lit = self.r.target("direct", self.size, [(4, "f4"), (4, "f4")])
+        self.lit.fbo.clear()
+        self.full = self.r.target("indirect_full", self.size, [(4, "f4")])
+        self.full.fbo.clear()
+        self.interpolate = self.indirect and self.scale > 1
+        if not self.interpolate:
+            return
+        self.low_size = (math.ceil(w / self.scale), math.ceil(h / self.scale))
+        self.low = self.r.target("indirect_low", self.low_size, [(4, "f4")])
+        self.low.fbo.clear()
+        self.weights = self.r.target("weights", self.size, [(4, "f4"), (1, "f4")])
+        self.weights.fbo.use()
+        self.weights.fbo.clear()
+        program = self.programs.get("fullscreen.vert", "interpolation_mask.frag")
+        proj = np.asarray(self.scene.camera.projection_matrix, np.float64)
+        footprint = 2.0 / (proj[1, 1] * h)  # 2 tan(half fov) / h, or the pixel size (ortho)
+        _set(program, u_scale=self.scale, u_low_size=self.low_size, u_footprint=footprint,
+             u_ortho=self.scene.camera.is_ortho)
+        _bind(program, g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1])
+        self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+        # A compact list of the marked pixels, gathered as a dense image of its own: a
+        # rasteriser shades whole pixel blocks, so masking the full frame saves little.
+        marked = self.weights.read(1, 1)[..., 0] > 0.5
+        rows, cols = np.nonzero(marked)
+        self.fallback_count = count = len(rows)
+        if count:
+            list_w = min(count, LIST_WIDTH)
+            list_h = -(-count // list_w)
+            pixels = np.full((list_h * list_w, 2), -1.0, np.float32)
+            pixels[:count] = np.stack([cols, rows], axis=1)
+            self.pixel_list = self.r.target("pixel_list", (list_w, list_h), [(2, "f4")])
+            self.pixel_list.textures[0].write(pixels.tobytes())
+            self.list_values = self.r.target("list_values", (list_w, list_h), [(4, "f4")])
+            self.list_values.fbo.clear()
+            slots = np.stack([np.arange(count) % list_w, np.arange(count) // list_w], axis=1)
+            self.scatter_points = self.r.geometry.frame_buffer(
+                np.hstack([pixels[:count], slots.astype(np.float32)]).tobytes())
+
+    def light_uniforms(self, view: LightView) -> dict:
+        light, s = view.light, self.s
+        cos_half, smooth = spot_smooth(light)
+        radius2 = light.radius ** 2 if light.soft_falloff and light.type != "SUN" else 0.0
+        return dict(
+            u_light_type=LIGHT_TYPE_IDS[light.type],
+            u_light_pos=np.asarray(view.origin, np.float64),
+            u_light_dir=light.direction,
+            u_light_intensity=np.asarray(light.color[:3], np.float64) * intensity_factor(light),
+            u_spot_cos_half=cos_half if light.type == "SPOT" else -2.0,
+            u_spot_smooth=smooth,
+            u_depth_range=float(view.depth_range),
+            u_min_variance=float(s.min_variance),
+            u_bleed_reduction=float(min(max(s.light_bleed_reduction, 0.0), 0.99)),
+            u_radius2=radius2,
+        )
+
+    def map_size(self, light) -> int:
+        size = int(light.shadow_map_size or self.s.shadow_map_size)
+        if size > self.map_limit:
+            self.warn(f"Shadow map size {size} of light '{light.name}' clamped to "
+                      f"{self.map_limit}, the largest this OpenGL device allows")
+            size = self.map_limit
+        size = max(size, 16)
+        return max(size // 2, 16) if uses_cube(light) else size
+
+    def light_maps(self, light):
+        view = light_view(light, self.bounds, self.map_size(light))
+        program = self.programs.get("scene.vert", "light_view.frag")
+        _set(program, **self.light_uniforms(view), u_texel_size=view.texel_size,
+             u_texel_height=view.texel_height)
+        n = view.size
+        target = self.r.target("light_map", (n, n), LIGHT_MAP_FORMATS, depth=True)
+        blur_radius = light.blur_radius if light.blur_radius >= 0 else self.s.blur_radius
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.depth_func = "<"
+
+        def material(m):
+            _set(program, u_albedo=np.asarray(m.base_color[:3], np.float64))
+
+        if not view.cube:
+            target.fbo.use()
+            target.fbo.clear(depth=1.0)
+            _set(program, u_view_proj=view.view_proj(), u_light_view=view.views[0])
+            self.r.geometry.draw(program, self.casters, material)
+            self.ctx.disable(moderngl.DEPTH_TEST)
+            moments = self.blur_2d(target.textures[3], n, blur_radius)
+            return view, {"position": target.textures[0], "normal": target.textures[1],
+                          "flux": target.textures[2], "moments": moments}
+
+        cubes = {name: self.r.cube(f"cube_{name}", n, comps, linear)
+                 for name, comps, linear in (("position", 4, False), ("normal", 4, False),
+                                             ("flux", 4, False), ("moments", 2, True))}
+        for face in range(6):
+            target.fbo.use()
+            target.fbo.clear(depth=1.0)
+            _set(program, u_view_proj=view.view_proj(face), u_light_view=view.views[face])
+            self.r.geometry.draw(program, self.casters, material)
+            for attachment, name in enumerate(("position", "normal", "flux", "moments")):
+                cubes[name].copy_face(face, target, attachment, LIGHT_MAP_FORMATS[attachment][0])
+        self.ctx.disable(moderngl.DEPTH_TEST)
+        if blur_radius >= 0.5:
+            self.blur_cube(cubes["moments"], n, blur_radius)
+        return view, {name: cube.texture for name, cube in cubes.items()}
+
+    @staticmethod
+    def blur_kernel(radius):
+        return int(math.ceil(radius)), max(radius * 0.5, 0.25)  # taps, sigma: radius = 2 sigma
+
+    def blur_2d(self, moments, n, radius):
+        if radius < 0.5:
+            moments.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            return moments
+        moments.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        taps, sigma = self.blur_kernel(radius)
+        program = self.programs.get("fullscreen.vert", "blur.frag")
+        temp = self.r.target("blur_temp", (n, n), [(2, "f4")])
+        out = self.r.target("blur_out", (n, n), [(2, "f4")])
+        _set(program, u_taps=taps, u_sigma=sigma)
+        for source, dest, step in ((moments, temp, (1.0 / n, 0.0)),
+                                   (temp.textures[0], out, (0.0, 1.0 / n))):
+            dest.fbo.use()
+            _set(program, u_step=np.array(step))
+            _bind(program, u_source=source)
+            self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+        out.textures[0].filter = (moderngl.LINEAR, moderngl.LINEAR)
+        return out.textures[0]
+
+    def blur_cube(self, moments: "_Cube", n, radius):
+        taps, sigma = self.blur_kernel(radius)
+        program = self.programs.get("fullscreen.vert", "blur_cube.frag")
+        temp = self.r.cube("cube_blur_temp", n, 2, True)
+        face_target = self.r.target("cube_blur_face", (n, n), [(2, "f4")])
+        _set(program, u_taps=taps, u_sigma=sigma, u_face_size=float(n))
+        for axis, source, dest in ((0, moments, temp), (1, temp, moments)):
+            for face in range(6):
+                face_target.fbo.use()
+                _set(program, u_face=face, u_axis=axis)
+                _bind(program, u_source=source.texture)
+                self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+                dest.copy_face(face, face_target, 0, 2)
+
+    def direct_pass(self, view, maps):
+        program = self.programs.get("fullscreen.vert", "direct.frag", **self.cube_define(view))
+        _set(program, **self.light_uniforms(view), u_shadowed=view.light.cast_shadow,
+             u_light_view_proj=None if view.cube else view.view_proj())
+        _bind(program, g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1],
+              g_albedo=self.gbuffer.textures[2], u_moments=maps["moments"])
+        self.lit.fbo.use()
+        self.additive(True)
+        self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+        self.additive(False)
+
+    def indirect_pass(self, view, maps):
+        uniforms = dict(self.light_uniforms(view), u_samples=self.samples,
+                        u_local_samples=self.local_samples,
+                        u_radius=float(min(max(self.s.sample_radius, 1e-4), 1.0)),
+                        u_map_size=float(view.size), u_target_size=np.array(self.size, float),
+                        u_light_view_proj=None if view.cube else view.view_proj())
+        textures = dict(g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1],
+                        u_pattern=self.r.pattern(self.samples, self.local_samples), rsm_position=maps["position"],
+                        rsm_normal=maps["normal"], rsm_flux=maps["flux"])
+        define = self.cube_define(view)
+        self.additive(True)
+        if not self.interpolate:
+            program = self.programs.get("fullscreen.vert", "indirect.frag", **define)
+            _set(program, **uniforms, u_scale=1)
+            _bind(program, **textures)
+            self.full.fbo.use()
+            self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+        else:
+            program = self.programs.get("fullscreen.vert", "indirect.frag", **define)
+            _set(program, **uniforms, u_scale=self.scale)
+            _bind(program, **textures)
+            self.low.fbo.use()
+            self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+            if self.fallback_count:
+                program = self.programs.get("fullscreen.vert", "indirect.frag", PIXEL_LIST=1,
+                                            **define)
+                _set(program, **uniforms, u_scale=1)
+                _bind(program, **textures, u_pixel_list=self.pixel_list.textures[0])
+                self.list_values.fbo.use()
+                self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+        self.additive(False)
+
+    def scatter_list(self):
+        """Put the list's gathered irradiance back at its pixels in the full target."""
+        if not (self.interpolate and self.fallback_count):
+            return
+        program = self.programs.get("scatter.vert", "scatter.frag")
+        _set(program, u_target_size=np.array(self.size, float))
+        _bind(program, u_values=self.list_values.textures[0])
+        self.full.fbo.use()
+        vao = self.r.geometry.frame_vertex_array(
+            program, [(self.scatter_points, "2f 2f", "in_pixel", "in_slot")])
+        vao.render(moderngl.POINTS, vertices=self.fallback_count)
+
+    def additive(self, on):
+        if on:
+            self.ctx.enable(moderngl.BLEND)
+            self.ctx.blend_func = moderngl.ONE, moderngl.ONE
+        else:
+            self.ctx.disable(moderngl.BLEND)
+
+    @staticmethod
+    def cube_define(view):
+        return {"CUBE": 1} if view.cube else {}
+
+    def composite_pass(self):
+        program = self.programs.get("fullscreen.vert", "composite.frag")
+        self.out = self.r.target("composite", self.size, [(4, "f4")] * 3)
+        self.out.fbo.use()
+        low = self.low.textures[0] if self.interpolate else self.full.textures[0]
+        weights = self.weights.textures[0] if self.interpolate else self.full.textures[0]
+        _set(program, u_scale=self.scale, u_interpolate=self.interpolate,
+             u_world=np.asarray(self.scene.world.color[:3], np.float64),
+             u_indirect_strength=float(self.s.indirect_strength) if self.indirect else 0.0,
+             u_film_transparent=bool(self.s.film_transparent))
+        _bind(program, g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1],
+              g_albedo=self.gbuffer.textures[2], g_emission=self.gbuffer.textures[3],
+              u_direct=self.lit.textures[0], u_unshadowed=self.lit.textures[1],
+              u_low_irradiance=low, u_weights=weights, u_full_irradiance=self.full.textures[0])
+        self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+
+    def readback(self):
+        passes = self.result.passes
+        combined = self.out.read(0, 4)
+        aux = self.out.read(2, 4)
+        passes["Combined"] = combined
+        passes["Direct"] = self.lit.read(0, 4)[..., :3].copy()
+        passes["Indirect"] = self.out.read(1, 4)[..., :3].copy()
+        passes["Shadow"] = aux[..., 0:1].copy()
+        passes["Depth"] = aux[..., 1:2].copy()
+        passes["Normal"] = self.gbuffer.read(1, 4)[..., :3].copy()
+        passes["IndirectRecomputed"] = aux[..., 2:3].copy()
+
+    def debug_flux(self, view, maps):
+        """The light's flux buffer (the RSM paper's Figure 1), resampled to the frame;
+        cube maps are laid out as a 3x2 atlas of faces."""
+        n = view.size
+        if view.cube:
+            faces = [np.frombuffer(maps["flux"].read(f), np.float32).reshape(n, n, 4)
+                     for f in range(6)]
+            image = np.vstack([np.hstack(faces[0:3]), np.hstack(faces[3:6])])
+        else:
+            image = np.frombuffer(maps["flux"].read(), np.float32).reshape(n, n, 4)
+        w, h = self.size
+        rows = (np.arange(h) * image.shape[0] // h)
+        cols = (np.arange(w) * image.shape[1] // w)
+        return image[rows][:, cols, :3].copy()

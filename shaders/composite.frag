@@ -1,0 +1,59 @@
+// Final passes: Combined = emission + ambient * albedo + direct + indirect, plus Indirect,
+// Shadow (light visibility) and Depth.
+uniform sampler2D g_position;
+uniform sampler2D g_normal;
+uniform sampler2D g_albedo;
+uniform sampler2D g_emission;
+uniform sampler2D u_direct;
+uniform sampler2D u_unshadowed;
+uniform sampler2D u_low_irradiance;   // low-resolution gather
+uniform sampler2D u_weights;          // interpolation weights, zero where gathered in full
+uniform sampler2D u_full_irradiance;  // full-resolution gather of the marked pixels
+uniform int u_scale;
+uniform bool u_interpolate;
+uniform vec3 u_world;
+uniform float u_indirect_strength;
+uniform bool u_film_transparent;
+
+layout(location = 0) out vec4 out_combined;
+layout(location = 1) out vec4 out_indirect;
+layout(location = 2) out vec4 out_aux;  // shadow, depth, recomputed mask
+
+const float BACKGROUND_DEPTH = 1e10;  // what Cycles writes for the background
+
+float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    vec4 n4 = texelFetch(g_normal, px, 0);
+    if (n4.w == 0.0) {
+        out_combined = u_film_transparent ? vec4(0.0) : vec4(u_world, 1.0);
+        out_indirect = vec4(0.0, 0.0, 0.0, 1.0);
+        out_aux = vec4(1.0, BACKGROUND_DEPTH, 0.0, 0.0);
+        return;
+    }
+    vec3 albedo = texelFetch(g_albedo, px, 0).rgb;
+    vec3 irradiance = vec3(0.0);
+    float recomputed = 1.0;
+    vec4 w = u_interpolate ? texelFetch(u_weights, px, 0) : vec4(0.0);
+    if (dot(w, vec4(1.0)) > 0.0) {
+        ivec2 lsize = textureSize(u_low_irradiance, 0);
+        vec2 q = (vec2(px) + 0.5) / float(u_scale) - 0.5;
+        ivec2 i0 = ivec2(floor(q));
+        for (int k = 0; k < 4; ++k) {
+            ivec2 c = clamp(i0 + ivec2(k & 1, k >> 1), ivec2(0), lsize - 1);
+            irradiance += w[k] * texelFetch(u_low_irradiance, c, 0).rgb;
+        }
+        recomputed = 0.0;
+    } else {
+        irradiance = texelFetch(u_full_irradiance, px, 0).rgb;
+    }
+    vec3 indirect = albedo / 3.14159265358979 * irradiance * u_indirect_strength;
+    vec3 direct = texelFetch(u_direct, px, 0).rgb;
+    float unshadowed = luminance(texelFetch(u_unshadowed, px, 0).rgb);
+    float shadow = unshadowed > 0.0 ? clamp(luminance(direct) / unshadowed, 0.0, 1.0) : 1.0;
+    vec3 emission = texelFetch(g_emission, px, 0).rgb;
+    out_combined = vec4(emission + u_world * albedo + direct + indirect, 1.0);
+    out_indirect = vec4(indirect, 1.0);
+    out_aux = vec4(shadow, texelFetch(g_position, px, 0).w, recomputed, 0.0);
+}

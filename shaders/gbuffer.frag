@@ -1,0 +1,24 @@
+// Camera G-buffer: world position + view depth, normal facing the viewer, albedo, emission.
+in vec3 v_world;
+in vec3 v_normal;
+
+uniform vec3 u_albedo;
+uniform vec3 u_emission;
+uniform vec3 u_camera_pos;
+uniform vec3 u_camera_forward;
+uniform bool u_ortho;
+
+layout(location = 0) out vec4 out_position;  // xyz world, w = planar view depth
+layout(location = 1) out vec4 out_normal;    // xyz world, w = 1 on geometry
+layout(location = 2) out vec4 out_albedo;
+layout(location = 3) out vec4 out_emission;
+
+void main() {
+    vec3 n = normalize(v_normal);
+    vec3 view = u_ortho ? -u_camera_forward : u_camera_pos - v_world;
+    if (dot(n, view) < 0.0) n = -n;  // Blender shades both sides
+    out_position = vec4(v_world, dot(v_world - u_camera_pos, u_camera_forward));
+    out_normal = vec4(n, 1.0);
+    out_albedo = vec4(u_albedo, 1.0);
+    out_emission = vec4(u_emission, 1.0);
+}

@@ -1,0 +1,151 @@
+// One-bounce irradiance from one light's reflective shadow map (Dachsbacher & Stamminger
+// 2005), added to the target. Each target pixel gathers for one G-buffer pixel: on a
+// coarse grid (every u_scale-th pixel), or, with PIXEL_LIST, for the pixel named in a
+// compact list (the pixels the interpolation could not serve), so the pass runs densely.
+//
+// Each RSM texel is a small Lambertian emitter of flux F_p, normal n_p, area A_p. Its
+// irradiance at x with normal n is F_p/pi * cos_p * cos / d^2. The 1/d^4 singularity is
+// regularised as a disc of the texel's area would be: 1/(d^2 (d^2 + A_p/pi)), which is the
+// exact on-axis disc form factor and leaves the far field unchanged to O(A_p/d^2).
+//
+// Two sample sets, combined with the balance heuristic so the sum is an unbiased estimate
+// of the exhaustive sum over every texel of the map:
+// - local: the paper's polar pattern around x's projection, r = r_max * xi1,
+//   phi = 2 pi xi2, whose density per unit map area is 1 / (2 pi r r_max) (so the paper's
+//   xi1^2 weights are biased; the estimator below uses the true density);
+// - global: uniform over the whole map (all 6 faces for a cube), which reaches texels far
+//   from the projection, such as a sunlit floor seen from the ceiling, and serves points
+//   that do not project into the map at all.
+// Each sample counts f / (n_local p_local + n_global p_global), with p per texel.
+#include "lights.glsl"
+
+uniform sampler2D g_position;
+uniform sampler2D g_normal;
+uniform sampler2D u_pattern;  // xy: local set (Hammersley), zw: global set (R2), float32
+uniform int u_samples;
+uniform int u_local_samples;  // how many of u_samples use the local set
+uniform float u_radius;       // r_max as a fraction of the map (2D) or face (cube)
+uniform int u_scale;          // G-buffer pixels per target pixel
+#ifdef PIXEL_LIST
+uniform sampler2D u_pixel_list;  // G-buffer pixel per target pixel; x < 0: unused slot
+#endif
+uniform float u_map_size;     // texels per map (or face) edge
+#ifdef CUBE
+uniform samplerCube rsm_position;
+uniform samplerCube rsm_normal;
+uniform samplerCube rsm_flux;
+#else
+uniform sampler2D rsm_position;
+uniform sampler2D rsm_normal;
+uniform sampler2D rsm_flux;
+uniform mat4 u_light_view_proj;
+#endif
+
+out vec4 out_irradiance;
+
+// Per-pixel Cranley-Patterson shift of the pattern from a 4x4 interleaved table, so
+// neighbouring pixels use different sample sets (deterministic: frames are bit-identical).
+vec2 pixel_shift(ivec2 p) {
+    const float bayer[16] = float[16](0., 8., 2., 10., 12., 4., 14., 6.,
+                                      3., 11., 1., 9., 15., 7., 13., 5.);
+    float b = bayer[(p.x & 3) + 4 * (p.y & 3)];
+    return vec2((b + 0.5) / 16.0, fract(b * 0.6180339887));
+}
+
+vec3 emitter(vec3 x, vec3 n, vec4 xp, vec3 np, vec3 flux) {
+    vec3 v = x - xp.xyz;
+    float d2 = dot(v, v);
+    float k = max(dot(np, v), 0.0) * max(-dot(n, v), 0.0) / (d2 * (d2 + xp.w / PI) + 1e-30);
+    return flux * k;
+}
+
+void main() {
+#ifdef PIXEL_LIST
+    vec2 listed = texelFetch(u_pixel_list, ivec2(gl_FragCoord.xy), 0).xy;
+    if (listed.x < 0.0) {
+        out_irradiance = vec4(0.0);
+        return;
+    }
+    ivec2 px = ivec2(listed);
+    ivec2 pattern_px = px;
+#else
+    ivec2 pattern_px = ivec2(gl_FragCoord.xy);
+    ivec2 px = min(pattern_px * u_scale + u_scale / 2, textureSize(g_position, 0) - 1);
+#endif
+    vec4 n4 = texelFetch(g_normal, px, 0);
+    if (n4.w == 0.0) {
+        out_irradiance = vec4(0.0);
+        return;
+    }
+    vec3 x = texelFetch(g_position, px, 0).xyz;
+    vec3 n = n4.xyz;
+    vec2 shift = pixel_shift(pattern_px);
+    vec3 sum = vec3(0.0);
+    float texels = u_map_size * u_map_size;
+
+#ifdef CUBE
+    vec3 dir = x - u_light_pos;
+    int f = cube_face(dir);
+    vec3 ds = face_ds(f);
+    vec3 dt = face_dt(f);
+    vec3 d0 = face_d0(f);
+    vec2 st0 = vec2(dot(dir, ds), dot(dir, dt)) / dot(dir, d0);
+    float r_max = 2.0 * u_radius;  // the face spans [-1, 1]
+    float texel_width = 2.0 / u_map_size;
+    int n_local = u_local_samples;
+    float p_global = 1.0 / (6.0 * texels);
+#else
+    vec4 clip = u_light_view_proj * vec4(x, 1.0);
+    vec2 uv0 = clip.xy / max(clip.w, 1e-30) * 0.5 + 0.5;
+    float r_max = u_radius;
+    int n_local = clip.w > 0.0 ? u_local_samples : 0;
+    float p_global = 1.0 / texels;
+#endif
+    float n_global = float(u_samples - n_local);
+
+    for (int i = 0; i < u_samples; ++i) {
+        vec4 pattern = texelFetch(u_pattern, ivec2(i, 0), 0);
+        bool local = i < n_local;
+        vec2 xi = fract((local ? pattern.xy : pattern.zw) + shift);
+        vec2 offset = r_max * xi.x * vec2(sin(2.0 * PI * xi.y), cos(2.0 * PI * xi.y));
+#ifdef CUBE
+        vec3 d;
+        if (local) {
+            vec2 s = st0 + offset;
+            d = s.x * ds + s.y * dt + d0;
+        } else {
+            int g = min(int(xi.x * 6.0), 5);
+            vec2 s = vec2(fract(xi.x * 6.0), xi.y) * 2.0 - 1.0;
+            d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
+        }
+        vec4 np = texture(rsm_normal, d);
+        if (np.w == 0.0) continue;
+        // Local density of this texel: the polar density on the home face's plane times
+        // the texel's area on that plane (texel_width^2 * max|d/h|^3 off the home face).
+        float p_local = 0.0;
+        float h = dot(d, d0);
+        if (n_local > 0 && h > 0.0) {
+            vec3 dh = d / h;
+            float r = length(vec2(dot(dh, ds), dot(dh, dt)) - st0);
+            vec3 a = abs(dh);
+            float m = max(a.x, max(a.y, a.z));
+            if (r <= r_max)
+                p_local = texel_width * texel_width * m * m * m / (2.0 * PI * max(r, 1e-12) * r_max);
+        }
+        vec3 f_x = emitter(x, n, texture(rsm_position, d), np.xyz, texture(rsm_flux, d).rgb);
+#else
+        vec2 uv = local ? uv0 + offset : xi;
+        if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
+        ivec2 t = ivec2(uv * u_map_size);
+        vec4 np = texelFetch(rsm_normal, t, 0);
+        if (np.w == 0.0) continue;
+        float r = length(uv - uv0);
+        float p_local = (n_local > 0 && r <= r_max)
+            ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
+        vec3 f_x = emitter(x, n, texelFetch(rsm_position, t, 0), np.xyz,
+                           texelFetch(rsm_flux, t, 0).rgb);
+#endif
+        sum += f_x / (float(n_local) * p_local + n_global * p_global);
+    }
+    out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi
+}

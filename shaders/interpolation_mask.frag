@@ -1,0 +1,54 @@
+// Screen-space interpolation check (RSM paper, section 4, generalised): a full-resolution
+// pixel may take its indirect light from the 4 surrounding low-resolution samples when
+// at least 3 of them lie on the same surface (similar normal, close to its tangent plane).
+// Out: the normalised bilinear weights of the usable samples, or a mark asking for a full
+// gather (the renderer lists the marked pixels and gathers only those).
+uniform sampler2D g_position;
+uniform sampler2D g_normal;
+uniform int u_scale;            // full-resolution pixels per low-resolution sample
+uniform ivec2 u_low_size;
+uniform float u_footprint;      // world size of one pixel at depth 1 (perspective)
+uniform bool u_ortho;           // then u_footprint is the pixel size itself
+
+layout(location = 0) out vec4 out_weights;
+layout(location = 1) out float out_mark;
+
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    ivec2 gsize = textureSize(g_position, 0);
+    vec4 n4 = texelFetch(g_normal, px, 0);
+    out_mark = 0.0;
+    out_weights = vec4(0.0);
+    if (n4.w == 0.0) return;  // background: nothing to gather
+    vec4 p4 = texelFetch(g_position, px, 0);
+    vec3 n = n4.xyz;
+    float spacing = float(u_scale) * (u_ortho ? u_footprint : u_footprint * p4.w);
+
+    // Low-resolution sample i sits on full-resolution pixel i * scale + scale / 2.
+    vec2 q = (vec2(px) + 0.5) / float(u_scale) - 0.5;
+    ivec2 i0 = ivec2(floor(q));
+    vec2 f = q - vec2(i0);
+    float w[4] = float[4]((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y),
+                          (1.0 - f.x) * f.y, f.x * f.y);
+    int valid = 0;
+    float total = 0.0;
+    for (int k = 0; k < 4; ++k) {
+        ivec2 c = clamp(i0 + ivec2(k & 1, k >> 1), ivec2(0), u_low_size - 1);
+        ivec2 cpx = min(c * u_scale + u_scale / 2, gsize - 1);
+        vec4 cn = texelFetch(g_normal, cpx, 0);
+        vec3 delta = texelFetch(g_position, cpx, 0).xyz - p4.xyz;
+        bool same_surface = cn.w > 0.0 && dot(cn.xyz, n) > 0.9
+            && abs(dot(delta, n)) < 0.5 * spacing && length(delta) < 8.0 * spacing;
+        if (same_surface) {
+            valid += 1;
+            total += w[k];
+        } else {
+            w[k] = 0.0;
+        }
+    }
+    if (valid < 3 || total <= 0.0) {
+        out_mark = 1.0;
+        return;
+    }
+    out_weights = vec4(w[0], w[1], w[2], w[3]) / total;
+}

@@ -1,0 +1,62 @@
+// From the light: the reflective shadow map (position + texel area, normal, reflected flux)
+// and the VSM moments, all float32.
+#include "lights.glsl"
+
+in vec3 v_world;
+in vec3 v_normal;
+
+uniform vec3 u_albedo;
+// 2D maps: light view space per texel; the solid angle (local lights) or area (sun) of a
+// texel comes from it. Cube faces are 2D maps with a 90 degree frustum.
+uniform mat4 u_light_view;
+uniform float u_texel_size;  // spot/cube: texel width on the unit-distance plane; sun: metres
+uniform float u_texel_height;
+
+layout(location = 0) out vec4 out_position;  // xyz world, w = world area of the texel
+layout(location = 1) out vec4 out_normal;    // xyz facing the light, w = 1 on geometry
+layout(location = 2) out vec4 out_flux;      // rgb reflected flux in W
+layout(location = 3) out vec2 out_moments;   // (d, d^2) with the slope bias
+
+void main() {
+    vec3 n = normalize(v_normal);
+    vec3 w;      // unit direction from the light to the point
+    float dist2;
+    if (u_light_type == LIGHT_SUN) {
+        w = u_light_dir;
+        dist2 = 1.0;
+    } else {
+        vec3 to_p = v_world - u_light_pos;
+        dist2 = max(dot(to_p, to_p), 1e-12);
+        w = to_p * inversesqrt(dist2);
+    }
+    if (dot(n, w) > 0.0) n = -n;  // the side the light sees
+    float cos_p = max(-dot(n, w), 0.0);
+
+    // Incident flux on the texel's patch = intensity * texel solid angle (local lights)
+    // or irradiance * perpendicular texel area (sun): independent of the patch's slope.
+    float measure;
+    float area;
+    if (u_light_type == LIGHT_SUN) {
+        measure = u_texel_size * u_texel_height;
+        area = measure / max(cos_p, 0.02);
+    } else {
+        vec3 lv = (u_light_view * vec4(v_world, 1.0)).xyz;
+        vec2 st = lv.xy / max(-lv.z, 1e-12);
+        float r2 = 1.0 + dot(st, st);
+        measure = u_texel_size * u_texel_size / (r2 * sqrt(r2));
+        area = measure * dist2 / max(cos_p, 0.02);
+    }
+    vec3 flux = u_albedo * light_intensity(w) * measure;
+
+    float d = moment_depth(v_world);
+    float dx = dFdx(d);
+    float dy = dFdy(d);
+    // Slope bias of the second moment, clamped: unstable derivatives at grazing angles
+    // would otherwise flash (GPU Gems 3, ch. 8).
+    float bias = min(0.25 * (dx * dx + dy * dy), 1e-4);
+
+    out_position = vec4(v_world, area);
+    out_normal = vec4(n, 1.0);
+    out_flux = vec4(flux, 0.0);
+    out_moments = vec2(d, d * d + bias);
+}

@@ -1,0 +1,79 @@
+// Light model shared by the light-view, direct and indirect passes. Blender units:
+// point and spot power in W, radiant intensity P/(4 pi) W/sr; area lights a one-sided
+// cosine emitter with on-axis intensity P/pi; sun strength is irradiance in W/m^2.
+#define LIGHT_POINT 0
+#define LIGHT_SUN 1
+#define LIGHT_SPOT 2
+#define LIGHT_AREA 3
+#define PI 3.14159265358979
+
+uniform int u_light_type;
+uniform vec3 u_light_pos;
+uniform vec3 u_light_dir;        // the direction the light shines (unit)
+uniform vec3 u_light_intensity;  // colour * power * the type's factor (see renderer)
+uniform float u_spot_cos_half;   // cos(spot_size / 2)
+uniform float u_spot_smooth;     // 1 / ((1 - cos_half) * spot_blend), 0 for a hard edge
+uniform float u_depth_range;     // light-space depth that maps to moment depth 1
+
+// Blender's spot cone: smoothstep over the blend fraction of the cosine range.
+float spot_mask(float cos_angle) {
+    if (cos_angle <= u_spot_cos_half) return 0.0;
+    if (u_spot_smooth <= 0.0) return 1.0;
+    return smoothstep(0.0, 1.0, (cos_angle - u_spot_cos_half) * u_spot_smooth);
+}
+
+// Radiant intensity towards unit direction w (from the light), or the sun's irradiance.
+vec3 light_intensity(vec3 w) {
+    if (u_light_type == LIGHT_SPOT) return u_light_intensity * spot_mask(dot(w, u_light_dir));
+    if (u_light_type == LIGHT_AREA) return u_light_intensity * max(dot(w, u_light_dir), 0.0);
+    return u_light_intensity;
+}
+
+// Moment depth of a world point: radial distance for local lights, planar for the sun.
+float light_depth(vec3 p) {
+    if (u_light_type == LIGHT_SUN) return dot(p - u_light_pos, u_light_dir) / u_depth_range;
+    return length(p - u_light_pos) / u_depth_range;
+}
+
+// What the moments store: the depth shifted so a cleared (0, 0) texel reads as "nothing
+// before the far end", and centred for float precision.
+float moment_depth(vec3 p) { return light_depth(p) - 1.0; }
+
+// Cube faces in GL order (+X, -X, +Y, -Y, +Z, -Z): direction = s*ds + t*dt + d0.
+vec3 face_ds(int f) {
+    if (f == 0) return vec3(0, 0, -1);
+    if (f == 1) return vec3(0, 0, 1);
+    if (f == 5) return vec3(-1, 0, 0);
+    return vec3(1, 0, 0);
+}
+vec3 face_dt(int f) {
+    if (f == 2) return vec3(0, 0, 1);
+    if (f == 3) return vec3(0, 0, -1);
+    return vec3(0, -1, 0);
+}
+vec3 face_d0(int f) {
+    if (f == 0) return vec3(1, 0, 0);
+    if (f == 1) return vec3(-1, 0, 0);
+    if (f == 2) return vec3(0, 1, 0);
+    if (f == 3) return vec3(0, -1, 0);
+    if (f == 4) return vec3(0, 0, 1);
+    return vec3(0, 0, -1);
+}
+int cube_face(vec3 d) {
+    vec3 a = abs(d);
+    if (a.x >= a.y && a.x >= a.z) return d.x > 0.0 ? 0 : 1;
+    if (a.y >= a.z) return d.y > 0.0 ? 2 : 3;
+    return d.z > 0.0 ? 4 : 5;
+}
+
+// Variance shadow map visibility: one-tailed Chebyshev bound, then light-bleed linstep.
+uniform float u_min_variance;
+uniform float u_bleed_reduction;
+
+float chebyshev(vec2 moments, float t) {
+    if (t <= moments.x) return 1.0;
+    float variance = max(moments.y - moments.x * moments.x, u_min_variance);
+    float d = t - moments.x;
+    float p = variance / (variance + d * d);
+    return clamp((p - u_bleed_reduction) / (1.0 - u_bleed_reduction), 0.0, 1.0);
+}

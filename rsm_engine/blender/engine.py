@@ -113,7 +113,7 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
 
         camera = self.camera_override or scene.camera
         if camera is None:
-            self._fail(f'No camera found in scene "{scene.name}"')
+            self._fail("Cannot render, no camera")  # Blender's own wording
             return
 
         window = extract.border_pixels(render, width, height)

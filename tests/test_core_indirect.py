@@ -1,0 +1,146 @@
+"""RSM one-bounce gather: against a numpy brute-force sum over every RSM texel, and its
+invariants (map-size independence, exact zero when off, no negative or NaN values)."""
+import math
+
+import numpy as np
+import pytest
+
+from rsm_engine.render import Camera, Instance, Material, Scene
+from rsm_engine.render.renderer import Renderer
+from rsm_engine.render.transforms import look_at, perspective
+
+from core_helpers import fast_settings, pixel_world, quad, spot
+
+ALBEDO = 0.8
+SIZE = (96, 96)
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    r = Renderer()
+    yield r
+    r.release()
+
+
+def floor_and_wall() -> Scene:
+    """A 2 x 2 m floor patch lit by a narrow spot, and a perpendicular wall at x = 0 that
+    gets no direct light at all, only the bounce from the floor."""
+    floor = quad((0, -1, 0), (2, 0, 0), (0, 2, 0), "Floor")
+    wall = quad((0, -1, 0), (0, 2, 0), (0, 0, 2), "Wall")  # normal +x
+    camera = Camera(look_at((3.0, 0.0, 1.0), (0.0, 0.0, 1.0)),
+                    perspective(math.tan(math.radians(25)), 0.1, 50.0), 0.1, 50.0)
+    light = spot((1.2, 0.0, 1.5), size_deg=60, blend=0.1, power=2000.0, name="Spot")
+    return Scene(camera=camera, meshes=[floor, wall],
+                 instances=[Instance(0, np.eye(4), (0,)), Instance(1, np.eye(4), (0,))],
+                 materials=[Material("White", (ALBEDO,) * 3)], lights=[light])
+
+
+def brute_force_irradiance(maps, x, n):
+    """E(x, n) = sum over all texels of F_p/pi cos_p cos / (d^2 (d^2 + A_p/pi))."""
+    pos = maps["position"].reshape(-1, 4).astype(np.float64)
+    nrm = maps["normal"].reshape(-1, 4).astype(np.float64)
+    flux = maps["flux"].reshape(-1, 4)[:, :3].astype(np.float64)
+    valid = nrm[:, 3] > 0
+    pos, nrm, flux = pos[valid], nrm[valid], flux[valid]
+    v = x - pos[:, :3]
+    d2 = np.einsum("ij,ij->i", v, v)
+    k = (np.maximum(np.einsum("ij,ij->i", nrm[:, :3], v), 0) * np.maximum(-(v @ n), 0)
+         / (d2 * (d2 + pos[:, 3] / math.pi)))
+    return (flux * k[:, None]).sum(axis=0) / math.pi
+
+
+def wall_patch(scene, depth):
+    """Pixels on the wall between z = 0.2 and 1.8 (the image's central columns)."""
+    pixels = []
+    for py in range(20, 76, 5):
+        for px in range(30, 66, 5):
+            x = pixel_world(scene, depth[py, px], px, py, SIZE)
+            if abs(x[0]) < 1e-3 and 0.1 < x[2] < 1.9:
+                pixels.append((px, py, x))
+    assert len(pixels) > 30
+    return pixels
+
+
+def test_gather_matches_brute_force_sum_over_all_texels(renderer):
+    scene = floor_and_wall()
+    settings = fast_settings(resolution=SIZE, samples=4096, shadow_map_size=256)
+    res = renderer.render(scene, settings)
+    assert res.passes["Direct"][48, 48].max() == 0.0, "the wall must get no direct light"
+    maps = renderer.capture_light_maps(scene, settings)
+    irradiance = res.passes["Indirect"] * math.pi / ALBEDO
+    ours, reference = [], []
+    for px, py, x in wall_patch(scene, res.passes["Depth"][..., 0]):
+        ours.append(irradiance[py, px, 0])
+        reference.append(brute_force_irradiance(maps, x, np.array([1.0, 0, 0]))[0])
+    ours, reference = np.array(ours), np.array(reference)
+    assert reference.min() > 0
+    assert ours.mean() == pytest.approx(reference.mean(), rel=0.02)
+    assert np.abs(ours / reference - 1).max() < 0.1
+
+
+def test_flux_is_area_weighted_so_map_size_does_not_matter(renderer):
+    scene = floor_and_wall()
+    results = []
+    for size in (256, 512):
+        res = renderer.render(scene, fast_settings(resolution=SIZE, samples=2048,
+                                                   shadow_map_size=size))
+        results.append(res.passes["Indirect"][20:76, 30:66].mean())
+    assert results[1] == pytest.approx(results[0], rel=0.02)
+    maps = [renderer.capture_light_maps(scene, fast_settings(shadow_map_size=s))
+            for s in (256, 512)]
+    total = [m["flux"][..., :3].sum() for m in maps]
+    assert total[1] == pytest.approx(total[0], rel=0.01)
+
+
+def test_total_flux_is_what_the_floor_reflects(renderer):
+    """Summed RSM flux = albedo x the light's flux through the floor (numerical integral)."""
+    scene = floor_and_wall()
+    maps = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=512))
+    g = np.linspace(0, 2, 801)[:-1] + 1 / 800
+    gy = np.linspace(-1, 1, 801)[:-1] + 1 / 800
+    xx, yy = np.meshgrid(g, gy)
+    dx, dz = xx - 1.2, 1.5
+    d2 = dx**2 + yy**2 + dz**2
+    cos_axis = dz / np.sqrt(d2)
+    cos_half = math.cos(math.radians(30))
+    t = np.clip((cos_axis - cos_half) / ((1 - cos_half) * 0.1), 0, 1)
+    intensity = 2000 / (4 * math.pi) * np.where(cos_axis > cos_half, t * t * (3 - 2 * t), 0)
+    incident = (intensity * cos_axis / d2).sum() * (2 / 800) ** 2
+    assert maps["flux"][..., 0].sum() == pytest.approx(ALBEDO * incident, rel=0.01)
+
+
+def test_strength_zero_is_exactly_zero_and_one_is_sane(renderer):
+    scene = floor_and_wall()
+    off = renderer.render(scene, fast_settings(resolution=SIZE, indirect_strength=0.0))
+    assert not off.passes["Indirect"].any()
+    on = renderer.render(scene, fast_settings(resolution=SIZE, indirect_resolution=4))
+    for name, img in on.passes.items():
+        assert np.isfinite(img).all(), name
+    assert on.passes["Indirect"].min() >= 0.0
+    assert on.passes["Indirect"].max() > 0.0
+    assert on.passes["Combined"][..., :3] == pytest.approx(
+        off.passes["Combined"][..., :3] + on.passes["Indirect"], abs=1e-5)
+
+
+def test_interpolation_matches_the_full_gather(renderer):
+    from rsm_engine.render.demo_scene import cornell_box
+    scene = cornell_box((192, 144))
+    settings = dict(resolution=(192, 144), samples=256, shadow_map_size=256)
+    full = renderer.render(scene, fast_settings(indirect_resolution=1, **settings))
+    low = renderer.render(scene, fast_settings(indirect_resolution=4, **settings))
+    a, b = full.passes["Indirect"], low.passes["Indirect"]
+    rrmse = math.sqrt(((a - b) ** 2).mean() / (a**2).mean())
+    assert rrmse < 0.1
+    recomputed = low.passes["IndirectRecomputed"][..., 0]
+    geometry = full.passes["Depth"][..., 0] < 1e9
+    assert 0.0 < recomputed[geometry].mean() < 0.3
+
+
+def test_same_scene_twice_is_bit_identical(renderer):
+    from rsm_engine.render.demo_scene import cornell_box
+    scene = cornell_box((96, 72))
+    settings = fast_settings(resolution=(96, 72), indirect_resolution=2)
+    a = renderer.render(scene, settings).passes
+    b = Renderer().render(scene, settings).passes
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name

@@ -129,19 +129,20 @@ def initialize_all_scenes(*_args):
 
 
 def to_settings(s, render, width, height, preview=False) -> Settings:
-    """scene.rsm_vsm + scene.render -> the core's Settings for a width x height frame."""
+    """scene.rsm_vsm + scene.render -> the core's Settings for a width x height frame.
+
+    A scene that has not taken its defaults yet (no update ran since it was made) renders
+    with the preference defaults it is about to take."""
+    prefs = None if s.initialized else addon_preferences()
+
+    def get(name):
+        return getattr(prefs, "default_" + name) if prefs is not None else getattr(s, name)
+
     st = Settings(
         resolution=(int(width), int(height)),
-        samples=s.samples,
-        sample_radius=s.sample_radius,
-        indirect_strength=s.indirect_strength,
-        indirect_resolution=s.indirect_resolution,
-        shadow_map_size=s.shadow_map_size,
-        blur_radius=s.blur_radius,
-        light_bleed_reduction=s.light_bleed_reduction,
-        min_variance=s.min_variance,
         film_transparent=bool(render.film_transparent),
         debug_rsm=bool(s.debug_rsm),
+        **{name: get(name) for name in settings_annotations()},
     )
     if preview:  # material/light thumbnails: small and fast, never the debug pass
         st.samples = min(st.samples, 32)

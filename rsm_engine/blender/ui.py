@@ -8,9 +8,11 @@ from bpy.types import Panel
 ENGINE = "RSM_VSM"
 
 # Blender panels tagged for BLENDER_RENDER that we do not want (Cycles' recipe, ui.py
-# get_panels): DATA_PT_light is replaced by the fuller DATA_PT_EEVEE_light below.
+# get_panels): DATA_PT_light is replaced by the fuller DATA_PT_EEVEE_light below. Node
+# editor copies (space_node.node_panel) share their COMPAT_ENGINES set with the original.
 _EXCLUDE = {
     'DATA_PT_light',
+    'NODE_DATA_PT_light',
     'VIEWLAYER_PT_filter',
     'VIEWLAYER_PT_layer_passes',
 }

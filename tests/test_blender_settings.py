@@ -1,0 +1,141 @@
+"""Settings, preferences, version handler, panels and the OpenGL check, through bpy."""
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from conftest import ADDON, reset_startup_scene  # noqa: E402
+
+SETTINGS = ("samples", "sample_radius", "indirect_strength", "indirect_resolution",
+            "shadow_map_size", "blur_radius", "light_bleed_reduction", "min_variance")
+
+
+def mod(name):
+    return sys.modules[f"{ADDON}.rsm_engine.blender.{name}"]
+
+
+@pytest.fixture
+def prefs(addon):
+    reset_startup_scene()
+    p = bpy.context.preferences.addons[ADDON].preferences
+    saved = {n: getattr(p, "default_" + n) for n in SETTINGS}
+    yield p
+    for n, v in saved.items():
+        setattr(p, "default_" + n, v)
+
+
+def test_preferences_belong_to_the_addon_module(addon):
+    # bl_idname must be the add-on's module, not the bridge subpackage it lives in.
+    assert mod("properties").ADDON_PACKAGE == ADDON
+    assert bpy.context.preferences.addons[ADDON].preferences is not None
+
+
+def test_settings_have_bounds_tooltips_and_core_defaults(addon):
+    core = sys.modules[ADDON + ".rsm_engine.render.scene"].Settings()
+    rna = bpy.types.Scene.bl_rna.properties["rsm_vsm"].fixed_type.properties
+    for name in SETTINGS + ("debug_rsm",):
+        assert len(rna[name].description) > 20, name
+    for name in SETTINGS:
+        assert rna[name].default == pytest.approx(getattr(core, name)), name
+        assert rna[name].hard_min >= 0, name
+    s = bpy.context.scene.rsm_vsm
+    s.samples = 0
+    s.light_bleed_reduction = 5.0
+    s.shadow_map_size = 10 ** 6
+    assert (s.samples, s.light_bleed_reduction, s.shadow_map_size) == (1, pytest.approx(0.99), 16384)
+    light = bpy.types.Light.bl_rna.properties["rsm_vsm"].fixed_type.properties
+    assert {"shadow_map_size", "blur_radius", "use_shadow_map_size", "use_blur_radius"} <= set(light.keys())
+
+
+def test_to_settings_maps_scene_and_caps_previews(addon):
+    scene = bpy.context.scene
+    s = scene.rsm_vsm
+    s.samples, s.shadow_map_size, s.debug_rsm, s.indirect_resolution = 400, 2048, True, 2
+    scene.render.film_transparent = True
+    to_settings = mod("properties").to_settings
+    st = to_settings(s, scene.render, 30, 20)
+    assert (st.resolution, st.samples, st.shadow_map_size, st.debug_rsm, st.film_transparent) == \
+        ((30, 20), 400, 2048, True, True)
+    pv = to_settings(s, scene.render, 30, 20, preview=True)
+    assert (pv.samples, pv.shadow_map_size, pv.debug_rsm, pv.indirect_resolution) == (32, 512, False, 4)
+
+
+def test_new_scenes_take_preference_defaults(prefs):
+    old = bpy.context.scene
+    old.rsm_vsm.samples = 123
+    prefs.default_samples = 77
+    prefs.default_blur_radius = 3.5
+    bpy.ops.scene.new(type='NEW')
+    new = next(s for s in bpy.data.scenes if s != old)
+    # Until the first update it renders with what it is about to take.
+    assert not new.rsm_vsm.initialized
+    assert mod("properties").to_settings(new.rsm_vsm, new.render, 8, 8).samples == 77
+    new.frame_current = 2  # any edit; the update after it runs depsgraph_update_post
+    new.view_layers[0].update()
+    assert new.rsm_vsm.initialized
+    assert (new.rsm_vsm.samples, new.rsm_vsm.blur_radius) == (77, 3.5)
+    assert old.rsm_vsm.samples == 123  # an existing scene keeps its own settings
+    # The startup file (load_post) takes them too.
+    reset_startup_scene()
+    assert bpy.context.scene.rsm_vsm.samples == 77
+
+
+def test_saved_settings_win_over_preferences(prefs, tmp_path):
+    scene = bpy.context.scene
+    scene.rsm_vsm.samples = 42
+    path = tmp_path / "s.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    prefs.default_samples = 7
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    assert bpy.context.scene.rsm_vsm.samples == 42
+
+
+def test_version_update_upgrades_old_settings(addon):
+    vu, props = mod("version_update"), mod("properties")
+    s = bpy.context.scene.rsm_vsm
+    assert s.initialized and s.settings_version == props.SETTINGS_VERSION
+    s.settings_version = 0  # as a file from before versioning would have it
+    vu.do_versions(None)
+    assert s.settings_version == props.SETTINGS_VERSION
+    assert vu.do_versions in bpy.app.handlers.version_update
+
+
+def test_blender_panels_shown_for_our_engine(addon):
+    names = {p.__name__ for p in bpy.types.Panel.__subclasses__()
+             if 'RSM_VSM' in getattr(p, "COMPAT_ENGINES", ())}
+    for want in ("RENDER_PT_format", "RENDER_PT_output", "RENDER_PT_color_management",
+                 "RENDER_PT_frame_range", "VIEWLAYER_PT_layer", "DATA_PT_EEVEE_light",
+                 "DATA_PT_spot", "DATA_PT_camera", "EEVEE_MATERIAL_PT_surface",
+                 "EEVEE_MATERIAL_PT_context_material", "MATERIAL_PT_preview",
+                 "EEVEE_WORLD_PT_surface", "WORLD_PT_context_world",
+                 "RSMVSM_RENDER_PT_indirect", "RSMVSM_RENDER_PT_shadows",
+                 "RSMVSM_RENDER_PT_passes", "RSMVSM_LIGHT_PT_shadow"):
+        assert want in names, want
+    # Replaced by the fuller EEVEE light panel; EEVEE's own settings stay EEVEE's.
+    for unwanted in ("DATA_PT_light", "VIEWLAYER_PT_layer_passes", "RENDER_PT_eevee_sampling"):
+        assert unwanted not in names, unwanted
+
+
+def test_check_opengl_reports_renderer_and_version(addon):
+    prefs_mod = mod("preferences")
+    assert bpy.ops.rsm_vsm.check_opengl() == {'FINISHED'}
+    is_error, text = prefs_mod._gl_check["result"]
+    assert not is_error and text.startswith("OpenGL ") and " on " in text
+    info = mod("engine").gl_info()
+    assert info["renderer"] in text and info["version"] in text
+
+
+def test_check_opengl_explains_missing_egl(addon, monkeypatch):
+    eng = mod("engine")
+    errors = sys.modules[ADDON + ".rsm_engine.render.errors"]
+
+    def no_egl():
+        raise errors.GLUnavailableError("Could not create an EGL context: libEGL.so.1 not found")
+
+    monkeypatch.setattr(eng, "gl_info", no_egl)
+    with pytest.raises(RuntimeError, match="EGL context: libEGL"):
+        bpy.ops.rsm_vsm.check_opengl()
+    assert mod("preferences")._gl_check["result"][0] is True

@@ -263,3 +263,21 @@ def test_disable_enable_rerender_leaks_nothing(startup, tmp_path):
     engines = [c for c in bpy.types.RenderEngine.__subclasses__()
                if getattr(c, "bl_idname", None) == 'RSM_VSM' and c.is_registered]
     assert len(engines) == 1
+
+
+def test_each_view_layer_renders_its_own_objects(startup, tmp_path):
+    scene = startup
+    cube_col = bpy.data.collections.new("CubeCol")
+    scene.collection.children.link(cube_col)
+    cube = bpy.data.objects["Cube"]
+    for col in cube.users_collection:
+        col.objects.unlink(cube)
+    cube_col.objects.link(cube)
+    second = scene.view_layers.new("NoCube")
+    second.layer_collection.children["CubeCol"].exclude = True
+    for vl in scene.view_layers:
+        vl.use_pass_z = True
+    d = render_exr(scene, tmp_path / "layers.exr")
+    assert {k.split(".")[0] for k in d} == {"ViewLayer", "NoCube"}
+    assert (d["ViewLayer.Depth.Z"] < 1e9).sum() > 100
+    assert (d["NoCube.Depth.Z"] < 1e9).sum() == 0

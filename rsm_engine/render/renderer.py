@@ -108,6 +108,7 @@ class Renderer:
         try:
             frame.prepare()
             view, maps = frame.light_maps(scene.lights[light_index])
+            frame.blur(view, maps)
             out = {"view": view}
             for name, texture in maps.items():
                 comps = 2 if name == "moments" else 4
@@ -297,8 +298,10 @@ class _Frame:
             span = 0.8 / len(lights)
             base = 0.12 + i * span
             label = f"{light.name} ({i + 1}/{len(lights)})"
-            with self.stage(f"Light maps: {label}", base + 0.3 * span):
+            with self.stage(f"Light maps: {label}", base + 0.25 * span):
                 view, maps = self.light_maps(light)
+            with self.stage(f"Blur: {label}", base + 0.3 * span):
+                self.blur(view, maps)
             if light is debug_light:
                 self.result.passes["RSM"] = self.debug_flux(view, maps)
             with self.stage(f"Direct: {label}", base + 0.45 * span):
@@ -308,9 +311,13 @@ class _Frame:
                     self.indirect_pass(view, maps)
         if s.debug_rsm and "RSM" not in self.result.passes:
             self.result.passes["RSM"] = np.zeros((height, width, 3), np.float32)
-        with self.stage("Composite", 0.95):
-            if self.indirect:
+        if self.indirect:
+            with self.stage("Denoise", 0.93):
                 self.scatter_list()
+                self.full = self.denoise(self.full, "indirect_full_denoised", 1)
+                if self.interpolate:
+                    self.low = self.denoise(self.low, "indirect_low_denoised", self.scale)
+        with self.stage("Composite", 0.95):
             self.composite_pass()
         with self.stage("Readback", 1.0):
             self.readback()
@@ -353,10 +360,7 @@ class _Frame:
         self.weights.fbo.use()
         self.weights.fbo.clear()
         program = self.programs.get("fullscreen.vert", "interpolation_mask.frag")
-        proj = np.asarray(self.scene.camera.projection_matrix, np.float64)
-        footprint = 2.0 / (proj[1, 1] * h)  # 2 tan(half fov) / h, or the pixel size (ortho)
-        _set(program, u_scale=self.scale, u_low_size=self.low_size, u_footprint=footprint,
-             u_ortho=self.scene.camera.is_ortho)
+        _set(program, u_scale=self.scale, u_low_size=self.low_size, **self.footprint())
         _bind(program, g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1])
         self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
         # A compact list of the marked pixels, gathered as a dense image of its own: a
@@ -376,6 +380,23 @@ class _Frame:
             slots = np.stack([np.arange(count) % list_w, np.arange(count) // list_w], axis=1)
             self.scatter_points = self.r.geometry.frame_buffer(
                 np.hstack([pixels[:count], slots.astype(np.float32)]).tobytes())
+
+    def footprint(self) -> dict:
+        """World size of a pixel at depth 1 (perspective) or the pixel size (ortho)."""
+        proj = np.asarray(self.scene.camera.projection_matrix, np.float64)
+        return dict(u_footprint=2.0 / (proj[1, 1] * self.size[1]),
+                    u_ortho=self.scene.camera.is_ortho)
+
+    def denoise(self, source: "_Target", name, scale):
+        """The geometry-aware 4x4 filter that merges the interleaved sample sets."""
+        out = self.r.target(name, source.size, [(4, "f4")])
+        program = self.programs.get("fullscreen.vert", "denoise.frag")
+        _set(program, u_scale=scale, **self.footprint())
+        _bind(program, u_source=source.textures[0], g_position=self.gbuffer.textures[0],
+              g_normal=self.gbuffer.textures[1])
+        out.fbo.use()
+        self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+        return out
 
     def light_uniforms(self, view: LightView) -> dict:
         light, s = view.light, self.s
@@ -410,7 +431,6 @@ class _Frame:
              u_texel_height=view.texel_height)
         n = view.size
         target = self.r.target("light_map", (n, n), LIGHT_MAP_FORMATS, depth=True)
-        blur_radius = light.blur_radius if light.blur_radius >= 0 else self.s.blur_radius
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.depth_func = "<"
 
@@ -423,9 +443,8 @@ class _Frame:
             _set(program, u_view_proj=view.view_proj(), u_light_view=view.views[0])
             self.r.geometry.draw(program, self.casters, material)
             self.ctx.disable(moderngl.DEPTH_TEST)
-            moments = self.blur_2d(target.textures[3], n, blur_radius)
             return view, {"position": target.textures[0], "normal": target.textures[1],
-                          "flux": target.textures[2], "moments": moments}
+                          "flux": target.textures[2], "moments": target.textures[3]}
 
         cubes = {name: self.r.cube(f"cube_{name}", n, comps, linear)
                  for name, comps, linear in (("position", 4, False), ("normal", 4, False),
@@ -438,9 +457,18 @@ class _Frame:
             for attachment, name in enumerate(("position", "normal", "flux", "moments")):
                 cubes[name].copy_face(face, target, attachment, LIGHT_MAP_FORMATS[attachment][0])
         self.ctx.disable(moderngl.DEPTH_TEST)
-        if blur_radius >= 0.5:
-            self.blur_cube(cubes["moments"], n, blur_radius)
+        self._moments_cube = cubes["moments"]
         return view, {name: cube.texture for name, cube in cubes.items()}
+
+    def blur(self, view, maps):
+        """Separable Gaussian over the moments; maps["moments"] becomes the blurred one."""
+        light = view.light
+        radius = light.blur_radius if light.blur_radius >= 0 else self.s.blur_radius
+        if view.cube:
+            if radius >= 0.5:
+                self.blur_cube(self._moments_cube, view.size, radius)
+        else:
+            maps["moments"] = self.blur_2d(maps["moments"], view.size, radius)
 
     @staticmethod
     def blur_kernel(radius):

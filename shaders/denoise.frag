@@ -1,0 +1,43 @@
+// Geometry-aware 4x4 box filter over gathered irradiance. Each pixel of a 4x4 block used
+// a different shift of the sample pattern (interleaved sampling), so averaging the block's
+// pixels that lie on the same surface combines 16 sample sets and removes the pattern.
+uniform sampler2D u_source;   // irradiance; alpha > 0 where a gather ran
+uniform sampler2D g_position;
+uniform sampler2D g_normal;
+uniform int u_scale;          // G-buffer pixels per source pixel
+uniform float u_footprint;    // as in interpolation_mask.frag
+uniform bool u_ortho;
+
+out vec4 out_irradiance;
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    ivec2 size = textureSize(u_source, 0);
+    ivec2 gsize = textureSize(g_position, 0);
+    vec4 centre = texelFetch(u_source, p, 0);
+    if (centre.a <= 0.0) {
+        out_irradiance = centre;
+        return;
+    }
+    ivec2 gp = min(p * u_scale + u_scale / 2, gsize - 1);
+    vec4 x4 = texelFetch(g_position, gp, 0);
+    vec3 n = texelFetch(g_normal, gp, 0).xyz;
+    float tolerance = 0.5 * float(u_scale) * (u_ortho ? u_footprint : u_footprint * x4.w);
+    vec3 sum = vec3(0.0);
+    float total = 0.0;
+    for (int j = -2; j <= 1; ++j) {
+        for (int i = -2; i <= 1; ++i) {
+            ivec2 q = p + ivec2(i, j);
+            if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
+            vec4 e = texelFetch(u_source, q, 0);
+            if (e.a <= 0.0) continue;
+            ivec2 gq = min(q * u_scale + u_scale / 2, gsize - 1);
+            vec3 nq = texelFetch(g_normal, gq, 0).xyz;
+            vec3 delta = texelFetch(g_position, gq, 0).xyz - x4.xyz;
+            if (dot(nq, n) < 0.9 || abs(dot(delta, n)) > tolerance) continue;
+            sum += e.rgb;
+            total += 1.0;
+        }
+    }
+    out_irradiance = vec4(sum / total, centre.a);
+}

@@ -281,3 +281,36 @@ def test_each_view_layer_renders_its_own_objects(startup, tmp_path):
     assert {k.split(".")[0] for k in d} == {"ViewLayer", "NoCube"}
     assert (d["ViewLayer.Depth.Z"] < 1e9).sum() > 100
     assert (d["NoCube.Depth.Z"] < 1e9).sum() == 0
+
+
+def test_escape_stops_the_core_and_writes_no_frame(startup, monkeypatch):
+    """Esc (test_break) reaches the core as should_stop, and a cancelled frame is not
+    written (no result is begun), so Blender cannot mistake it for a finished one."""
+    import time
+    eng = sys.modules[ADDON + ".rsm_engine.blender.engine"]
+    errors = sys.modules[ADDON + ".rsm_engine.render.errors"]
+    cls = eng.RSMVSMRenderEngine
+    seen = {"breaks": 0, "begun": 0, "stopped": False}
+
+    def should_stop(self):
+        seen["breaks"] += 1
+        return seen["breaks"] > 2  # Esc pressed while the core runs
+
+    class Core:
+        def render(self, scene, settings, progress=None, should_stop=None):
+            for _ in range(500):  # the core polls between its stages
+                if should_stop():
+                    seen["stopped"] = True
+                    raise errors.RenderCancelled()
+                time.sleep(0.01)
+            raise AssertionError("should_stop never became true")
+
+    def write_passes(self, *args):
+        seen["begun"] += 1
+
+    # test_break is Blender's own (not patchable); _should_stop is the one place it is read.
+    monkeypatch.setattr(cls, "_should_stop", should_stop)
+    monkeypatch.setattr(cls, "_write_passes", write_passes)
+    monkeypatch.setattr(eng, "get_renderer", lambda: Core())
+    bpy.ops.render.render()
+    assert seen["stopped"] and seen["begun"] == 0

@@ -139,3 +139,16 @@ def test_check_opengl_explains_missing_egl(addon, monkeypatch):
     with pytest.raises(RuntimeError, match="EGL context: libEGL"):
         bpy.ops.rsm_vsm.check_opengl()
     assert mod("preferences")._gl_check["result"][0] is True
+
+
+def test_gl_work_from_any_thread(addon):
+    """Blender renders from a new job thread each time; an EGL context is current on one
+    thread only, so the engine keeps all GL work on its own thread."""
+    import threading
+    eng = mod("engine")
+    here = eng.gl_info()
+    there = {}
+    t = threading.Thread(target=lambda: there.update(eng.gl_info()))
+    t.start()
+    t.join()
+    assert there == here and here["renderer"]

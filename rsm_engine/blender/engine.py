@@ -2,9 +2,12 @@
 """The RenderEngine: extract the evaluated scene, run the core, write every pass."""
 from __future__ import annotations
 
+import queue
 import threading
 import time
 import traceback
+from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
 
 import bpy
 import numpy as np
@@ -13,12 +16,16 @@ from ..render.errors import RenderCancelled, RenderError
 from . import extract, properties
 
 # One renderer (one EGL context) per process, shared by final renders, previews and the
-# preferences' OpenGL check; the lock keeps them from using it at the same time.
+# preferences' OpenGL check. An EGL context can be current on one thread only, while
+# Blender calls render() from a new job thread for each F12 and each preview, so every GL
+# call runs on one long-lived worker thread; it also serializes concurrent renders.
 _renderer = None
-_lock = threading.RLock()
+_executor = None
+_executor_lock = threading.Lock()
 
 
 def get_renderer():
+    """The shared Renderer; only ever called on the GL thread."""
     global _renderer
     if _renderer is None:
         # Imported late so the add-on registers (and can report) without moderngl.
@@ -27,19 +34,41 @@ def get_renderer():
     return _renderer
 
 
+def run_on_gl_thread(fn):
+    """Submit fn() to the GL thread; returns a Future."""
+    global _executor
+    with _executor_lock:
+        if _executor is None:
+            _executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rsm_vsm_gl")
+        return _executor.submit(fn)
+
+
 def release():
-    global _renderer
-    with _lock:
+    """Free the GL context (on its thread) and stop the thread."""
+    global _executor
+
+    def free():
+        global _renderer
         if _renderer is not None:
             try:
                 _renderer.release()
             finally:
                 _renderer = None
 
+    with _executor_lock:
+        executor, _executor = _executor, None
+    if executor is None:
+        return
+    try:
+        executor.submit(free).result()
+    except RuntimeError:
+        pass  # interpreter exit already stopped the thread; the context dies with the process
+    finally:
+        executor.shutdown(wait=True)
+
 
 def gl_info():
-    with _lock:
-        return get_renderer().gl_info()
+    return run_on_gl_thread(lambda: get_renderer().gl_info()).result()
 
 
 def describe_error(e) -> str:
@@ -98,6 +127,9 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
                 traceback.print_exc()
             self._fail(describe_error(e))
 
+    def _should_stop(self):
+        return self.test_break()  # Esc in Blender
+
     def _fail(self, message):
         self.error_set(message)
         self.report({'ERROR'}, message)
@@ -126,8 +158,8 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
         self.update_progress(0.0)
         t0 = time.perf_counter()
         core_scene, stats = extract.extract_scene(depsgraph, camera, width, height, window,
-                                                  should_stop=self.test_break)
-        if core_scene is None or self.test_break():
+                                                  should_stop=self._should_stop)
+        if core_scene is None or self._should_stop():
             return
         t_extract = time.perf_counter() - t0
         settings = properties.to_settings(scene.rsm_vsm, render, w, h, preview=self.is_preview)
@@ -139,10 +171,8 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
             self.update_progress(max(0.0, min(1.0, float(fraction))))
             self._stats(f"{summary} | {stage}")
 
-        with _lock:
-            res = get_renderer().render(core_scene, settings, progress=progress,
-                                        should_stop=self.test_break)
-        if self.test_break():
+        res = self._run_core(core_scene, settings, progress)
+        if self._should_stop():
             return
 
         for w_msg in res.warnings:
@@ -160,6 +190,22 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
         total = sum(res.timings.values()) if res.timings else 0.0
         self._stats(f"{summary} | rendered in {total:.2f}s")
 
+    def _run_core(self, core_scene, settings, progress):
+        """Render on the GL thread. Progress and Esc are relayed through this thread, so
+        Blender's API is only called from the thread Blender called us on."""
+        events = queue.SimpleQueue()
+        stop = threading.Event()
+        future = run_on_gl_thread(lambda: get_renderer().render(
+            core_scene, settings, progress=lambda *e: events.put(e), should_stop=stop.is_set))
+        while True:
+            done = future.done() or _wait(future, 0.05)
+            while not events.empty():
+                progress(*events.get())
+            if done:
+                return future.result()  # re-raises the core's exception here
+            if not stop.is_set() and self._should_stop():
+                stop.set()
+
     def _write_passes(self, result, passes, w, h):
         layer = result.layers[0]
         if (result.resolution_x, result.resolution_y) != (w, h):
@@ -173,6 +219,14 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
                 raise RenderError(f"Pass '{rpass.name}' has {data.size} values, expected "
                                   f"{w}x{h}x{rpass.channels}")
             rpass.rect.foreach_set(np.ascontiguousarray(data, np.float32).reshape(-1))
+
+
+def _wait(future, timeout):
+    try:
+        future.exception(timeout=timeout)
+        return True
+    except FutureTimeout:
+        return False
 
 
 classes = (RSMVSMRenderEngine,)

@@ -1,0 +1,222 @@
+"""Cycles reference renders for the fidelity suite, cached as 32-bit float OpenEXR.
+
+Kinds:
+- ``direct``: ``max_bounces = 0``: camera ray, surface hit, light sampling; no indirect.
+- ``onebounce``: ``max_bounces = 1`` with diffuse 1 and every other bounce type 0: direct light
+  plus exactly one diffuse bounce (light -> surface -> surface -> camera), what RSM estimates.
+
+Settings common to both: CPU, denoising off, fixed seed, box pixel filter 1 px wide (each
+pixel is the mean over its own area), no sample clamping, adaptive sampling with a low noise
+threshold. Cached files are ``.cache/references/<scene>-<kind>-<hash>.exr`` where the hash
+covers the scene module source, the shared helpers, the render settings and Blender version.
+Pixels are returned as float32 (H, W, 3) linear RGB, row 0 at the bottom (Blender's order).
+"""
+from __future__ import annotations
+
+import hashlib
+import inspect
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+import scenes
+from scenes import _common
+
+ROOT = Path(__file__).resolve().parent.parent
+CACHE = ROOT / ".cache" / "references"
+
+KINDS = {
+    "direct": dict(max_bounces=0, diffuse_bounces=0),
+    "onebounce": dict(max_bounces=1, diffuse_bounces=1),
+}
+# Reference quality: adaptive sampling stops a pixel when its noise estimate is below
+# `threshold`; `samples` caps it. Caps at 128x128 chosen so that two seeds differ by
+# rRMSE < 0.01 in under ~60 s on 2 cores (measured: cornell 0.0063 / 52 s, sun_room
+# 0.0066 / 45 s, shadow_shapes 0.0029 / 7 s at 4096; point_room 0.0026 / 88 s at 4096, so
+# 1024 there). Larger frames keep the time by scaling the cap with 1/pixels, which doubles
+# the noise at 256x256.
+BASE_SAMPLES = {"point_room": 1024}
+REFERENCE = dict(threshold=0.0015, min_samples=64, seed=1)
+
+
+def reference_settings(name: str, resolution: int) -> dict:
+    base = BASE_SAMPLES.get(name, 4096)
+    return dict(REFERENCE, samples=max(64, int(base * (128 / resolution) ** 2)))
+
+
+def configure_cycles(sc, kind="onebounce", samples=64, seed=1, denoise=False,
+                     adaptive_threshold=None, adaptive_min_samples=0, threads=2):
+    if kind not in KINDS:
+        raise ValueError(f"unknown reference kind '{kind}', choose one of {sorted(KINDS)}")
+    sc.render.engine = "CYCLES"
+    sc.render.threads_mode = "FIXED"
+    sc.render.threads = threads
+    c = sc.cycles
+    c.device = "CPU"
+    c.samples = int(samples)
+    c.seed = int(seed)
+    c.use_animated_seed = False
+    c.use_adaptive_sampling = adaptive_threshold is not None
+    if adaptive_threshold is not None:
+        c.adaptive_threshold = adaptive_threshold
+        c.adaptive_min_samples = adaptive_min_samples
+    c.use_denoising = bool(denoise)
+    if denoise:
+        c.denoiser = "OPENIMAGEDENOISE"
+    c.time_limit = 0.0
+    c.pixel_filter_type = "BOX"
+    c.filter_width = 1.0
+    c.sample_clamp_direct = 0.0
+    c.sample_clamp_indirect = 0.0
+    c.light_sampling_threshold = 0.0
+    c.use_light_tree = True
+    c.use_fast_gi = False
+    c.caustics_reflective = c.caustics_refractive = False
+    b = KINDS[kind]
+    c.max_bounces = b["max_bounces"]
+    c.diffuse_bounces = b["diffuse_bounces"]
+    c.glossy_bounces = c.transmission_bounces = c.volume_bounces = 0
+    c.transparent_max_bounces = 0
+    c.min_light_bounces = c.min_transparent_bounces = 0
+
+
+def render_to_array(sc=None, keep=None) -> tuple[np.ndarray, float]:
+    """Render the current scene with its engine; return (linear RGB float32 (H,W,3), seconds).
+
+    The render result is written as a 32-bit float EXR (linear, no view transform) and read
+    back as float pixels. With `keep`, the EXR is moved there instead of deleted.
+    """
+    sc = sc or bpy.context.scene
+    fd, path = tempfile.mkstemp(suffix=".exr", prefix="fidelity_", dir=keep and Path(keep).parent)
+    os.close(fd)
+    try:
+        set_exr_output(sc, path)
+        t0 = time.perf_counter()
+        bpy.ops.render.render(write_still=True)
+        seconds = time.perf_counter() - t0
+        px = read_exr(path)
+        if keep:
+            os.replace(path, keep)
+        return px, seconds
+    finally:
+        if os.path.exists(path):
+            os.remove(path)
+
+
+def set_exr_output(sc, path):
+    s = sc.render.image_settings
+    s.file_format = "OPEN_EXR"
+    s.color_depth = "32"
+    s.color_mode = "RGB"
+    s.exr_codec = "ZIP"
+    sc.render.use_file_extension = False
+    sc.render.filepath = str(path)
+    sc.view_settings.view_transform = "Standard"  # EXR is linear anyway; be explicit
+    sc.view_settings.look = "None"
+
+
+def read_exr(path) -> np.ndarray:
+    img = bpy.data.images.load(str(path), check_existing=False)
+    try:
+        cs = img.colorspace_settings.name
+        if not (img.is_float and ("Linear" in cs or cs == "Non-Color")):
+            raise RuntimeError(f"'{path}' loaded as colour space '{cs}' (float={img.is_float}); "
+                               "expected linear float pixels")
+        w, h = img.size
+        px = np.empty(w * h * img.channels, np.float32)
+        img.pixels.foreach_get(px)
+        return px.reshape(h, w, img.channels)[:, :, :3].copy()
+    finally:
+        bpy.data.images.remove(img)
+
+
+def scene_hash(name: str, resolution: int, kind: str, settings: dict) -> str:
+    module = scenes.SCENES[name]
+    src = inspect.getsource(module) + inspect.getsource(_common)
+    key = repr((src, resolution, kind, KINDS[kind], sorted(settings.items()),
+                inspect.getsource(configure_cycles), bpy.app.version_string))
+    return hashlib.sha256(key.encode()).hexdigest()[:12]
+
+
+def reference_path(name, resolution, kind, settings=None) -> Path:
+    settings = reference_settings(name, resolution) if settings is None else settings
+    h = scene_hash(name, resolution, kind, settings)
+    return CACHE / f"{name}-{resolution}-{kind}-{h}.exr"
+
+
+def render_reference(name: str, resolution: int, kind: str, settings=None, keep=None):
+    """Build the scene and render it with Cycles (uncached); returns (pixels, seconds)."""
+    s = reference_settings(name, resolution) if settings is None else settings
+    scenes.build(name, resolution)
+    sc = bpy.context.scene
+    configure_cycles(sc, kind, samples=s["samples"], seed=s["seed"],
+                     adaptive_threshold=s["threshold"], adaptive_min_samples=s["min_samples"])
+    return render_to_array(sc, keep=keep)
+
+
+def reference(name: str, resolution: int = 128, kind: str = "onebounce", settings=None,
+              verbose=False) -> np.ndarray:
+    """Cached Cycles reference pixels; renders (and caches) them when the hash changed."""
+    path = reference_path(name, resolution, kind, settings)
+    if path.exists():
+        return read_exr(path)
+    CACHE.mkdir(parents=True, exist_ok=True)
+    for old in CACHE.glob(f"{name}-{resolution}-{kind}-*.exr"):
+        old.unlink()  # stale: builder or settings changed
+    px, seconds = render_reference(name, resolution, kind, settings, keep=path)
+    if verbose:
+        print(f"reference {path.name}: {seconds:.1f} s", flush=True)
+    return px
+
+
+def pixel_rays(sc=None):
+    """World-space origin and unit direction through each pixel centre, (H, W, 3) bottom-up."""
+    sc = sc or bpy.context.scene
+    cam = sc.camera
+    w, h = sc.render.resolution_x, sc.render.resolution_y
+    frame = [cam.matrix_world @ v for v in cam.data.view_frame(scene=sc)]
+    # view_frame order: top-right, bottom-right, bottom-left, top-left
+    tr, br, bl, tl = (np.array(v) for v in frame)
+    u = (np.arange(w) + 0.5) / w
+    v = (np.arange(h) + 0.5) / h
+    uu, vv = np.meshgrid(u, v)
+    pts = (bl[None, None] + uu[..., None] * (br - bl)[None, None]
+           + vv[..., None] * (tl - bl)[None, None])
+    origin = np.array(cam.matrix_world.translation)
+    d = pts - origin
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    return origin, d
+
+
+def object_ids(sc=None) -> tuple[np.ndarray, list]:
+    """Name index of the object seen through each pixel centre (-1 for none), and the names."""
+    sc = sc or bpy.context.scene
+    dg = bpy.context.evaluated_depsgraph_get()
+    origin, d = pixel_rays(sc)
+    from mathutils import Vector
+    names, ids = [], np.full(d.shape[:2], -1, np.int32)
+    o = Vector(origin)
+    for j in range(d.shape[0]):
+        for i in range(d.shape[1]):
+            hit, _, _, _, ob, _ = sc.ray_cast(dg, o, Vector(d[j, i]))
+            if hit:
+                n = ob.name
+                if n not in names:
+                    names.append(n)
+                ids[j, i] = names.index(n)
+    return ids, names
+
+
+def object_mask(names, erode=1, sc=None) -> np.ndarray:
+    """Pixels whose centre and all neighbours within `erode` px see one of `names`."""
+    ids, seen = object_ids(sc)
+    want = [seen.index(n) for n in names if n in seen]
+    m = np.isin(ids, want)
+    for _ in range(erode):
+        p = np.pad(m, 1, constant_values=False)
+        m = m & p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:]
+    return m

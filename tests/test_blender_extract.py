@@ -345,3 +345,16 @@ def test_camera_matrices_and_border_window(ex):
 
     full_px = pixel(scene.camera, 64, 48)
     np.testing.assert_allclose(pixel(cropped.camera, 32, 24), full_px - (16, 24), atol=1e-6)
+
+
+def test_unsupported_geometry_and_cameras_are_named(ex):
+    add_cube()
+    bpy.ops.object.pointcloud_random_add() if hasattr(bpy.ops.object, "pointcloud_random_add") \
+        else bpy.ops.object.pointcloud_add()
+    cloud = bpy.context.object
+    scene, stats = extract(ex)
+    assert len(scene.instances) == 1
+    assert stats.skipped == {"point clouds": {cloud.name}}
+    bpy.context.scene.camera.data.type = 'PANO'
+    with pytest.raises(ex.ExtractError, match="panoramic cameras are not supported"):
+        extract(ex)

@@ -110,7 +110,8 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)  # required since Blender 4.4
-        self._stage_start = 0.0
+        # No per-instance state: Blender makes an engine per render and per preview, and
+        # the GL context they share lives on the GL thread.
 
     def update_render_passes(self, scene=None, renderlayer=None):
         for name, channels, chanid, ptype in list_passes(scene, renderlayer):
@@ -150,9 +151,9 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
 
         window = extract.border_pixels(render, width, height)
         if window is None:
-            x0, y0, w, h = 0, 0, width, height
+            w, h = width, height
         else:
-            x0, y0, w, h = window[0], window[1], window[2] - window[0], window[3] - window[1]
+            w, h = window[2] - window[0], window[3] - window[1]
 
         self._stats("Synchronizing scene")
         self.update_progress(0.0)
@@ -166,6 +167,9 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
         summary = (f"{stats.instances} objects, {stats.triangles:,} triangles, "
                    f"{stats.lights} lights")
         self._stats(f"{summary} | synced in {t_extract:.2f}s")
+        for kind, names in stats.skipped.items():
+            shown = ", ".join(sorted(names)[:3]) + (", ..." if len(names) > 3 else "")
+            self.report({'WARNING'}, f"RSM + VSM does not render {kind}: {shown}")
 
         def progress(stage, fraction):
             self.update_progress(max(0.0, min(1.0, float(fraction))))

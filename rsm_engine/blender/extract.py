@@ -29,7 +29,11 @@ class Stats:
     instances: int = 0
     triangles: int = 0  # summed over instances
     lights: int = 0
-    skipped: list = field(default_factory=list)
+    skipped: dict = field(default_factory=dict)  # unsupported object type -> names
+
+
+# Geometry this engine does not draw (no triangles to rasterize); reported as a warning.
+_UNSUPPORTED = {'CURVES': "hair curves", 'POINTCLOUD': "point clouds", 'VOLUME': "volumes"}
 
 
 # --------------------------------------------------------------------------- geometry
@@ -228,6 +232,9 @@ def crop_matrix(window, width, height):
 
 
 def camera_from_blender(cam_obj, depsgraph, width, height, render, window=None) -> Camera:
+    if cam_obj.type == 'CAMERA' and cam_obj.data.type == 'PANO':
+        raise ExtractError(f"Camera '{cam_obj.name}': panoramic cameras are not supported by "
+                           f"RSM + VSM; use a perspective or orthographic camera")
     proj = np.array(cam_obj.calc_matrix_camera(
         depsgraph, x=int(width), y=int(height),
         scale_x=float(render.pixel_aspect_x), scale_y=float(render.pixel_aspect_y)), np.float64)
@@ -362,6 +369,8 @@ def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop
                 lights.append(light)
             continue
         if otype != 'MESH' and otype not in _TO_MESH_TYPES:
+            if otype in _UNSUPPORTED:
+                b.stats.skipped.setdefault(_UNSUPPORTED[otype], set()).add(obj.name)
             continue
         if not inst.show_self:
             continue

@@ -129,3 +129,22 @@ def test_background_passes(renderer):
     assert res.passes["Normal"][32, 32] == pytest.approx([0, 0, 1], abs=1e-5)
     transparent = renderer.render(scene, fast_settings(film_transparent=True))
     assert transparent.passes["Combined"][0, 0] == pytest.approx([0, 0, 0, 0])
+
+
+def test_supersampling_averages_subpixels(renderer):
+    """A plane edge through the middle of a pixel column: with 4x4 subpixels the column
+    reads the covered fraction; uniform regions keep their exact value."""
+    from core_helpers import quad
+    from rsm_engine.render import Instance, Scene, Material
+    # The top camera spans x in [-2, 2] over 64 px: pixel 40 covers x in [0.5, 0.5625].
+    scene = plane_scene(sun(strength=3.0))
+    scene.meshes[0] = quad((-10, -10, 0), (10.53125, 0, 0), (0, 20, 0), "Half")
+    plain = render(renderer, scene)
+    aa = render(renderer, scene, antialiasing=4)
+    lit = ALBEDO * 3.0 / math.pi
+    assert aa.passes["Combined"][32, 20, 0] == pytest.approx(lit, rel=1e-4)
+    assert aa.passes["Combined"][32, 40, 0] == pytest.approx(lit / 2, rel=0.02)
+    assert aa.passes["Combined"][32, 40, 3] == pytest.approx(1.0)  # world behind: opaque
+    assert plain.passes["Combined"][32, 40, 0] in (pytest.approx(lit, rel=1e-4), 0.0)
+    assert aa.passes["Depth"][32, 20, 0] == pytest.approx(5.0, rel=1e-4)
+    assert aa.passes["Combined"].shape == plain.passes["Combined"].shape

@@ -269,10 +269,14 @@ class _Frame:
             raise RenderError(
                 f"Resolution {width}x{height} exceeds this OpenGL device's maximum texture "
                 f"size of {limit} pixels; lower the resolution or its percentage")
-        self.size = (width, height)
+        self.out_size = (width, height)
+        # Supersampling: everything renders at a x the size, then a box resolve.
+        self.aa = max(1, min(int(s.antialiasing), 4, limit // width, limit // height))
+        self.size = (width * self.aa, height * self.aa)
         self.samples = int(min(max(s.samples, 1), MAX_SAMPLES))
         self.local_samples = int(round(self.samples * min(max(s.local_fraction, 0.0), 1.0)))
-        self.scale = int(min(max(s.indirect_resolution, 1), 16))
+        # The indirect grid is relative to output pixels, so supersampling keeps its cost.
+        self.scale = int(min(max(s.indirect_resolution, 1), 16)) * self.aa
         self.map_limit = min(limit, MAX_SHADOW_MAP_SIZE)
         for light in self.scene.lights:
             if light.type not in LIGHT_TYPES:
@@ -286,7 +290,6 @@ class _Frame:
     def run(self):
         self.prepare()
         s = self.s
-        width, height = self.size
         with self.stage("G-buffer", 0.1):
             self.gbuffer_pass()
         self.indirect = s.indirect_strength != 0.0 and self.bounds is not None
@@ -310,7 +313,7 @@ class _Frame:
                 with self.stage(f"Indirect: {label}", base + span):
                     self.indirect_pass(view, maps)
         if s.debug_rsm and "RSM" not in self.result.passes:
-            self.result.passes["RSM"] = np.zeros((height, width, 3), np.float32)
+            self.result.passes["RSM"] = np.zeros((*self.out_size[::-1], 3), np.float32)
         if self.indirect:
             with self.stage("Denoise", 0.93):
                 self.scatter_list()
@@ -320,6 +323,8 @@ class _Frame:
         with self.stage("Composite", 0.95):
             self.composite_pass()
         with self.stage("Readback", 1.0):
+            if self.aa > 1:
+                self.resolve_pass()
             self.readback()
 
     # -- passes --------------------------------------------------------------------------
@@ -589,16 +594,34 @@ class _Frame:
               u_low_irradiance=low, u_weights=weights, u_full_irradiance=self.full.textures[0])
         self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
 
+    def resolve_pass(self):
+        program = self.programs.get("fullscreen.vert", "resolve.frag")
+        self.resolved = self.r.target("resolved", self.out_size, [(4, "f4")] * 5)
+        self.resolved.fbo.use()
+        _set(program, u_factor=self.aa)
+        _bind(program, u_combined=self.out.textures[0], u_direct=self.lit.textures[0],
+              u_indirect=self.out.textures[1], u_aux=self.out.textures[2],
+              g_normal=self.gbuffer.textures[1])
+        self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+
     def readback(self):
+        """One float32 read per pass, from the resolve when supersampling."""
+        if self.aa > 1:
+            sources = {"Combined": (self.resolved, 0), "Direct": (self.resolved, 1),
+                       "Indirect": (self.resolved, 2), "aux": (self.resolved, 3),
+                       "Normal": (self.resolved, 4)}
+        else:
+            sources = {"Combined": (self.out, 0), "Direct": (self.lit, 0),
+                       "Indirect": (self.out, 1), "aux": (self.out, 2),
+                       "Normal": (self.gbuffer, 1)}
         passes = self.result.passes
-        combined = self.out.read(0, 4)
-        aux = self.out.read(2, 4)
-        passes["Combined"] = combined
-        passes["Direct"] = self.lit.read(0, 4)[..., :3].copy()
-        passes["Indirect"] = self.out.read(1, 4)[..., :3].copy()
+        read = {name: target.read(i, 4) for name, (target, i) in sources.items()}
+        passes["Combined"] = read["Combined"]
+        for name in ("Direct", "Indirect", "Normal"):
+            passes[name] = read[name][..., :3].copy()
+        aux = read["aux"]
         passes["Shadow"] = aux[..., 0:1].copy()
         passes["Depth"] = aux[..., 1:2].copy()
-        passes["Normal"] = self.gbuffer.read(1, 4)[..., :3].copy()
         passes["IndirectRecomputed"] = aux[..., 2:3].copy()
 
     def debug_flux(self, view, maps):
@@ -611,7 +634,7 @@ class _Frame:
             image = np.vstack([np.hstack(faces[0:3]), np.hstack(faces[3:6])])
         else:
             image = np.frombuffer(maps["flux"].read(), np.float32).reshape(n, n, 4)
-        w, h = self.size
+        w, h = self.out_size
         rows = (np.arange(h) * image.shape[0] // h)
         cols = (np.arange(w) * image.shape[1] // w)
         return image[rows][:, cols, :3].copy()

@@ -142,5 +142,6 @@ class Settings:
     blur_radius: float = 2.0  # VSM Gaussian blur radius in shadow-map texels
     light_bleed_reduction: float = 0.2
     min_variance: float = 1e-6
+    antialiasing: int = 1  # subpixels per axis (1-4), box-filtered; 2 = 4 samples a pixel
     film_transparent: bool = False
     debug_rsm: bool = False  # also return the first shadow light's flux buffer

@@ -29,6 +29,12 @@ def settings_annotations():
             subtype='FACTOR',
             description="How far from a pixel indirect light is gathered, as a fraction of "
                         "the reflective shadow map width"),
+        "local_fraction": FloatProperty(
+            name="Local Share", default=_D.local_fraction, min=0.0, max=1.0,
+            subtype='FACTOR',
+            description="Share of the samples taken near the pixel in the reflective shadow "
+                        "map; the rest spread over the whole map and reach distant lit "
+                        "surfaces"),
         "indirect_strength": FloatProperty(
             name="Indirect Strength", default=_D.indirect_strength, min=0.0, max=100.0,
             soft_max=4.0,
@@ -38,6 +44,11 @@ def settings_annotations():
             name="Indirect Downscale", default=_D.indirect_resolution, min=1, max=16,
             description="Gather indirect light on a grid this many times coarser than the "
                         "frame and upsample it; 1 gathers at every pixel"),
+        "antialiasing": IntProperty(
+            name="Anti-Aliasing", default=_D.antialiasing, min=1, max=4,
+            description="Subpixels per axis, averaged into each pixel: 2 renders 4 samples a "
+                        "pixel for smooth edges at about 4 times the cost of the direct "
+                        "light"),
         "shadow_map_size": IntProperty(
             name="Shadow Map Size", default=_D.shadow_map_size, min=64, max=16384,
             soft_max=8192, subtype='PIXEL',
@@ -83,6 +94,11 @@ class RSMVSM_LightSettings(bpy.types.PropertyGroup):
         "use_shadow_map_size": BoolProperty(
             name="Custom Shadow Map Size", default=False,
             description="Use a shadow map size for this light instead of the scene's"),
+        "antialiasing": IntProperty(
+            name="Anti-Aliasing", default=_D.antialiasing, min=1, max=4,
+            description="Subpixels per axis, averaged into each pixel: 2 renders 4 samples a "
+                        "pixel for smooth edges at about 4 times the cost of the direct "
+                        "light"),
         "shadow_map_size": IntProperty(
             name="Shadow Map Size", default=_D.shadow_map_size, min=64, max=16384,
             soft_max=8192, subtype='PIXEL',

@@ -68,6 +68,7 @@ class RSMVSM_RENDER_PT_indirect(RSMVSMButtonsPanel, Panel):
         col.prop(s, "indirect_strength", text="Strength")
         col.prop(s, "samples")
         col.prop(s, "sample_radius", text="Radius")
+        col.prop(s, "local_fraction")
         col.prop(s, "indirect_resolution", text="Downscale")
 
 
@@ -95,6 +96,7 @@ class RSMVSM_RENDER_PT_film(RSMVSMButtonsPanel, Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
+        layout.prop(context.scene.rsm_vsm, "antialiasing")
         layout.prop(context.scene.render, "film_transparent", text="Transparent")
 
 

@@ -7,7 +7,6 @@ import threading
 import time
 import traceback
 from concurrent.futures import ThreadPoolExecutor
-from concurrent.futures import TimeoutError as FutureTimeout
 
 import bpy
 import numpy as np
@@ -121,8 +120,12 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
         # Nothing may escape: Blender would save a blank frame and call it a success.
         try:
             self._render(depsgraph)
-        except RenderCancelled:
-            pass
+        except (RenderCancelled, KeyboardInterrupt):
+            # After Esc Blender saves nothing itself; a stop it did not ask for (Ctrl+C in
+            # Python, a killed job) must not be saved as a finished frame either, and an
+            # ERROR report is what stops Blender from writing it.
+            if not self.is_preview:
+                self.report({'ERROR'}, "Render cancelled")
         except Exception as e:
             if not isinstance(e, (RenderError, extract.ExtractError)):
                 traceback.print_exc()
@@ -132,7 +135,8 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
         return self.test_break()  # Esc in Blender
 
     def _fail(self, message):
-        self.error_set(message)
+        # Only report(): an ERROR report fails the frame (nothing saved). error_set() next
+        # to it would add the same message as a second ERROR report.
         self.report({'ERROR'}, message)
 
     def _stats(self, info):
@@ -161,7 +165,7 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
         core_scene, stats = extract.extract_scene(depsgraph, camera, width, height, window,
                                                   should_stop=self._should_stop)
         if core_scene is None or self._should_stop():
-            return
+            raise RenderCancelled("Synchronizing scene")
         t_extract = time.perf_counter() - t0
         settings = properties.to_settings(scene.rsm_vsm, render, w, h, preview=self.is_preview)
         summary = (f"{stats.instances} objects, {stats.triangles:,} triangles, "
@@ -170,6 +174,9 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
         for kind, names in stats.skipped.items():
             shown = ", ".join(sorted(names)[:3]) + (", ..." if len(names) > 3 else "")
             self.report({'WARNING'}, f"RSM + VSM does not render {kind}: {shown}")
+        if stats.instances == 0 and not self.is_preview:
+            self.report({'INFO'}, f"RSM + VSM: no visible meshes in view layer "
+                                  f"'{view_layer.name}'; the frame shows the world colour")
 
         def progress(stage, fraction):
             self.update_progress(max(0.0, min(1.0, float(fraction))))
@@ -177,7 +184,7 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
 
         res = self._run_core(core_scene, settings, progress)
         if self._should_stop():
-            return
+            raise RenderCancelled("Writing the result")
 
         for w_msg in res.warnings:
             self.report({'WARNING'}, w_msg)
@@ -195,20 +202,39 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
         self._stats(f"{summary} | rendered in {total:.2f}s")
 
     def _run_core(self, core_scene, settings, progress):
-        """Render on the GL thread. Progress and Esc are relayed through this thread, so
-        Blender's API is only called from the thread Blender called us on."""
+        """Render on the GL thread. Blender's API is only called from the thread Blender
+        called us on: progress is relayed here, and at each stage boundary the core waits
+        while this thread asks test_break(), so Esc stops it before the next stage starts."""
         events = queue.SimpleQueue()
-        stop = threading.Event()
+        gone = threading.Event()  # this thread has left (an exception): the core stops
+
+        def should_stop():  # on the GL thread
+            answer = queue.SimpleQueue()
+            events.put((None, answer))
+            while not gone.is_set():
+                try:
+                    return answer.get(timeout=0.1)
+                except queue.Empty:
+                    pass
+            return True
+
         future = run_on_gl_thread(lambda: get_renderer().render(
-            core_scene, settings, progress=lambda *e: events.put(e), should_stop=stop.is_set))
-        while True:
-            done = future.done() or _wait(future, 0.05)
-            while not events.empty():
-                progress(*events.get())
-            if done:
-                return future.result()  # re-raises the core's exception here
-            if not stop.is_set() and self._should_stop():
-                stop.set()
+            core_scene, settings, progress=lambda *e: events.put(e), should_stop=should_stop))
+        future.add_done_callback(lambda _: events.put(_DONE))  # after the core's last event
+        try:
+            while True:
+                try:
+                    event = events.get(timeout=0.1)  # a timeout keeps Ctrl+C responsive
+                except queue.Empty:
+                    continue
+                if event is _DONE:
+                    return future.result()  # re-raises the core's exception here
+                if event[0] is None:
+                    event[1].put(bool(self._should_stop()))
+                else:
+                    progress(*event)
+        finally:
+            gone.set()
 
     def _write_passes(self, result, passes, w, h):
         layer = result.layers[0]
@@ -225,12 +251,7 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
             rpass.rect.foreach_set(np.ascontiguousarray(data, np.float32).reshape(-1))
 
 
-def _wait(future, timeout):
-    try:
-        future.exception(timeout=timeout)
-        return True
-    except FutureTimeout:
-        return False
+_DONE = ("done",)
 
 
 classes = (RSMVSMRenderEngine,)

@@ -34,6 +34,11 @@ class Stats:
 
 # Geometry this engine does not draw (no triangles to rasterize); reported as a warning.
 _UNSUPPORTED = {'CURVES': "hair curves", 'POINTCLOUD': "point clouds", 'VOLUME': "volumes"}
+# Bad data left out, reported the same way ("RSM + VSM does not render <kind>: <names>"). The
+# core drops triangles with a non-finite vertex by itself; the report names the objects.
+NON_FINITE_FACES = "faces with NaN or infinite vertex coordinates"
+NON_FINITE_OBJECTS = "objects with a NaN or infinite transform"
+NON_FINITE_LIGHTS = "lights with a NaN or infinite transform, colour or power"
 
 
 # --------------------------------------------------------------------------- geometry
@@ -64,8 +69,34 @@ def mesh_from_blender(me, name="") -> Mesh | None:
         # Flat faces, sharp edges or custom split normals: one vertex per face corner.
         normals = _get(me.corner_normals, "vector", len(me.loops), np.float32, 3)
         positions, indices = co[corner_vert], corners
+    positions, normals, indices = _repair_normals(positions, normals, indices)
     return Mesh(name=name or me.name, positions=positions, normals=normals,
                 indices=indices.astype(np.uint32), material_indices=mat_idx.astype(np.uint32))
+
+
+def _repair_normals(positions, normals, indices):
+    """Triangles with a zero-length or non-finite normal at a corner get their own
+    geometric normal, on corners of their own. Blender leaves a smooth vertex's normal at zero
+    when its faces cancel (a double-sided sheet) and NaN next to a NaN vertex; either would
+    shade as NaN."""
+    length2 = np.einsum("ij,ij->i", normals, normals)
+    bad = ~(length2 > 1e-12)  # also catches NaN
+    if not bad.any():
+        return positions, normals, indices
+    fix = bad[indices].any(axis=1)
+    p = positions[indices[fix]].astype(np.float64)  # (k, 3 corners, xyz)
+    with np.errstate(invalid="ignore", over="ignore"):
+        n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        # Degenerate (never rasterized) and non-finite (dropped by the core) triangles only
+        # need something finite.
+        n = np.where(length > 0, n / np.where(length > 0, length, 1.0), (0.0, 0.0, 1.0))
+    k = int(fix.sum())
+    indices = indices.copy()
+    indices[fix] = len(positions) + np.arange(3 * k).reshape(k, 3)
+    positions = np.concatenate([positions, p.reshape(-1, 3).astype(np.float32)])
+    normals = np.concatenate([normals, np.repeat(n, 3, axis=0).astype(np.float32)])
+    return positions, normals, indices
 
 
 # --------------------------------------------------------------------------- shading nodes
@@ -199,6 +230,11 @@ def light_from_blender(obj, matrix) -> Light | None:
     )
 
 
+def _finite_light(light) -> bool:
+    values = (light.power, light.spot_size, light.spot_blend, light.radius, *light.color)
+    return bool(np.isfinite(light.matrix).all() and np.isfinite(values).all())
+
+
 def area_light_area(light) -> float:
     """Surface area of an area light in its local units (``size`` is a diameter for discs)."""
     a = float(light.size)
@@ -242,7 +278,14 @@ def camera_from_blender(cam_obj, depsgraph, width, height, render, window=None) 
         proj = crop_matrix(window, width, height) @ proj
     # Blender renders from the camera matrix with its scale removed.
     m = np.array(cam_obj.matrix_world, np.float64)
-    m[:3, :3] /= np.linalg.norm(m[:3, :3], axis=0)
+    scale = np.linalg.norm(m[:3, :3], axis=0)
+    if not (np.isfinite(m).all() and np.all(scale > 0)):
+        raise ExtractError(f"Camera '{cam_obj.name}' has a zero, NaN or infinite scale, "
+                           f"rotation or location; fix its transform")
+    m[:3, :3] /= scale
+    if abs(np.linalg.det(m[:3, :3])) < 1e-9 or not np.isfinite(proj).all():
+        raise ExtractError(f"Camera '{cam_obj.name}' has a degenerate transform or lens; "
+                           f"fix its rotation, scale and lens settings")
     clip_start, clip_end = 0.1, 100.0
     if cam_obj.type == 'CAMERA':
         clip_start, clip_end = float(cam_obj.data.clip_start), float(cam_obj.data.clip_end)
@@ -259,6 +302,7 @@ class _Builder:
         self.materials = []
         self.material_index = {}  # material pointer (0 = none) -> index
         self.slots = {}  # (object, data) key -> materials tuple
+        self.non_finite = set()  # indices of meshes with NaN or infinite vertices
         self.stats = Stats()
 
     def material(self, mat):
@@ -294,6 +338,8 @@ class _Builder:
             idx = len(self.scene_meshes)
             self.scene_meshes.append(mesh)
             self.stats.meshes += 1
+            if not np.isfinite(mesh.positions[mesh.indices]).all():  # faces, not loose verts
+                self.non_finite.add(idx)
         self.mesh_index[key] = idx
         return idx
 
@@ -330,8 +376,14 @@ def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop
         idx = b.mesh_for(obj)
         if idx is None:
             return
+        matrix = np.array(matrix, np.float64)
+        if not np.isfinite(matrix).all():  # would spoil the scene bounds every light fits
+            b.stats.skipped.setdefault(NON_FINITE_OBJECTS, set()).add(obj.name)
+            return
+        if idx in b.non_finite:
+            b.stats.skipped.setdefault(NON_FINITE_FACES, set()).add(obj.name)
         instances.append(Instance(
-            mesh=idx, matrix=np.array(matrix, np.float64), materials=b.slots_for(obj),
+            mesh=idx, matrix=matrix, materials=b.slots_for(obj),
             cast_shadow=shadow_vis, visible_camera=cam_vis, name=obj.name))
         b.stats.triangles += len(b.scene_meshes[idx].indices)
 
@@ -365,7 +417,9 @@ def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop
             continue
         if otype == 'LIGHT':
             light = light_from_blender(obj, inst.matrix_world)
-            if light is not None:
+            if light is not None and not _finite_light(light):
+                b.stats.skipped.setdefault(NON_FINITE_LIGHTS, set()).add(obj.name)
+            elif light is not None:
                 lights.append(light)
             continue
         if otype != 'MESH' and otype not in _TO_MESH_TYPES:

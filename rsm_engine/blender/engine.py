@@ -2,7 +2,10 @@
 """The RenderEngine: extract the evaluated scene, run the core, write every pass."""
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import queue
+import sys
 import threading
 import time
 import traceback
@@ -53,6 +56,7 @@ def release():
                 _renderer.release()
             finally:
                 _renderer = None
+        _release_egl_thread()
 
     with _executor_lock:
         executor, _executor = _executor, None
@@ -64,6 +68,17 @@ def release():
         pass  # interpreter exit already stopped the thread; the context dies with the process
     finally:
         executor.shutdown(wait=True)
+
+
+def _release_egl_thread():
+    """Mesa keeps 6-15 MB of per-thread EGL state until eglReleaseThread(), which nothing
+    else calls: without this every disable/enable of the add-on leaked that much."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1").eglReleaseThread()
+    except (OSError, AttributeError):
+        pass  # no EGL: nothing was allocated
 
 
 def gl_info():

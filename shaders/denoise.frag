@@ -1,12 +1,15 @@
-// Geometry-aware 4x4 box filter over gathered irradiance. Each pixel of a 4x4 block used
-// a different shift of the sample pattern (interleaved sampling), so averaging the block's
-// pixels that lie on the same surface combines 16 sample sets and removes the pattern.
+// Geometry-aware filter over gathered irradiance. Each pixel of a PxP block used a
+// different shift of the sample pattern (interleaved sampling, P = u_period), so averaging
+// neighbours on the same surface combines the P^2 sample sets and removes the pattern. The
+// window is (P+1)^2 with half weight on its outer rows and columns: centred (no shift along
+// gradients) and still giving each set the same weight.
 uniform sampler2D u_source;   // irradiance; alpha > 0 where a gather ran
 uniform sampler2D g_position;
 uniform sampler2D g_normal;
 uniform int u_scale;          // G-buffer pixels per source pixel
 uniform float u_footprint;    // as in interpolation_mask.frag
 uniform bool u_ortho;
+uniform int u_period;
 
 out vec4 out_irradiance;
 
@@ -25,8 +28,9 @@ void main() {
     float tolerance = 0.5 * float(u_scale) * (u_ortho ? u_footprint : u_footprint * x4.w);
     vec3 sum = vec3(0.0);
     float total = 0.0;
-    for (int j = -2; j <= 1; ++j) {
-        for (int i = -2; i <= 1; ++i) {
+    int h = u_period / 2;
+    for (int j = -h; j <= h; ++j) {
+        for (int i = -h; i <= h; ++i) {
             ivec2 q = p + ivec2(i, j);
             if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
             vec4 e = texelFetch(u_source, q, 0);
@@ -35,8 +39,9 @@ void main() {
             vec3 nq = texelFetch(g_normal, gq, 0).xyz;
             vec3 delta = texelFetch(g_position, gq, 0).xyz - x4.xyz;
             if (dot(nq, n) < 0.9 || abs(dot(delta, n)) > tolerance) continue;
-            sum += e.rgb;
-            total += 1.0;
+            float w = (abs(i) == h ? 0.5 : 1.0) * (abs(j) == h ? 0.5 : 1.0);
+            sum += w * e.rgb;
+            total += w;
         }
     }
     out_irradiance = vec4(sum / total, centre.a);

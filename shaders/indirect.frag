@@ -43,13 +43,19 @@ uniform mat4 u_light_view_proj;
 
 out vec4 out_irradiance;
 
-// Per-pixel Cranley-Patterson shift of the pattern from a 4x4 interleaved table, so
-// neighbouring pixels use different sample sets (deterministic: frames are bit-identical).
+// Per-pixel Cranley-Patterson shift of the pattern from an interleaved table (4x4, or 2x2
+// on the coarse grid, whose pixels are already far apart), so neighbouring pixels use
+// different sample sets; denoise.frag merges them. Deterministic: frames are bit-identical.
+uniform int u_period;  // 2 or 4
+
 vec2 pixel_shift(ivec2 p) {
-    const float bayer[16] = float[16](0., 8., 2., 10., 12., 4., 14., 6.,
-                                      3., 11., 1., 9., 15., 7., 13., 5.);
-    float b = bayer[(p.x & 3) + 4 * (p.y & 3)];
-    return vec2((b + 0.5) / 16.0, fract(b * 0.6180339887));
+    const float bayer4[16] = float[16](0., 8., 2., 10., 12., 4., 14., 6.,
+                                       3., 11., 1., 9., 15., 7., 13., 5.);
+    const float bayer2[4] = float[4](0., 2., 3., 1.);
+    float sets = float(u_period * u_period);
+    float b = u_period == 2 ? bayer2[(p.x & 1) + 2 * (p.y & 1)]
+                            : bayer4[(p.x & 3) + 4 * (p.y & 3)];
+    return vec2((b + 0.5) / sets, fract(b * 0.6180339887));
 }
 
 vec3 emitter(vec3 x, vec3 n, vec4 xp, vec3 np, vec3 flux) {

@@ -393,15 +393,21 @@ class _Frame:
                     u_ortho=self.scene.camera.is_ortho)
 
     def denoise(self, source: "_Target", name, scale):
-        """The geometry-aware 4x4 filter that merges the interleaved sample sets."""
+        """The geometry-aware filter that merges the interleaved sample sets."""
         out = self.r.target(name, source.size, [(4, "f4")])
         program = self.programs.get("fullscreen.vert", "denoise.frag")
-        _set(program, u_scale=scale, **self.footprint())
+        _set(program, u_scale=scale, u_period=self.period(scale), **self.footprint())
         _bind(program, u_source=source.textures[0], g_position=self.gbuffer.textures[0],
               g_normal=self.gbuffer.textures[1])
         out.fbo.use()
         self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
         return out
+
+    @staticmethod
+    def period(scale):
+        """Interleave period: 4x4 sample sets at full resolution, 2x2 on a coarse grid,
+        whose filter would otherwise blur over 4 grid cells."""
+        return 4 if scale == 1 else 2
 
     def light_uniforms(self, view: LightView) -> dict:
         light, s = view.light, self.s
@@ -536,20 +542,20 @@ class _Frame:
         self.additive(True)
         if not self.interpolate:
             program = self.programs.get("fullscreen.vert", "indirect.frag", **define)
-            _set(program, **uniforms, u_scale=1)
+            _set(program, **uniforms, u_scale=1, u_period=self.period(1))
             _bind(program, **textures)
             self.full.fbo.use()
             self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
         else:
             program = self.programs.get("fullscreen.vert", "indirect.frag", **define)
-            _set(program, **uniforms, u_scale=self.scale)
+            _set(program, **uniforms, u_scale=self.scale, u_period=self.period(self.scale))
             _bind(program, **textures)
             self.low.fbo.use()
             self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
             if self.fallback_count:
                 program = self.programs.get("fullscreen.vert", "indirect.frag", PIXEL_LIST=1,
                                             **define)
-                _set(program, **uniforms, u_scale=1)
+                _set(program, **uniforms, u_scale=1, u_period=self.period(1))
                 _bind(program, **textures, u_pixel_list=self.pixel_list.textures[0])
                 self.list_values.fbo.use()
                 self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)

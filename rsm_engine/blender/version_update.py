@@ -28,6 +28,11 @@ def do_versions(_):
         s = scene.rsm_vsm
         if s.initialized and s.settings_version < properties.SETTINGS_VERSION:
             s.settings_version = _upgrade(s, s.settings_version)
+        elif s.initialized and s.settings_version > properties.SETTINGS_VERSION:
+            # Left as saved, so the newer add-on still reads it; handlers cannot report.
+            print(f"RSM + VSM: scene '{scene.name}' was saved by a newer version of the "
+                  f"add-on (settings version {s.settings_version}, this one reads "
+                  f"{properties.SETTINGS_VERSION}); settings it added are ignored")
 
 
 @persistent

@@ -12,6 +12,7 @@ import bpy
 import numpy as np
 
 from ..render.scene import Camera, Instance, Light, Material, Mesh, Scene, World
+from . import scene_cache
 
 # Object types whose evaluated geometry we read through Object.to_mesh().
 _TO_MESH_TYPES = {'CURVE', 'SURFACE', 'FONT', 'META'}
@@ -296,7 +297,10 @@ def camera_from_blender(cam_obj, depsgraph, width, height, render, window=None) 
 # --------------------------------------------------------------------------- the scene
 
 class _Builder:
-    def __init__(self):
+    def __init__(self, cache):
+        self.cache = cache  # scene_cache.CachePass: meshes kept from the last extraction
+        self.objects = {}  # original object pointer -> ('MESH', instance index) | ('LIGHT', i)
+        self.instanced = set()  # original pointers of instanced objects and their instancers
         self.scene_meshes = []
         self.mesh_index = {}  # geometry key -> index into scene_meshes, or None (empty)
         self.materials = []
@@ -323,14 +327,16 @@ class _Builder:
         if key in self.mesh_index:
             return self.mesh_index[key]
         if obj.type == 'MESH':
-            mesh = mesh_from_blender(data, name=data.name)
+            mesh = self.cache.mesh(data, data.name,
+                                   lambda: mesh_from_blender(data, name=data.name))
         else:
             try:
                 me = obj.to_mesh()
             except RuntimeError:
                 me = None
             try:
-                mesh = mesh_from_blender(me, name=obj.name) if me is not None else None
+                mesh = None if me is None else self.cache.mesh(
+                    me, obj.name, lambda: mesh_from_blender(me, name=obj.name), identity=False)
             finally:
                 obj.to_mesh_clear()
         idx = None
@@ -338,7 +344,7 @@ class _Builder:
             idx = len(self.scene_meshes)
             self.scene_meshes.append(mesh)
             self.stats.meshes += 1
-            if not np.isfinite(mesh.positions[mesh.indices]).all():  # faces, not loose verts
+            if not self.cache.faces_finite(mesh):  # faces, not loose verts
                 self.non_finite.add(idx)
         self.mesh_index[key] = idx
         return idx
@@ -361,18 +367,23 @@ def _visibility(inst, attr):
     return bool(visible)
 
 
-def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop=None):
+def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop=None,
+                  cache=None):
     """Build the core Scene for ``depsgraph`` seen from ``camera_obj``.
 
     ``width``/``height`` are the full frame in pixels (resolution % applied), ``window`` the
     border render rectangle from ``border_pixels`` or None. Returns (Scene, Stats), or
-    (None, Stats) when ``should_stop()`` asked to cancel.
+    (None, Stats) when ``should_stop()`` asked to cancel. ``camera_obj`` None leaves
+    ``Scene.camera`` None (the viewport sets its own). Unchanged meshes come from ``cache``
+    (a scene_cache.CachePass), by default the final renders' pass of the shared cache.
     """
     scene_eval = depsgraph.scene_eval
-    b = _Builder()
+    if cache is None:
+        cache = scene_cache.shared().begin("final")
+    b = _Builder(cache)
     instances, lights = [], []
 
-    def add(obj, matrix, cam_vis, shadow_vis):
+    def add(obj, matrix, cam_vis, shadow_vis, direct=False):
         idx = b.mesh_for(obj)
         if idx is None:
             return
@@ -382,6 +393,8 @@ def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop
             return
         if idx in b.non_finite:
             b.stats.skipped.setdefault(NON_FINITE_FACES, set()).add(obj.name)
+        if direct:
+            b.objects[obj.original.as_pointer()] = ('MESH', len(instances))
         instances.append(Instance(
             mesh=idx, matrix=matrix, materials=b.slots_for(obj),
             cast_shadow=shadow_vis, visible_camera=cam_vis, name=obj.name))
@@ -403,6 +416,10 @@ def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop
             return None, b.stats
         obj = inst.object
         otype = obj.type
+        if inst.is_instance:
+            b.instanced.add(obj.original.as_pointer())
+            if inst.parent is not None:
+                b.instanced.add(inst.parent.original.as_pointer())
         if pending is not None:
             parent = inst.parent
             if (inst.is_instance and parent is not None and otype == 'MESH'
@@ -420,6 +437,8 @@ def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop
             if light is not None and not _finite_light(light):
                 b.stats.skipped.setdefault(NON_FINITE_LIGHTS, set()).add(obj.name)
             elif light is not None:
+                if not inst.is_instance:
+                    b.objects[obj.original.as_pointer()] = ('LIGHT', len(lights))
                 lights.append(light)
             continue
         if otype != 'MESH' and otype not in _TO_MESH_TYPES:
@@ -433,15 +452,17 @@ def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop
         if not (cam_vis or shadow_vis):
             continue
         if otype == 'MESH':
-            add(obj, inst.matrix_world, cam_vis, shadow_vis)
+            add(obj, inst.matrix_world, cam_vis, shadow_vis, direct=not inst.is_instance)
         elif not inst.is_instance:  # instanced ones bring their mesh as nested instances
             pending = (obj, inst.matrix_world.copy(), cam_vis, shadow_vis)
     flush()
 
     b.stats.instances = len(instances)
     b.stats.lights = len(lights)
-    camera = camera_from_blender(camera_obj, depsgraph, width, height, scene_eval.render,
-                                 window)
+    camera = None if camera_obj is None else camera_from_blender(
+        camera_obj, depsgraph, width, height, scene_eval.render, window)
+    cache.index = (b.objects, b.instanced, b.material_index)
+    cache.finish()
     scene = Scene(camera=camera, meshes=b.scene_meshes, instances=instances,
                   materials=b.materials, lights=lights,
                   world=world_from_blender(scene_eval.world))

@@ -1,0 +1,185 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Core Meshes kept from one extraction to the next (viewport updates, animation frames).
+
+The renderer core keeps a mesh's GPU buffers for as long as it is handed the same ``Mesh``
+object, so handing back the previous frame's object is what saves both the extraction and
+the upload. A mesh is looked up in two steps:
+
+1. Identity: the evaluated mesh's pointer and ``session_uid``. Blender gives an evaluated
+   mesh a new session_uid whenever it evaluates it again (a moved vertex, an animated
+   modifier or shape key, a new frame), and never reuses one within a session, while a
+   pointer alone can be reused by the allocator. The same pair means untouched data: it
+   is what an interactive viewport hits when only transforms, lights or materials change.
+2. Content: a SHA-1 over everything ``extract.mesh_from_blender`` reads (positions,
+   topology, face materials, sharp flags, custom normals). A final render builds a new
+   depsgraph for every frame, so step 1 misses there; a mesh whose content is the same as
+   last frame's is still not extracted or uploaded again, and any change (a modifier or
+   shape key that animates) gives another digest.
+
+Each user (final renders, each viewport) keeps what its last extraction used; the rest is
+dropped, so the cache holds at most the meshes of the frames on screen. Meshes are
+immutable once built, which lets the GL thread render one while the next is extracted.
+"""
+from __future__ import annotations
+
+import hashlib
+import threading
+
+import numpy as np
+
+# Mesh attributes that decide extract.mesh_from_blender's output: corner positions come
+# from position + .corner_vert, triangles from the face offsets and positions, normals from
+# the topology, sharp flags and custom normals, slots from material_index.
+HASHED_ATTRIBUTES = ("position", ".edge_verts", ".corner_vert", ".corner_edge",
+                     "material_index", "sharp_face", "sharp_edge", "custom_normal")
+# attribute data_type -> (foreach_get property, numpy dtype, values per element)
+_RAW = {
+    'FLOAT': ("value", np.float32, 1), 'INT': ("value", np.int32, 1),
+    'BOOLEAN': ("value", np.bool_, 1), 'INT8': ("value", np.int32, 1),
+    'FLOAT_VECTOR': ("vector", np.float32, 3), 'FLOAT2': ("vector", np.float32, 2),
+    'INT32_2D': ("value", np.int32, 2), 'INT16_2D': ("value", np.int32, 2),
+    'FLOAT_COLOR': ("color", np.float32, 4), 'BYTE_COLOR': ("color", np.float32, 4),
+    'QUATERNION': ("value", np.float32, 4),
+}
+
+
+def _raw(collection, prop, dtype, width, n):
+    out = np.empty(n * width, dtype)
+    if n:
+        collection.foreach_get(prop, out)
+    return out
+
+
+def fingerprint(me):
+    """Digest of an evaluated mesh's geometry, or None when it cannot be read cheaply."""
+    h = hashlib.sha1()
+    counts = (len(me.vertices), len(me.edges), len(me.loops), len(me.polygons))
+    h.update(repr(counts).encode())
+    attributes = me.attributes
+    for name in HASHED_ATTRIBUTES:
+        attr = attributes.get(name)
+        if attr is None:
+            h.update(b"-")
+            continue
+        spec = _RAW.get(attr.data_type)
+        if spec is None:
+            return None
+        h.update(f"{name}:{attr.data_type}:{attr.domain}".encode())
+        h.update(_raw(attr.data, *spec, len(attr.data)).tobytes())
+    h.update(_raw(me.polygons, "loop_start", np.int32, 1, counts[3]).tobytes())
+    if getattr(me, "has_custom_normals", False) and attributes.get("custom_normal") is None:
+        # Blender < 4.4 keeps custom normals outside the attributes: hash the result.
+        h.update(_raw(me.corner_normals, "vector", np.float32, 3, counts[2]).tobytes())
+    return h.digest()
+
+
+class SceneCache:
+    """Meshes shared by the users of one process (final renders and viewports)."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._meshes = {}  # content key -> Mesh, or None for a mesh without faces
+        self._finite = {}  # id(Mesh) -> (Mesh, whether all its faces have finite vertices)
+        self._users = {}  # user -> (content keys, {identity: content key}) of its last pass
+        self.extractions = 0  # mesh_from_blender calls, over the cache's life
+        self.fingerprints = 0
+
+    def begin(self, user) -> "CachePass":
+        """Start one extraction for ``user``; call the pass's finish() when it completed."""
+        with self._lock:
+            previous = self._users.get(user, (set(), {}))[1]
+        return CachePass(self, user, previous)
+
+    def forget(self, user):
+        with self._lock:
+            self._users.pop(user, None)
+            self._evict()
+
+    def clear(self):
+        with self._lock:
+            self._users.clear()
+            self._evict()
+
+    def __len__(self):
+        return len(self._meshes)
+
+    def _evict(self):
+        live = set().union(*(keys for keys, _ in self._users.values()))
+        for key in [k for k in self._meshes if k not in live]:
+            del self._meshes[key]
+        kept = {id(m) for m in self._meshes.values()}
+        self._finite = {k: v for k, v in self._finite.items() if k in kept}
+
+
+class CachePass:
+    """One extraction's lookups. Counters say what it did (tests and benchmarks read them)."""
+
+    def __init__(self, cache, user, previous_identities):
+        self.cache = cache
+        self.user = user
+        self._previous = previous_identities
+        self._identities = {}
+        self._used = set()
+        self.extracted = self.identity_hits = self.content_hits = 0
+        self.index = None  # set by extract_scene: what the viewport's incremental sync needs
+
+    def mesh(self, me, name, build, identity=True):
+        """The core Mesh for evaluated mesh ``me``: cached, or ``build()`` once."""
+        cache = self.cache
+        ident = None
+        if identity:
+            uid = getattr(me, "session_uid", None)
+            ident = (me.as_pointer(), uid) if uid is not None else None
+        key = self._previous.get(ident) if ident is not None else None
+        with cache._lock:
+            found = key is not None and key in cache._meshes
+            mesh = cache._meshes.get(key)
+        if found:
+            self.identity_hits += 1
+        else:
+            digest = fingerprint(me)
+            cache.fingerprints += 1
+            key = (name, digest) if digest is not None else None
+            with cache._lock:
+                found = key is not None and key in cache._meshes
+                mesh = cache._meshes.get(key)
+            if found:
+                self.content_hits += 1
+            else:
+                mesh = build()
+                self.extracted += 1
+                cache.extractions += 1
+                if key is None:
+                    return mesh  # unreadable attribute type: never cached
+                with cache._lock:
+                    cache._meshes[key] = mesh
+        self._used.add(key)
+        if ident is not None:
+            self._identities[ident] = key
+        return mesh
+
+    def faces_finite(self, mesh) -> bool:
+        """Whether every face of ``mesh`` has finite vertices, computed once per Mesh."""
+        cache = self.cache
+        entry = cache._finite.get(id(mesh))
+        if entry is not None and entry[0] is mesh:
+            return entry[1]
+        ok = bool(np.isfinite(mesh.positions[mesh.indices]).all())
+        with cache._lock:
+            cache._finite[id(mesh)] = (mesh, ok)
+        return ok
+
+    def finish(self):
+        """The extraction completed: keep what it used (and what other users use)."""
+        cache = self.cache
+        with cache._lock:
+            cache._users[self.user] = (self._used, self._identities)
+            cache._evict()
+
+
+_shared = SceneCache()
+
+
+def shared() -> SceneCache:
+    """The process-wide cache, shared by final renders and viewports."""
+    return _shared

@@ -15,6 +15,10 @@ ADDON_PACKAGE = __package__.rpartition(".rsm_engine.blender")[0]
 SETTINGS_VERSION = 1
 
 _D = Settings()
+# Viewport variants of render settings (as Cycles' viewport samples): name -> Settings field.
+VIEWPORT_SETTINGS = {"viewport_samples": "samples",
+                     "viewport_indirect_resolution": "indirect_resolution"}
+VIEWPORT_DEFAULTS = {"viewport_samples": 100, "viewport_indirect_resolution": 8}
 
 
 def settings_annotations():
@@ -44,6 +48,17 @@ def settings_annotations():
             name="Indirect Downscale", default=_D.indirect_resolution, min=1, max=16,
             description="Gather indirect light on a grid this many times coarser than the "
                         "frame and upsample it; 1 gathers at every pixel"),
+        "viewport_samples": IntProperty(
+            name="Viewport Samples", default=VIEWPORT_DEFAULTS["viewport_samples"], min=1,
+            max=4096, soft_max=1024,
+            description="Samples for the indirect bounce in the 3D viewport's Rendered "
+                        "shading. While navigating, a quicker frame with a quarter of them "
+                        "is shown first"),
+        "viewport_indirect_resolution": IntProperty(
+            name="Viewport Indirect Downscale",
+            default=VIEWPORT_DEFAULTS["viewport_indirect_resolution"], min=1, max=16,
+            description="Indirect Downscale in the 3D viewport's Rendered shading; while "
+                        "navigating, a grid twice as coarse is shown first"),
         "antialiasing": IntProperty(
             name="Anti-Aliasing", default=_D.antialiasing, min=1, max=4,
             description="Subpixels per axis, averaged into each pixel: 2 renders 4 samples a "
@@ -144,8 +159,9 @@ def initialize_all_scenes(*_args):
         initialize_scene(scene)
 
 
-def to_settings(s, render, width, height, preview=False) -> Settings:
-    """scene.rsm_vsm + scene.render -> the core's Settings for a width x height frame.
+def to_settings(s, render, width, height, preview=False, viewport=False) -> Settings:
+    """scene.rsm_vsm + scene.render -> the core's Settings for a width x height frame;
+    ``viewport`` takes the viewport variants of the settings that have one.
 
     A scene that has not taken its defaults yet (no update ran since it was made) renders
     with the preference defaults it is about to take."""
@@ -154,12 +170,17 @@ def to_settings(s, render, width, height, preview=False) -> Settings:
     def get(name):
         return getattr(prefs, "default_" + name) if prefs is not None else getattr(s, name)
 
+    values = {name: get(name) for name in settings_annotations()}
+    variants = {field: values.pop(name) for name, field in VIEWPORT_SETTINGS.items()}
     st = Settings(
         resolution=(int(width), int(height)),
         film_transparent=bool(render.film_transparent),
         debug_rsm=bool(s.debug_rsm),
-        **{name: get(name) for name in settings_annotations()},
+        **values,
     )
+    if viewport:
+        for field, value in variants.items():
+            setattr(st, field, value)
     if preview:  # material/light thumbnails: small and fast, never the debug pass
         st.samples = min(st.samples, 32)
         st.shadow_map_size = min(st.shadow_map_size, 512)

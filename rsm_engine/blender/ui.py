@@ -66,10 +66,15 @@ class RSMVSM_RENDER_PT_indirect(RSMVSMButtonsPanel, Panel):
         s = context.scene.rsm_vsm
         col = layout.column()
         col.prop(s, "indirect_strength", text="Strength")
-        col.prop(s, "samples")
+        # Render and Viewport variants in pairs, as Cycles lists its samples.
+        sub = col.column(align=True)
+        sub.prop(s, "samples", text="Samples Render")
+        sub.prop(s, "viewport_samples", text="Viewport")
         col.prop(s, "sample_radius", text="Radius")
         col.prop(s, "local_fraction")
-        col.prop(s, "indirect_resolution", text="Downscale")
+        sub = col.column(align=True)
+        sub.prop(s, "indirect_resolution", text="Downscale Render")
+        sub.prop(s, "viewport_indirect_resolution", text="Viewport")
 
 
 class RSMVSM_RENDER_PT_shadows(RSMVSMButtonsPanel, Panel):

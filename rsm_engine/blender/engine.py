@@ -9,13 +9,14 @@ import sys
 import threading
 import time
 import traceback
+import weakref
 from concurrent.futures import ThreadPoolExecutor
 
 import bpy
 import numpy as np
 
 from ..render.errors import RenderCancelled, RenderError
-from . import extract, properties
+from . import extract, properties, viewport
 
 # One renderer (one EGL context) per process, shared by final renders, previews and the
 # preferences' OpenGL check. An EGL context can be current on one thread only, while
@@ -264,6 +265,85 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
                 raise RenderError(f"Pass '{rpass.name}' has {data.size} values, expected "
                                   f"{w}x{h}x{rpass.channels}")
             rpass.rect.foreach_set(np.ascontiguousarray(data, np.float32).reshape(-1))
+
+    # -- Rendered shading in the 3D viewport. Blender keeps one engine per viewport region
+    # while it shows our render; its ViewportSession (viewport.py) keeps the scene between
+    # calls and renders on the GL thread, and only the drawing below happens here.
+    def view_update(self, context, depsgraph):
+        try:
+            self._viewport_session().sync(depsgraph)
+        except Exception as e:
+            self._viewport_failed(e)
+
+    def view_draw(self, context, depsgraph):
+        try:
+            self._view_draw(context, depsgraph)
+        except Exception as e:
+            self._viewport_failed(e)
+
+    def __del__(self):
+        session = getattr(self, "_viewport", None)
+        if session is not None:
+            session.free()
+
+    def _viewport_session(self):
+        session = getattr(self, "_viewport", None)
+        if session is None:
+            ref = weakref.ref(self)  # no cycle: the engine is freed when Blender drops it
+
+            def redraw():  # on the GL thread when a job ends: only sets a flag in Blender
+                engine = ref()
+                if engine is not None:
+                    engine.tag_redraw()
+
+            session = self._viewport = viewport.ViewportSession(redraw=redraw)
+        return session
+
+    def _viewport_failed(self, e):
+        message = describe_error(e)
+        if not isinstance(e, (RenderError, extract.ExtractError)) \
+                and getattr(self, "_viewport_error", None) != message:
+            traceback.print_exc()  # once, not at every redraw
+        self._viewport_error = message
+        self.update_stats("", message)  # shown in the viewport's corner
+
+    def _view_draw(self, context, depsgraph):
+        session = self._viewport_session()
+        if session.scene is None:
+            session.sync(depsgraph)
+        scene = depsgraph.scene
+        region = context.region
+        view = viewport.view_from_region(context.region_data, context.space_data,
+                                         region.width, region.height, scene)
+        frame = session.update(view, viewport.viewport_settings(scene, view.width,
+                                                                view.height))
+        if session.error:
+            self.update_stats("", session.error)
+        elif frame is not None:
+            state = "" if frame.quality == viewport.FULL and not session.busy else " ..."
+            self.update_stats("", f"RSM + VSM | {frame.pixels.shape[1]}x"
+                                  f"{frame.pixels.shape[0]} in {frame.seconds:.2f}s{state}")
+        if frame is not None:
+            self._draw_frame(scene, frame, region.width, region.height)
+
+    def _draw_frame(self, scene, frame, width, height):
+        """Float result -> RGBA16F texture -> Blender's display transform, as for the
+        final render. Python's GPUTexture has no upload method, so a texture is made per
+        new frame and reused for every redraw of it (overlays, gizmos); a frame of an older
+        size is stretched over the region until the new one is in."""
+        import gpu
+        from gpu_extras.presets import draw_texture_2d
+
+        if getattr(self, "_texture_frame", None) is not frame:
+            h, w = frame.pixels.shape[:2]
+            data = gpu.types.Buffer('FLOAT', w * h * 4, frame.pixels.reshape(-1))
+            self._texture = gpu.types.GPUTexture((w, h), format='RGBA16F', data=data)
+            self._texture_frame = frame
+        gpu.state.blend_set('ALPHA_PREMULT')
+        self.bind_display_space_shader(scene)
+        draw_texture_2d(self._texture, (0, 0), width, height)
+        self.unbind_display_space_shader()
+        gpu.state.blend_set('NONE')
 
 
 _DONE = ("done",)

@@ -1,0 +1,336 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Rendered shading in the 3D viewport, without the drawing: sync, view and progressive jobs.
+
+``ViewportSession`` is what one viewport engine keeps between calls. Blender calls
+``view_update`` (main thread) after each depsgraph change and ``view_draw`` (main thread)
+for every redraw, navigation included. Here:
+
+- ``sync(depsgraph)`` keeps a core Scene. From ``depsgraph.updates`` it patches only what
+  changed when that is all transforms, visibility, light, material and world parameters of
+  plain objects; anything else (geometry, objects added or removed, instancers, settings)
+  walks the depsgraph again, and the shared scene_cache hands back every mesh whose
+  evaluated data did not change, so only the changed mesh is extracted and uploaded.
+- ``update(view, settings)`` returns the newest finished image and starts at most one job
+  on the engine's GL thread: a low-cost frame (fewer samples, a coarser indirect grid) for
+  a view or scene it has not drawn yet, then the full viewport settings once that is shown
+  and nothing changed. A job made stale by navigation stops at its next stage boundary.
+  When a job ends, ``redraw()`` (the engine's tag_redraw) asks Blender for another draw.
+
+There are no ``gpu`` calls here (engine.view_draw does the drawing), so the whole logic runs
+and is tested in background mode.
+"""
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import threading
+import time
+from dataclasses import dataclass
+
+import bpy
+import numpy as np
+
+from ..render.errors import RenderCancelled
+from ..render.scene import Camera, Instance, Scene, Settings
+from . import extract, properties, scene_cache
+
+LOW, FULL = "interactive", "refined"
+_users = itertools.count()
+
+
+@dataclass
+class View:
+    """The viewport's camera at its pixel size."""
+
+    width: int
+    height: int
+    camera: Camera
+    mode: str = 'PERSP'  # region_data.view_perspective: PERSP, ORTHO or CAMERA
+
+    @property
+    def key(self) -> bytes:
+        c = self.camera
+        return (np.asarray(c.view_matrix, np.float64).tobytes()
+                + np.asarray(c.projection_matrix, np.float64).tobytes()
+                + f"{self.width}x{self.height}".encode())
+
+
+def view_from_region(region_data, space_data, width, height, scene=None) -> View:
+    """The View of a 3D viewport region (``context.region_data`` / ``context.space_data``).
+
+    Blender's own view and window matrices are used as they are, in all three modes: in
+    camera view the window matrix already frames the camera's view (lens, sensor fit, shift)
+    with the viewport's camera zoom and offset, at the region's size, so our image lines up
+    with the passepartout and the overlays drawn over it."""
+    width, height = int(width), int(height)
+    if width < 1 or height < 1:
+        raise extract.ExtractError("The 3D viewport is too small to render")
+    view = np.array(region_data.view_matrix, np.float64)
+    proj = np.array(region_data.window_matrix, np.float64)
+    mode = region_data.view_perspective
+    clip = (float(space_data.clip_start), float(space_data.clip_end))
+    if mode == 'CAMERA':
+        cam = getattr(space_data, "camera", None) or (scene.camera if scene else None)
+        if cam is not None and cam.type == 'CAMERA':
+            clip = (float(cam.data.clip_start), float(cam.data.clip_end))
+    if not (np.isfinite(view).all() and np.isfinite(proj).all()) \
+            or abs(np.linalg.det(view[:3, :3])) < 1e-9:
+        raise extract.ExtractError("The 3D viewport's view is degenerate (NaN or zero "
+                                   "scale); reset it with View > Frame All")
+    return View(width, height, Camera(view_matrix=view, projection_matrix=proj,
+                                      clip_start=clip[0], clip_end=clip[1]), mode)
+
+
+def viewport_settings(scene, width, height) -> Settings:
+    """The refined viewport frame: the scene's settings with its viewport variants."""
+    return properties.to_settings(scene.rsm_vsm, scene.render, width, height, viewport=True)
+
+
+def low_cost(settings: Settings) -> Settings:
+    """The first frame shown while navigating: a quarter of the samples (at most 32), an
+    indirect grid twice as coarse on screen, no supersampling, and from 256x256 up half the
+    resolution (as Cycles' viewport starts coarse), drawn stretched over the region: every
+    full-screen pass costs per pixel. Shadows keep their maps, so only sharpness and the
+    noise of the bounce change when the frame refines."""
+    w, h = settings.resolution
+    scale = 2 if w * h >= 256 * 256 else 1
+    return dataclasses.replace(
+        settings, resolution=(-(-w // scale), -(-h // scale)),
+        samples=max(1, min(32, settings.samples // 4)),
+        indirect_resolution=min(16, max(2, settings.indirect_resolution * 2 // scale)),
+        antialiasing=1, debug_rsm=False)
+
+
+@dataclass
+class Frame:
+    """A finished viewport image."""
+
+    want: tuple  # (scene version, view key, settings) it was rendered for
+    quality: str  # LOW or FULL
+    pixels: np.ndarray  # (H, W, 4) float32 scene-linear RGBA, rows bottom-up
+    seconds: float  # wall time on the GL thread
+    timings: dict
+    warnings: list
+
+
+@dataclass
+class _Job:
+    want: tuple
+    quality: str
+    future: object
+    stop: threading.Event
+
+
+def _default_submit(fn):
+    from . import engine  # late: engine imports this module
+    return engine.run_on_gl_thread(lambda: fn(engine.get_renderer()))
+
+
+class ViewportSession:
+    """Scene sync and progressive rendering for one viewport (no ``gpu`` calls)."""
+
+    def __init__(self, cache=None, submit=None, redraw=None):
+        self.cache = cache if cache is not None else scene_cache.shared()
+        self.user = f"viewport-{next(_users)}"
+        self.scene = None  # core Scene without a camera; replaced, never edited
+        self.stats = None
+        self.version = 0  # bumped whenever self.scene changes
+        self.last_sync = None  # 'full' or 'incremental', for tests and stats
+        self.last_pass = None  # the scene_cache pass of the last full sync
+        self._index = None  # (objects, instanced, material index) of the last full sync
+        self._submit = submit or _default_submit  # fn(fn(renderer)) -> Future, GL thread
+        self._redraw = redraw
+        self._lock = threading.Lock()
+        self._job = None
+        self._latest = None  # newest Frame
+        self._failed = None  # (want, message) of a job that raised
+        self._closed = False
+
+    # -- scene sync (main thread) -----------------------------------------------------------
+    def sync(self, depsgraph) -> str:
+        """Bring the scene up to date with ``depsgraph``; returns how ('full' or
+        'incremental')."""
+        mode = 'full'
+        if self.scene is not None:
+            updates = list(depsgraph.updates)
+            if updates and self._incremental(updates, depsgraph):
+                mode = 'incremental'
+        if mode == 'full':
+            p = self.cache.begin(self.user)
+            scene, self.stats = extract.extract_scene(depsgraph, None, 1, 1, cache=p)
+            self.scene, self._index, self.last_pass = scene, p.index, p
+        self.version += 1
+        self.last_sync = mode
+        return mode
+
+    def _incremental(self, updates, depsgraph) -> bool:
+        """Patch self.scene for updates that are only transforms and parameters of plain
+        objects, lights, materials and the world; False (nothing changed) otherwise."""
+        objects, instanced, material_index = self._index
+        changes = []
+        has_shading_id = any(isinstance(u.id, (bpy.types.Material, bpy.types.World))
+                             for u in updates)
+        has_light_object = any(isinstance(u.id, bpy.types.Object) and u.id.type == 'LIGHT'
+                               for u in updates)
+        for u in updates:
+            id_ = u.id
+            if isinstance(id_, bpy.types.Object):
+                key = id_.original.as_pointer()
+                if key in instanced or id_.is_instancer:
+                    return False  # its instances move with it: walk again
+                entry = objects.get(key)
+                if entry is None:
+                    if id_.type in ('CAMERA', 'EMPTY') and not u.is_updated_geometry:
+                        continue  # nothing of ours; the view is read at draw time
+                    return False  # new, newly visible or not a plain object
+                if entry[0] == 'MESH' and u.is_updated_geometry:
+                    return False
+                changes.append((entry[0], entry[1], id_))
+            elif isinstance(id_, bpy.types.Material):
+                index = material_index.get(id_.original.as_pointer())
+                if index is not None:
+                    changes.append(('MATERIAL', index, id_))
+            elif isinstance(id_, bpy.types.World):
+                changes.append(('WORLD', 0, id_))
+            elif isinstance(id_, bpy.types.Light):
+                if not has_light_object:
+                    return False
+            elif isinstance(id_, bpy.types.Camera):
+                continue
+            elif isinstance(id_, bpy.types.Mesh) and not u.is_updated_geometry:
+                continue  # a material change tags the mesh's shading
+            elif isinstance(id_, bpy.types.NodeTree) and has_shading_id:
+                continue
+            else:
+                return False  # the scene, collections, settings, anything else
+        s = self.scene
+        instances, lights, materials, world = list(s.instances), list(s.lights), \
+            list(s.materials), s.world
+        for kind, index, id_ in changes:
+            if kind == 'MESH':
+                cam, shadow = bool(id_.visible_camera), bool(id_.visible_shadow)
+                matrix = np.array(id_.matrix_world, np.float64)
+                slots = tuple(material_index.get(
+                    slot.material.original.as_pointer() if slot.material else 0)
+                    for slot in id_.material_slots)
+                if not (cam or shadow) or not np.isfinite(matrix).all() or None in slots:
+                    return False
+                instances[index] = Instance(
+                    mesh=instances[index].mesh, matrix=matrix, materials=slots,
+                    cast_shadow=shadow, visible_camera=cam, name=id_.name)
+            elif kind == 'LIGHT':
+                light = extract.light_from_blender(id_, id_.matrix_world)
+                if light is None or not extract._finite_light(light):
+                    return False
+                lights[index] = light
+            elif kind == 'MATERIAL':
+                materials[index] = extract.material_from_blender(id_)
+            else:
+                world = extract.world_from_blender(depsgraph.scene_eval.world)
+        self.scene = Scene(camera=None, meshes=s.meshes, instances=instances,
+                           materials=materials, lights=lights, world=world)
+        return True
+
+    # -- rendering --------------------------------------------------------------------------
+    def render(self, view: View, settings: Settings, should_stop=None):
+        """Render self.scene from ``view`` on the GL thread and wait: the core's
+        RenderResult. For tests and benchmarks; the viewport itself uses update()."""
+        scene = self._scene_for(view)
+        return self._submit(lambda r: r.render(scene, settings, should_stop=should_stop)
+                            ).result()
+
+    def _scene_for(self, view):
+        if self.scene is None:
+            raise RuntimeError("ViewportSession.sync() has not run")
+        return dataclasses.replace(self.scene, camera=view.camera)
+
+    def update(self, view: View, settings: Settings):
+        """The newest finished Frame (None before the first), starting the next job when
+        none runs: low-cost for something new, refined once the low-cost one is in."""
+        settings = dataclasses.replace(settings, resolution=(view.width, view.height))
+        want = (self.version, view.key, dataclasses.astuple(settings))
+        with self._lock:
+            job = self._job
+            if job is not None and job.future.done():
+                self._collect(job)
+                job = self._job = None
+            if job is not None:
+                if job.want != want and job.quality == FULL:
+                    # Stale: it stops at its next stage. Low-cost frames are left to finish,
+                    # or continuous navigation would never show one.
+                    job.stop.set()
+                return self._latest
+            latest = self._latest
+            if self._failed is not None and self._failed[0] == want:
+                return latest  # it failed for this very input: wait for a change
+            if latest is None or latest.want != want:
+                quality = LOW
+            elif latest.quality == LOW:
+                quality = FULL
+            else:
+                return latest  # up to date
+            self._start(want, view, settings, quality)
+            return latest
+
+    @property
+    def error(self):
+        """The message of the last failed job, or None."""
+        return self._failed[1] if self._failed else None
+
+    @property
+    def busy(self) -> bool:
+        job = self._job
+        return job is not None and not job.future.done()
+
+    def _start(self, want, view, settings, quality):
+        scene = self._scene_for(view)
+        s = settings if quality == FULL else low_cost(settings)
+        stop = threading.Event()
+
+        def run(renderer):
+            t0 = time.perf_counter()
+            res = renderer.render(scene, s, should_stop=stop.is_set)
+            return res, time.perf_counter() - t0
+
+        job = _Job(want, quality, self._submit(run), stop)
+        self._job = job
+        job.future.add_done_callback(lambda _f: self._job_done())
+
+    def _collect(self, job):
+        try:
+            res, seconds = job.future.result()
+        except RenderCancelled:
+            return
+        except Exception as e:  # shown in the viewport; retried when the input changes
+            from . import engine
+            self._failed = (job.want, engine.describe_error(e))
+            return
+        self._failed = None
+        self._latest = Frame(job.want, job.quality, res.passes["Combined"], seconds,
+                             res.timings, res.warnings)
+
+    def _job_done(self):  # on the GL thread
+        redraw = self._redraw
+        if redraw is not None and not self._closed:
+            try:
+                redraw()
+            except ReferenceError:  # the engine went away
+                pass
+
+    def wait(self, timeout=None):
+        """Block until the running job (if any) ended; for tests and benchmarks."""
+        job = self._job
+        if job is not None:
+            try:
+                job.future.exception(timeout=timeout)
+            except Exception:
+                pass
+
+    def free(self):
+        """The viewport closed: stop the job and let go of this viewport's meshes."""
+        self._closed = True
+        job = self._job
+        if job is not None:
+            job.stop.set()
+        self.cache.forget(self.user)
+        self.scene = None

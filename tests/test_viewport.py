@@ -1,0 +1,463 @@
+"""Rendered viewport logic (viewport.ViewportSession) and the scene cache, through bpy.
+
+Background mode has no 3D viewport, so the sync is fed the view layer's real depsgraph
+(the one a viewport uses) from a depsgraph_update_post handler, with its real
+``depsgraph.updates``, and the view comes from stand-ins for ``context.region_data`` /
+``context.space_data`` with the attributes Blender's have.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from conftest import ADDON, reset_startup_scene  # noqa: E402
+
+W, H = 64, 48
+
+
+def mod(name):
+    return sys.modules[f"{ADDON}.rsm_engine.{name}"]
+
+
+@pytest.fixture
+def world(addon):
+    """Floor, a cube, a subdivided (static) cube, a spot light and a camera."""
+    reset_startup_scene(empty=True)
+    scene = bpy.context.scene
+    scene.render.engine = 'RSM_VSM'
+    scene.rsm_vsm.shadow_map_size = 256
+    scene.rsm_vsm.viewport_samples = 32
+    bpy.ops.mesh.primitive_plane_add(size=10)
+    bpy.context.object.name = "Floor"
+    bpy.ops.mesh.primitive_cube_add(size=1, location=(-1, 0, 0.5))
+    bpy.context.object.name = "Cube"
+    bpy.ops.mesh.primitive_cube_add(size=1, location=(1.2, 0.5, 0.5))
+    sub = bpy.context.object
+    sub.name = "Smooth"
+    sub.modifiers.new("Subdivision", 'SUBSURF').levels = 1
+    light = bpy.data.objects.new("Spot", bpy.data.lights.new("Spot", 'SPOT'))
+    light.data.energy, light.data.spot_size = 800.0, math.radians(100)
+    light.location = (0, 0, 4)
+    scene.collection.objects.link(light)
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    cam.location, cam.rotation_euler = (0, -7, 4), (math.radians(60), 0, 0)
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    bpy.context.view_layer.update()
+    cache_mod = mod("blender.scene_cache")
+    yield SimpleNamespace(scene=scene, cam=cam, light=light, cache=cache_mod.SceneCache())
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """Counts extract.mesh_from_blender calls by mesh name."""
+    ex = mod("blender.extract")
+    calls = []
+    real = ex.mesh_from_blender
+
+    def counting(me, name=""):
+        calls.append(name or me.name)
+        return real(me, name=name)
+
+    monkeypatch.setattr(ex, "mesh_from_blender", counting)
+    return calls
+
+
+@pytest.fixture
+def synced(world):
+    """Sessions here are synced from the depsgraph_update_post handler, with real updates."""
+    sessions = []
+
+    def handler(scene, depsgraph):
+        for s in sessions:
+            s.sync(depsgraph)
+
+    bpy.app.handlers.depsgraph_update_post.append(handler)
+    yield sessions
+    bpy.app.handlers.depsgraph_update_post.remove(handler)
+    for s in sessions:
+        s.free()
+
+
+def new_session(world, redraw=None):
+    s = mod("blender.viewport").ViewportSession(cache=world.cache, redraw=redraw)
+    s.sync(bpy.context.evaluated_depsgraph_get())
+    return s
+
+
+def edit(fn):
+    fn()
+    bpy.context.view_layer.update()  # runs depsgraph_update_post with the updates
+
+
+def mesh_names(*objects):
+    """Sorted names of the evaluated meshes of these objects (what mesh_from_blender gets;
+    a generative modifier names its result "Mesh")."""
+    dg = bpy.context.evaluated_depsgraph_get()
+    return sorted(bpy.data.objects[o].evaluated_get(dg).data.name for o in objects)
+
+
+def instance(session, name):
+    (i,) = [i for i in session.scene.instances if i.name == name]
+    return i
+
+
+# -- stand-ins for context.region_data / context.space_data -------------------------------
+
+def camera_region(cam, mode='PERSP', w=W, h=H):
+    """What a viewport looking exactly like ``cam`` holds: its view matrix, and a window
+    matrix built here from the lens (perspective) or ortho scale, the way Blender's
+    viewport builds it (sensor fit AUTO: the sensor spans the wider side)."""
+    m = np.array(cam.matrix_world, np.float64)
+    m[:3, :3] /= np.linalg.norm(m[:3, :3], axis=0)
+    d = cam.data
+    n, f = d.clip_start, d.clip_end
+    half_w = (d.sensor_width / 2 / d.lens * n) if d.type == 'PERSP' else d.ortho_scale / 2
+    half_h = half_w * h / w
+    if w < h:
+        half_h = half_w
+        half_w = half_h * w / h
+    if d.type == 'PERSP':
+        proj = np.array([[n / half_w, 0, 0, 0], [0, n / half_h, 0, 0],
+                         [0, 0, -(f + n) / (f - n), -2 * f * n / (f - n)], [0, 0, -1, 0]])
+    else:
+        proj = np.array([[1 / half_w, 0, 0, 0], [0, 1 / half_h, 0, 0],
+                         [0, 0, -2 / (f - n), -(f + n) / (f - n)], [0, 0, 0, 1]])
+    region = SimpleNamespace(view_matrix=np.linalg.inv(m), window_matrix=proj,
+                             view_perspective=mode, is_perspective=d.type == 'PERSP')
+    # A free view has its own clip range; camera view must take the camera's.
+    space = SimpleNamespace(clip_start=0.01, clip_end=1000.0, camera=None)
+    return region, space
+
+
+def combined(result):
+    return result.passes["Combined"]
+
+
+def final_render(world, settings):
+    """The same frame as F12 computes it: extract with the scene camera, render."""
+    ex, eng = mod("blender.extract"), mod("blender.engine")
+    dg = bpy.context.evaluated_depsgraph_get()
+    scene, _ = ex.extract_scene(dg, world.cam.evaluated_get(dg), W, H,
+                                cache=world.cache.begin("final-test"))
+    return eng.run_on_gl_thread(lambda: eng.get_renderer().render(scene, settings)).result()
+
+
+# -- incremental sync ------------------------------------------------------------------------
+
+def test_moved_object_changes_only_its_transform(world, synced, counted):
+    s = new_session(world)
+    synced.append(s)
+    assert s.last_sync == 'full' and sorted(counted) == mesh_names("Floor", "Cube", "Smooth")
+    before = {i.name: i for i in s.scene.instances}
+    meshes, version = s.scene.meshes, s.version
+    counted.clear()
+
+    cube = bpy.data.objects["Cube"]
+    edit(lambda: setattr(cube, "location", (-1.5, 1.0, 0.75)))
+    assert s.last_sync == 'incremental' and s.version > version
+    assert counted == []  # nothing extracted
+    assert s.scene.meshes is meshes  # the same Mesh objects: no upload either
+    moved = instance(s, "Cube")
+    assert moved.mesh == before["Cube"].mesh
+    np.testing.assert_allclose(moved.matrix[:3, 3], (-1.5, 1.0, 0.75))
+    for name in ("Floor", "Smooth"):
+        assert instance(s, name) is before[name]  # untouched entries are the same objects
+
+    # What the patch made is what a full walk of the same depsgraph makes.
+    full = mod("blender.viewport").ViewportSession(cache=world.cache)
+    full.sync(bpy.context.evaluated_depsgraph_get())
+    for name in ("Floor", "Cube", "Smooth"):
+        np.testing.assert_allclose(instance(full, name).matrix, instance(s, name).matrix)
+        assert full.scene.meshes[instance(full, name).mesh] is \
+            s.scene.meshes[instance(s, name).mesh]  # shared cache: the very same Mesh
+    full.free()
+
+
+def test_geometry_edit_reextracts_only_that_mesh(world, synced, counted):
+    s = new_session(world)
+    synced.append(s)
+    floor_mesh = s.scene.meshes[instance(s, "Floor").mesh]
+    counted.clear()
+    cube = bpy.data.objects["Cube"]
+    edit(lambda: (cube.data.vertices[0].co.__setitem__(2, -1.0), cube.data.update()))
+    assert s.last_sync == 'full' and counted == ["Cube"]
+    assert s.scene.meshes[instance(s, "Floor").mesh] is floor_mesh
+    assert s.last_pass.identity_hits == 2  # Floor and Smooth: not even fingerprinted
+    new_cube = s.scene.meshes[instance(s, "Cube").mesh]
+    assert new_cube.positions[:, 2].min() == pytest.approx(-1.0)  # object space
+
+
+def test_light_and_material_changes_are_patched(world, synced, counted):
+    s = new_session(world)
+    synced.append(s)
+    counted.clear()
+    edit(lambda: setattr(world.light.data, "energy", 123.0))
+    assert s.last_sync == 'incremental' and s.scene.lights[0].power == pytest.approx(123.0)
+    mat = bpy.data.materials.new("Red")
+    cube = bpy.data.objects["Cube"]
+    edit(lambda: cube.data.materials.append(mat))  # a new material: walks again
+    assert s.last_sync == 'full'
+    bsdf = mat.node_tree.nodes["Principled BSDF"]
+    edit(lambda: setattr(bsdf.inputs["Base Color"], "default_value", (0.9, 0.1, 0.1, 1)))
+    assert s.last_sync == 'incremental'
+    slot = instance(s, "Cube").materials[0]
+    assert s.scene.materials[slot].base_color == pytest.approx((0.9, 0.1, 0.1))
+    assert counted == []  # a new slot changes no geometry: the cube's mesh came back by content
+
+
+def test_moving_an_instanced_object_walks_again(world, synced):
+    col = bpy.data.collections.new("Src")
+    world.scene.collection.children.link(col)
+    src = bpy.data.objects.new("Src", bpy.data.objects["Cube"].data)
+    col.objects.link(src)
+    empty = bpy.data.objects.new("Inst", None)
+    empty.instance_type, empty.instance_collection = 'COLLECTION', col
+    empty.location = (0, 2, 0)
+    world.scene.collection.objects.link(empty)
+    bpy.context.view_layer.update()
+    s = new_session(world)
+    synced.append(s)
+    edit(lambda: setattr(src, "location", (0, 0, 1)))
+    assert s.last_sync == 'full'  # its instance moves with it
+    z = sorted(i.matrix[2, 3] for i in s.scene.instances if i.name == "Src")
+    assert z == pytest.approx([1.0, 1.0])  # the object itself and its instance at +2 in y
+
+
+# -- rendering -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("mode", ['PERSP', 'CAMERA', 'ORTHO'])
+def test_region_view_gives_the_camera_image(world, mode):
+    vp = mod("blender.viewport")
+    if mode == 'ORTHO':
+        world.cam.data.type, world.cam.data.ortho_scale = 'ORTHO', 9.0
+        bpy.context.view_layer.update()
+    region, space = camera_region(world.cam, 'CAMERA' if mode == 'CAMERA' else mode)
+    dg = bpy.context.evaluated_depsgraph_get()
+    cam_proj = np.array(world.cam.evaluated_get(dg).calc_matrix_camera(dg, x=W, y=H))
+    np.testing.assert_allclose(region.window_matrix, cam_proj, atol=1e-5)  # a sound stand-in
+
+    view = vp.view_from_region(region, space, W, H, world.scene)
+    assert view.camera.is_ortho == (mode == 'ORTHO')
+    expected_clip = (0.01, 1000.0) if mode != 'CAMERA' else (world.cam.data.clip_start,
+                                                              world.cam.data.clip_end)
+    assert (view.camera.clip_start, view.camera.clip_end) == pytest.approx(expected_clip)
+    settings = vp.viewport_settings(world.scene, W, H)
+    s = new_session(world)
+    ours = combined(s.render(view, settings))
+    ref = combined(final_render(world, settings))
+    assert ours.shape == ref.shape == (H, W, 4)
+    assert ref[..., :3].mean() > 0.02  # a lit frame, not black
+    np.testing.assert_allclose(ours, ref, atol=1e-4)
+    s.free()
+
+
+def test_moved_light_rerenders(world, synced, counted):
+    vp = mod("blender.viewport")
+    redraws = []
+    s = new_session(world, redraw=lambda: redraws.append(1))
+    synced.append(s)
+    view = vp.view_from_region(*camera_region(world.cam), W, H, world.scene)
+    settings = vp.viewport_settings(world.scene, W, H)
+
+    def settle():
+        for _ in range(4):  # low-cost, refined, then nothing left to do
+            frame = s.update(view, settings)
+            s.wait(60)
+        return frame
+
+    first = settle()
+    assert first.quality == vp.FULL and not s.busy and s.error is None
+    n = len(redraws)
+    assert s.update(view, settings) is first and not s.busy  # idle: no new job
+    counted.clear()
+    edit(lambda: setattr(world.light, "location", (3.0, 0.0, 2.0)))
+    assert s.last_sync == 'incremental' and counted == []
+    assert s.update(view, settings) is first and s.busy  # shows the old one, renders anew
+    s.wait(60)
+    low = s.update(view, settings)
+    assert low is not first and low.quality == vp.LOW and s.busy  # then refines
+    s.wait(60)
+    moved = s.update(view, settings)
+    assert moved.quality == vp.FULL and len(redraws) == n + 2
+    # Lit from the side now: the floor left of the cube (x < -1) goes dark, the right
+    # part of the frame brighter.
+    a, b = first.pixels[..., :3].mean(axis=2), moved.pixels[..., :3].mean(axis=2)
+    assert b[:, W * 3 // 4:].mean() > 1.5 * a[:, W * 3 // 4:].mean()
+    assert b[:, :W // 6].mean() < 0.7 * a[:, :W // 6].mean()
+
+
+def test_low_cost_frame_settings(world):
+    vp = mod("blender.viewport")
+    s = world.scene.rsm_vsm
+    s.samples, s.indirect_resolution, s.antialiasing = 400, 4, 2
+    s.viewport_samples, s.viewport_indirect_resolution = 100, 8
+    full = vp.viewport_settings(world.scene, 96, 54)
+    assert (full.samples, full.indirect_resolution, full.antialiasing) == (100, 8, 2)
+    low = vp.low_cost(full)
+    assert (low.samples, low.indirect_resolution, low.antialiasing) == (25, 16, 1)
+    # A large viewport starts at half the resolution; the grid is as coarse on screen.
+    big = vp.low_cost(vp.viewport_settings(world.scene, 960, 540))
+    assert (big.resolution, big.samples, big.indirect_resolution) == ((480, 270), 25, 8)
+    final = mod("blender.properties").to_settings(s, world.scene.render, 96, 54)
+    assert (final.samples, final.indirect_resolution) == (400, 4)  # F12 keeps its own
+
+
+def test_navigation_starts_a_new_low_cost_frame(world):
+    vp = mod("blender.viewport")
+    s = new_session(world)
+    settings = vp.viewport_settings(world.scene, W, H)
+    a = vp.view_from_region(*camera_region(world.cam), W, H, world.scene)
+    for _ in range(3):
+        s.update(a, settings)
+        s.wait(60)
+    assert s.update(a, settings).quality == vp.FULL
+    world.cam.location.x += 0.5  # orbit a little
+    bpy.context.view_layer.update()
+    b = vp.view_from_region(*camera_region(world.cam), W, H, world.scene)
+    assert s.update(b, settings).want[1] == a.key  # the old view until the new one is in
+    s.wait(60)
+    frame = s.update(b, settings)
+    assert frame.want[1] == b.key and frame.quality == vp.LOW
+    s.free()
+
+
+def test_degenerate_view_is_a_clear_error(world):
+    vp = mod("blender.viewport")
+    region, space = camera_region(world.cam)
+    region.view_matrix = np.zeros((4, 4))
+    with pytest.raises(mod("blender.extract").ExtractError, match="viewport's view"):
+        vp.view_from_region(region, space, W, H, world.scene)
+
+
+# -- the scene cache across animation frames ---------------------------------------------------
+
+@pytest.fixture
+def animated(world):
+    """Frames 1-3: "Wave" has an animated Displace modifier, "Keyed" an animated shape key;
+    the floor, the cube and the (static) subdivided cube do not change."""
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=6, y_subdivisions=6, size=2,
+                                    location=(0, 2, 0.5))
+    wave = bpy.context.object
+    wave.name = "Wave"
+    disp = wave.modifiers.new("Displace", 'DISPLACE')
+    for frame, strength in ((1, 0.0), (3, 1.0)):
+        disp.strength = strength
+        disp.keyframe_insert("strength", frame=frame)
+    bpy.ops.mesh.primitive_cube_add(size=0.5, location=(2, -1, 0.25))
+    keyed = bpy.context.object
+    keyed.name = "Keyed"
+    keyed.shape_key_add(name="Basis")
+    key = keyed.shape_key_add(name="Up")
+    for v in key.data:
+        v.co.z += 1.0
+    for frame, value in ((1, 0.0), (3, 1.0)):
+        key.value = value
+        key.keyframe_insert("value", frame=frame)
+    scene = world.scene
+    scene.frame_start, scene.frame_end = 1, 3
+    scene.render.resolution_x, scene.render.resolution_y = 32, 24
+    scene.render.resolution_percentage = 100
+    scene.rsm_vsm.samples = 16
+    return world
+
+
+def blender_z_range(name):
+    """Lowest and highest z of the object's evaluated vertices, in object space."""
+    dg = bpy.context.evaluated_depsgraph_get()
+    me = bpy.data.objects[name].evaluated_get(dg).data
+    z = np.array([v.co.z for v in me.vertices])
+    return z.min(), z.max()
+
+
+def test_animation_frames_reextract_only_changing_meshes(animated, counted, tmp_path):
+    """F12 animation: Blender builds a new depsgraph each frame, so the cache goes by content."""
+    cache_mod = mod("blender.scene_cache")
+    cache_mod.shared().clear()
+    scene = animated.scene
+    per_frame = []
+    bpy.app.handlers.render_post.append(lambda *a: per_frame.append(sorted(counted)))
+    try:
+        scene.render.image_settings.file_format = 'PNG'
+        scene.render.filepath = str(tmp_path / "f")
+        assert bpy.ops.render.render(animation=True) == {'FINISHED'}
+    finally:
+        bpy.app.handlers.render_post.pop()
+    assert len(per_frame) == 3
+    first, second, third = per_frame[0], per_frame[1], per_frame[2]
+    assert first == mesh_names("Floor", "Cube", "Smooth", "Wave", "Keyed")  # all five
+    changing = mesh_names("Wave", "Keyed")
+    assert sorted(set(second) - set(first)) == [] and len(second) == len(first) + 2
+    assert sorted(second) == sorted(first + changing)  # only Wave and Keyed again
+    assert sorted(third) == sorted(second + changing)
+    assert (tmp_path / "f0003.png").exists()
+
+
+def test_cache_follows_animated_modifiers_and_shape_keys(animated, counted):
+    """Viewport depsgraph across frames: identity hits for what Blender did not re-evaluate,
+    fresh meshes that match Blender's evaluation for what it did."""
+    scene = animated.scene
+    scene.frame_set(1)
+    s = new_session(animated)
+    keep = {n: s.scene.meshes[instance(s, n).mesh] for n in ("Floor", "Cube", "Smooth")}
+    for frame in (2, 3):
+        counted.clear()
+        scene.frame_set(frame)
+        assert s.sync(bpy.context.evaluated_depsgraph_get()) == 'full'  # no updates listed
+        assert sorted(counted) == mesh_names("Wave", "Keyed")
+        for n, mesh in keep.items():
+            assert s.scene.meshes[instance(s, n).mesh] is mesh
+        for name in ("Wave", "Keyed"):
+            z = s.scene.meshes[instance(s, name).mesh].positions[:, 2]  # object space
+            assert (z.min(), z.max()) == pytest.approx(blender_z_range(name), abs=1e-5)
+    # Frame 3 again: Blender evaluates anew (new session_uids), same content: no extraction.
+    counted.clear()
+    scene.frame_set(3)
+    s.sync(bpy.context.evaluated_depsgraph_get())
+    assert counted == [] and s.last_pass.content_hits == 2
+    s.free()
+
+
+def test_cache_keeps_only_what_its_users_show(world):
+    cache = world.cache
+    s = new_session(world)
+    assert len(cache) == 3
+    bpy.data.objects.remove(bpy.data.objects["Cube"])
+    bpy.context.view_layer.update()
+    s.sync(bpy.context.evaluated_depsgraph_get())
+    assert len(cache) == 2  # the deleted cube's mesh is gone
+    s.free()
+    assert len(cache) == 0
+
+
+# -- drawing ---------------------------------------------------------------------------------
+
+@pytest.mark.skipif(bpy.app.background, reason="no GPU context: Blender's gpu module cannot "
+                    "draw in background mode (bpy module, blender -b), so the texture upload "
+                    "and draw_texture_2d only run in an interactive Blender")
+def test_draw_frame_uploads_and_draws_the_pixels(world):
+    import gpu
+    vp, eng = mod("blender.viewport"), mod("blender.engine")
+    pixels = np.random.default_rng(1).random((H, W, 4)).astype(np.float32)
+    frame = vp.Frame(want=(), quality=vp.FULL, pixels=pixels, seconds=0.0, timings={},
+                     warnings=[])
+    fake = SimpleNamespace(bind_display_space_shader=lambda scene: None,
+                           unbind_display_space_shader=lambda: None)
+    from mathutils import Matrix
+    offscreen = gpu.types.GPUOffScreen(W, H, format='RGBA32F')
+    with offscreen.bind():
+        gpu.state.active_framebuffer_get().clear(color=(0.0, 0.0, 0.0, 0.0))
+        gpu.matrix.load_identity()
+        gpu.matrix.load_projection_matrix(Matrix(((2 / W, 0, 0, -1), (0, 2 / H, 0, -1),
+                                                  (0, 0, 1, 0), (0, 0, 0, 1))))
+        eng.RSMVSMRenderEngine._draw_frame(fake, world.scene, frame, W, H)
+        out = np.array(offscreen.texture_color.read().to_list(), np.float32).reshape(H, W, 4)
+    offscreen.free()
+    # Premultiplied over transparent black: the pixels themselves, at half-float precision.
+    np.testing.assert_allclose(out[..., :3], pixels[..., :3], rtol=2e-3, atol=1e-3)

@@ -282,7 +282,10 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
             self._viewport_failed(e)
 
     def __del__(self):
-        session = getattr(self, "_viewport", None)
+        try:
+            session = self.__dict__.get("_viewport")
+        except ReferenceError:  # Blender freed the engine first: no viewport state to read
+            return
         if session is not None:
             session.free()
 

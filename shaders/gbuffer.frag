@@ -1,4 +1,6 @@
 // Camera G-buffer: world position + view depth, normal facing the viewer, albedo, emission.
+#include "surface.glsl"
+
 in vec3 v_world;
 in vec3 v_normal;
 
@@ -14,7 +16,7 @@ layout(location = 2) out vec4 out_albedo;
 layout(location = 3) out vec4 out_emission;
 
 void main() {
-    vec3 n = normalize(v_normal);
+    vec3 n = surface_normal(v_normal, v_world);
     vec3 view = u_ortho ? -u_camera_forward : u_camera_pos - v_world;
     if (dot(n, view) < 0.0) n = -n;  // Blender shades both sides
     out_position = vec4(v_world, dot(v_world - u_camera_pos, u_camera_forward));

@@ -1,6 +1,7 @@
 // From the light: the reflective shadow map (position + texel area, normal, reflected flux)
 // and the VSM moments, all float32.
 #include "lights.glsl"
+#include "surface.glsl"
 
 in vec3 v_world;
 in vec3 v_normal;
@@ -18,7 +19,7 @@ layout(location = 2) out vec4 out_flux;      // rgb reflected flux in W
 layout(location = 3) out vec2 out_moments;   // (d, d^2) with the slope bias
 
 void main() {
-    vec3 n = normalize(v_normal);
+    vec3 n = surface_normal(v_normal, v_world);
     vec3 w;      // unit direction from the light to the point
     float dist2;
     if (u_light_type == LIGHT_SUN) {

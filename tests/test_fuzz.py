@@ -289,9 +289,6 @@ def test_engine_random_scenes(recipe, tmp_path_factory, capfd):
             assert m["name"] in warned, (m["name"], rep)
 
 
-@pytest.mark.xfail(strict=True, reason="core: gbuffer.frag normalizes a zero normal to NaN "
-                   "(Normal pass, and shading where it is used); the bridge repairs Blender's "
-                   "zero normals, a host handing them to the core directly is not protected")
 def test_core_zero_length_normals_never_reach_a_pixel(renderer):
     from core_helpers import fast_settings, plane_scene, sun
     scene = plane_scene(sun())

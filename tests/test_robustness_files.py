@@ -139,9 +139,6 @@ def test_newer_settings_version_is_kept_and_noted(addon, tmp_path, capfd):
             f"{current + 5}, this one reads {current})") in out
 
 
-@pytest.mark.xfail(strict=True, reason="properties.initialize_scene() overwrites settings a "
-                   "script set before the scene's first update; it should skip names for "
-                   "which scene.rsm_vsm.is_property_set(name) is True")
 def test_settings_set_before_the_first_update_survive_reload(addon, tmp_path):
     """A scene made by a script (bpy.data.scenes.new fires no handler) and set up before
     any update is initialized on load: that must not replace what the script set."""

@@ -144,7 +144,8 @@ def initialize_scene(scene, prefs=None) -> bool:
     prefs = prefs if prefs is not None else addon_preferences()
     if prefs is not None:
         for name in settings_annotations():
-            setattr(s, name, getattr(prefs, "default_" + name))
+            if not s.is_property_set(name):  # keep what a script set before any update
+                setattr(s, name, getattr(prefs, "default_" + name))
     s.initialized = True
     s.settings_version = SETTINGS_VERSION
     return True
@@ -168,7 +169,9 @@ def to_settings(s, render, width, height, preview=False, viewport=False) -> Sett
     prefs = None if s.initialized else addon_preferences()
 
     def get(name):
-        return getattr(prefs, "default_" + name) if prefs is not None else getattr(s, name)
+        if prefs is None or s.is_property_set(name):
+            return getattr(s, name)
+        return getattr(prefs, "default_" + name)
 
     values = {name: get(name) for name in settings_annotations()}
     variants = {field: values.pop(name) for name, field in VIEWPORT_SETTINGS.items()}

@@ -5,9 +5,12 @@ Kinds:
 - ``onebounce``: ``max_bounces = 1`` with diffuse 1 and every other bounce type 0: direct light
   plus exactly one diffuse bounce (light -> surface -> surface -> camera), what RSM estimates.
 
-Settings common to both: CPU, denoising off, fixed seed, box pixel filter 1 px wide (each
-pixel is the mean over its own area), no sample clamping, adaptive sampling with a low noise
-threshold. Cached files are ``.cache/references/<scene>-<kind>-<hash>.exr`` where the hash
+Settings common to both: CPU, denoising off, fixed seed, no sample clamping, adaptive
+sampling with a low noise threshold, and a 0.01 px pixel filter: every sample goes through
+the pixel centre, as a rasteriser samples, so edges are aliased in the reference too and the
+error measures shading, shadows and the bounce rather than the lack of antialiasing (with a
+1 px box filter, silhouettes and hard shadow edges made nearly all of our direct-light error
+on the Cornell box at 128x128: rRMSE 0.10, 0.0016 without edge pixels). Cached files are ``.cache/references/<scene>-<kind>-<hash>.exr`` where the hash
 covers the scene module source, the shared helpers, the render settings and Blender version.
 Pixels are returned as float32 (H, W, 3) linear RGB, row 0 at the bottom (Blender's order).
 """
@@ -68,8 +71,10 @@ def configure_cycles(sc, kind="onebounce", samples=64, seed=1, denoise=False,
     if denoise:
         c.denoiser = "OPENIMAGEDENOISE"
     c.time_limit = 0.0
-    c.pixel_filter_type = "BOX"
-    c.filter_width = 1.0
+    # point-sample the pixel centre (see the module docstring); Cycles' BOX filter is always
+    # 1 px wide whatever filter_width says, so use a 0.01 px Blackman-Harris instead
+    c.pixel_filter_type = "BLACKMAN_HARRIS"
+    c.filter_width = 0.01
     c.sample_clamp_direct = 0.0
     c.sample_clamp_indirect = 0.0
     c.light_sampling_threshold = 0.0
@@ -142,10 +147,16 @@ def scene_hash(name: str, resolution: int, kind: str, settings: dict) -> str:
     return hashlib.sha256(key.encode()).hexdigest()[:12]
 
 
+def _prefix(name, resolution, kind, settings):
+    seed = settings.get("seed", REFERENCE["seed"])
+    tag = "" if seed == REFERENCE["seed"] else f"-seed{seed}"
+    return f"{name}-{resolution}-{kind}{tag}-"
+
+
 def reference_path(name, resolution, kind, settings=None) -> Path:
     settings = reference_settings(name, resolution) if settings is None else settings
     h = scene_hash(name, resolution, kind, settings)
-    return CACHE / f"{name}-{resolution}-{kind}-{h}.exr"
+    return CACHE / f"{_prefix(name, resolution, kind, settings)}{h}.exr"
 
 
 def render_reference(name: str, resolution: int, kind: str, settings=None, keep=None):
@@ -165,8 +176,9 @@ def reference(name: str, resolution: int = 128, kind: str = "onebounce", setting
     if path.exists():
         return read_exr(path)
     CACHE.mkdir(parents=True, exist_ok=True)
-    for old in CACHE.glob(f"{name}-{resolution}-{kind}-*.exr"):
-        old.unlink()  # stale: builder or settings changed
+    settings = reference_settings(name, resolution) if settings is None else settings
+    for old in CACHE.glob(_prefix(name, resolution, kind, settings) + "?" * 12 + ".exr"):
+        old.unlink()  # stale: builder or settings changed (12 '?' = exactly one hash)
     px, seconds = render_reference(name, resolution, kind, settings, keep=path)
     if verbose:
         print(f"reference {path.name}: {seconds:.1f} s", flush=True)
@@ -220,3 +232,35 @@ def object_mask(names, erode=1, sc=None) -> np.ndarray:
         p = np.pad(m, 1, constant_values=False)
         m = m & p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:]
     return m
+
+
+# ---------------------------------------------------------------- other engines (bpy only)
+OURS = "RSM_VSM"
+
+
+def configure_ours(sc, **settings):
+    """Select our engine and set `scene.rsm_vsm` values; raises if it is not registered."""
+    try:
+        sc.render.engine = OURS
+    except TypeError as e:
+        raise RuntimeError(f"render engine '{OURS}' is not registered: enable the add-on") from e
+    s = sc.rsm_vsm
+    s.initialized = True  # our values are the settings (no preference defaults later)
+    for k, v in settings.items():
+        setattr(s, k, v)
+
+
+def configure_eevee(sc, samples=16):
+    """EEVEE's most comparable settings in 5.0: ray tracing on (screen traces, and the
+    horizon-scan fast GI that diffuse surfaces use), shadows on, no clamping; one
+    diffuse bounce for light probes."""
+    sc.render.engine = "BLENDER_EEVEE"
+    e = sc.eevee
+    e.taa_render_samples = int(samples)
+    e.use_raytracing = True
+    e.ray_tracing_method = "SCREEN"
+    e.use_fast_gi = True
+    e.fast_gi_method = "GLOBAL_ILLUMINATION"
+    e.use_shadows = True
+    e.clamp_surface_direct = e.clamp_surface_indirect = 0.0
+    e.gi_diffuse_bounces = 1

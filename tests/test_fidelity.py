@@ -74,3 +74,81 @@ def test_bounce_counting_two_planes(kind, up, expected):
     R.configure_cycles(sc, kind, samples=256)
     px, _ = R.render_to_array(sc)
     assert px.mean() == pytest.approx(expected, rel=0.01, abs=1e-6)
+
+
+def test_sun_room_ceiling_gets_no_direct_sun():
+    """The sun room's premise: Cycles `direct` leaves the ceiling black, `onebounce` lights it."""
+    direct = R.reference("sun_room", RES, "direct")
+    onebounce = R.reference("sun_room", RES, "onebounce")
+    scenes.build("sun_room", RES)
+    ceiling = R.object_mask([scenes.sun_room.CEILING], erode=1)
+    assert ceiling.sum() > 0.2 * RES * RES  # the view really shows the ceiling
+    assert direct[ceiling].max() == 0.0
+    assert onebounce[ceiling].mean() > 0.01
+
+
+def test_reference_noise_below_one_percent():
+    """Two seeds of the hardest reference (indirect-only ceiling) differ by rRMSE < 0.01."""
+    s = R.reference_settings("sun_room", RES)
+    other = R.reference("sun_room", RES, "onebounce", settings=dict(s, seed=s["seed"] + 1))
+    assert M.rrmse(other, R.reference("sun_room", RES, "onebounce")) < 0.01
+
+
+# ---------------------------------------------------------------- our engine vs Cycles
+# Regression guards: today's value at RES with default settings (engine at 1dbfce1:
+# rRMSE 0.0747 / 0.0585 / 0.0594 / 0.0299, indirect-only 0.161 / 0.0857 / 0.193 / 0.262)
+# plus ~10%. They are not goals; lowering them is the point of fidelity work.
+ONEBOUNCE_MAX = {"cornell_spot": 0.083, "sun_room": 0.065, "point_room": 0.066,
+                 "shadow_shapes": 0.034}
+INDIRECT_MAX = {"cornell_spot": 0.18, "sun_room": 0.095, "point_room": 0.215,
+                "shadow_shapes": 0.29}
+# Cornell direct-only is 0.054 today: 79% of its squared error sits on shadow-edge pixels
+# (0.0009 without edge pixels), so hard shadow placement misses the 0.03 aim. Kept as a
+# strict xfail so it is visible and turns into a failure to remove once it passes.
+DIRECT_XFAIL = {"cornell_spot": "shadow edges: direct-only rRMSE 0.054 > 0.03 (0.0009 "
+                                "without edge pixels); for the core author"}
+
+
+def render_ours(name, **settings):
+    scenes.build(name, RES)
+    sc = bpy.context.scene
+    R.configure_ours(sc, **settings)
+    px, _ = R.render_to_array(sc)
+    return px
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=DIRECT_XFAIL[n]))
+    if n in DIRECT_XFAIL else n for n in ("cornell_spot", "point_room")])
+def test_direct_only_matches_cycles_direct(addon, name):
+    """Units, spot cone and hard shadow placement: rRMSE <= 0.03 with a small blur."""
+    ours = render_ours(name, indirect_strength=0.0, blur_radius=0.5)
+    err = M.rrmse(ours, R.reference(name, RES, "direct"))
+    assert err <= 0.03, f"{name}: direct-only rRMSE {err:.4f} > 0.03"
+
+
+@pytest.mark.parametrize("name", list(scenes.SCENES))
+def test_onebounce_regression_guard(addon, name):
+    on = render_ours(name)
+    off = render_ours(name, indirect_strength=0.0)
+    ref_on = R.reference(name, RES, "onebounce")
+    ref_off = R.reference(name, RES, "direct")
+    err = M.rrmse(on, ref_on)
+    ind = M.indirect_rrmse(on, off, ref_on, ref_off)
+    assert err <= ONEBOUNCE_MAX[name], f"{name}: one-bounce rRMSE {err:.4f}"
+    assert ind <= INDIRECT_MAX[name], f"{name}: indirect-only rRMSE {ind:.4f}"
+
+
+# 25% asked for; ours is 6% above Cycles today (1dbfce1), so the guard is 10%.
+CEILING_TOLERANCE = 0.10
+
+
+def test_sun_room_ceiling_radiance_matches_cycles(addon):
+    """Only the bounce off the sunlit floor lights the ceiling: its mean radiance matches."""
+    on = render_ours("sun_room")
+    off = render_ours("sun_room", indirect_strength=0.0)
+    ceiling = R.object_mask([scenes.sun_room.CEILING], erode=1)
+    ref = R.reference("sun_room", RES, "onebounce")[ceiling].mean()
+    assert off[ceiling].max() == 0.0  # no direct sun leaks onto the ceiling
+    ratio = on[ceiling].mean() / ref
+    assert abs(ratio - 1) <= CEILING_TOLERANCE, f"ceiling mean ours/Cycles = {ratio:.3f}"

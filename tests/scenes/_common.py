@@ -15,7 +15,9 @@ WHITE = (0.8, 0.8, 0.8)
 
 def reset(resolution: int):
     """Empty file, square frame of `resolution` pixels, black world, no view transform."""
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    # read_homefile keeps the preferences and so enabled add-ons (read_factory_settings
+    # would disable the RSM_VSM extension); the scene data is the same empty factory file.
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     sc = bpy.context.scene
     sc.render.resolution_x = sc.render.resolution_y = int(resolution)
     sc.render.resolution_percentage = 100

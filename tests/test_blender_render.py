@@ -312,5 +312,6 @@ def test_escape_stops_the_core_and_writes_no_frame(startup, monkeypatch):
     monkeypatch.setattr(cls, "_should_stop", should_stop)
     monkeypatch.setattr(cls, "_write_passes", write_passes)
     monkeypatch.setattr(eng, "get_renderer", lambda: Core())
-    bpy.ops.render.render()
+    with pytest.raises(RuntimeError, match="Render cancelled"):
+        bpy.ops.render.render()
     assert seen["stopped"] and seen["begun"] == 0

@@ -171,3 +171,16 @@ def test_many_renders_do_not_grow_gl_objects(renderer):
     assert (renderer.ctx.gc_mode, len(renderer._targets), len(renderer.programs._cache)) == before
     assert len(renderer.geometry._meshes) == 3
     assert renderer.geometry._frame == []
+
+
+def test_light_at_infinity_is_left_out_with_a_warning(renderer):
+    scene = plane_scene(point((3.4e38, 0, 2)))
+    scene.lights[0].name = "Far"
+    res = renderer.render(scene, fast_settings())
+    assert any("'Far'" in w for w in res.warnings)
+    all_finite(res)
+
+
+def test_frames_too_large_for_memory_are_refused(renderer):
+    with pytest.raises(RenderError, match="GB of render targets"):
+        renderer.render(cornell_box((8, 8)), fast_settings(resolution=(16000, 16000)))

@@ -44,6 +44,7 @@ def create_context():
             "extension zip for your platform, which bundles it, or 'pip install moderngl'."
         ) from exc
     backend = default_backend()
+    forced = os.environ.get(BACKEND_ENV)
     kwargs = {"standalone": True, "require": MIN_GL_VERSION}
     if backend:
         kwargs["backend"] = backend
@@ -51,11 +52,15 @@ def create_context():
         ctx = moderngl.create_context(**kwargs)
     except Exception as exc:  # glcontext raises plain Exceptions with terse texts
         where = f"the '{backend}' backend" if backend else "the platform's default backend"
+        if forced:
+            fix = f"Unset the environment variable {BACKEND_ENV} (it forces '{forced}')."
+        elif backend == "egl":
+            fix = _EGL_HELP
+        else:
+            fix = "Update the graphics driver to one with OpenGL 4.1 or later."
         raise GLUnavailableError(
             f"Could not create an OpenGL {MIN_GL_VERSION // 100}.{MIN_GL_VERSION % 100 // 10} "
-            f"context with {where}: {exc}. " + (_EGL_HELP if backend == "egl" or backend is None
-                                                 and sys.platform.startswith("linux")
-                                                 else "Update the graphics driver.")
+            f"context with {where}: {exc}. {fix}"
         ) from exc
     return ctx
 

@@ -29,6 +29,9 @@ from .scene import LIGHT_TYPES, Scene, Settings
 LIGHT_TYPE_IDS = {"POINT": 0, "SUN": 1, "SPOT": 2, "AREA": 3}
 MAX_SHADOW_MAP_SIZE = 8192  # 8192^2 maps already take 3.6 GB; larger only wastes memory
 MAX_SAMPLES = 16384
+MAX_FRAME_BYTES = 8 << 30  # refuse frames whose targets would not fit rather than crash
+FRAME_BYTES_PER_PIXEL = 208  # G-buffer, light accumulators, interpolation, composite
+MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 LIST_WIDTH = 1024  # texels per row of the compact pixel list
 
 # Light-map attachments: position + texel area, normal, reflected flux, moments.
@@ -269,6 +272,12 @@ class _Frame:
             raise RenderError(
                 f"Resolution {width}x{height} exceeds this OpenGL device's maximum texture "
                 f"size of {limit} pixels; lower the resolution or its percentage")
+        need = width * height * max(1, int(s.antialiasing)) ** 2 * FRAME_BYTES_PER_PIXEL
+        if need > MAX_FRAME_BYTES:
+            raise RenderError(
+                f"Resolution {width}x{height} with anti-aliasing {s.antialiasing} needs about "
+                f"{need / 2**30:.0f} GB of render targets (at most {MAX_FRAME_BYTES >> 30} GB); "
+                f"lower the resolution, its percentage or the anti-aliasing")
         self.out_size = (width, height)
         # Supersampling: everything renders at a x the size, then a box resolve.
         self.aa = max(1, min(int(s.antialiasing), 4, limit // width, limit // height))
@@ -278,9 +287,16 @@ class _Frame:
         # The indirect grid is relative to output pixels, so supersampling keeps its cost.
         self.scale = int(min(max(s.indirect_resolution, 1), 16)) * self.aa
         self.map_limit = min(limit, MAX_SHADOW_MAP_SIZE)
+        self.lights = []
         for light in self.scene.lights:
             if light.type not in LIGHT_TYPES:
                 raise RenderError(f"Light '{light.name}' has unsupported type {light.type!r}")
+            m = np.asarray(light.matrix, np.float64)
+            if not np.isfinite(m).all() or np.abs(m[:3, 3]).max() > MAX_COORDINATE:
+                self.warn(f"Light '{light.name}' is left out: its position is not finite or "
+                          f"beyond {MAX_COORDINATE:.0e} m")
+            elif light.power > 0.0 and np.isfinite(light.power):
+                self.lights.append(light)
 
         with self.stage("Geometry", 0.05):
             self.batches, self.bounds = self.r.geometry.prepare(self.scene)
@@ -295,7 +311,7 @@ class _Frame:
         self.indirect = s.indirect_strength != 0.0 and self.bounds is not None
         with self.stage("Interpolation", 0.12):
             self.prepare_accumulators()
-        lights = [l for l in self.scene.lights if l.power > 0.0 and self.bounds is not None]
+        lights = self.lights if self.bounds is not None else []
         debug_light = next((l for l in lights if l.cast_shadow), None) if s.debug_rsm else None
         for i, light in enumerate(lights):
             span = 0.8 / len(lights)

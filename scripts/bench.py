@@ -22,8 +22,10 @@ What is measured, and how:
 - Peak RSS is ``resource.getrusage(RUSAGE_SELF).ru_maxrss`` (the process high-water mark,
   so it only grows); GL bytes are summed from the renderer's live targets, cube maps,
   pattern texture and mesh buffers (texture sizes x components x 4 bytes).
-- EEVEE (``BLENDER_EEVEE``, the scene's own EEVEE settings): rendered once at the first
-  EEVEE size to compile its shaders, then each size timed once.
+- EEVEE (``BLENDER_EEVEE``) with the fidelity suite's comparable settings
+  (tests/reference.configure_eevee, --eevee-samples) or the scene's defaults
+  (--eevee-defaults): rendered once at the first EEVEE size to compile its shaders, then
+  each size timed once.
 - Cycles at equal error: at --error-res squared, our frame's rRMSE against the converged
   Cycles one-bounce reference (tests/reference.py, cached in .cache/references) is the
   target; Cycles is rendered (tests/reference.configure_cycles, CPU, 2 threads) at 1, 2, 4 ...
@@ -73,6 +75,12 @@ def parse_args(argv):
     p.add_argument("--repeat", type=int, default=2, help="timed runs per configuration")
     p.add_argument("--eevee-sizes", default="640x360,1280x720",
                    help="'' skips EEVEE (about a minute a frame on llvmpipe)")
+    p.add_argument("--eevee-samples", type=int, default=16,
+                   help="EEVEE render samples, with the fidelity suite's comparable settings "
+                        "(tests/reference.configure_eevee: ray tracing, fast GI, shadows)")
+    p.add_argument("--eevee-defaults", action="store_true",
+                   help="use the scene's own EEVEE settings instead (64 samples, no ray "
+                        "tracing)")
     p.add_argument("--cycles-sizes", default="640x360,1280x720",
                    help="sizes for the Cycles 1 spp + OIDN timing; '' skips it")
     p.add_argument("--error-res", type=int, default=128,
@@ -179,10 +187,9 @@ def set_size(sc, size):
 
 def ours(sc, probe, size, samples, scale, repeat, warm):
     """Best of `repeat` F12 frames with their breakdown (after one warm-up if `warm`)."""
-    sc.render.engine = "RSM_VSM"
+    import reference as R
+    R.configure_ours(sc, samples=samples, indirect_resolution=scale)
     set_size(sc, size)
-    sc.rsm_vsm.samples = samples
-    sc.rsm_vsm.indirect_resolution = scale
     if warm:
         f12()
     best = None
@@ -260,7 +267,7 @@ def main(argv=None):
     probe = Probe(pkg)
     rss_base = rss_mb()
 
-    sc.render.engine = "RSM_VSM"
+    R.configure_ours(sc)
     set_size(sc, a.sizes[0])
     probe.last.clear()
     cold = f12()
@@ -271,8 +278,9 @@ def main(argv=None):
             f"Blender {bpy.app.version_string}.\n"
             f"Scene: tests/scenes `{SCENE}` ({stats.instances} objects, "
             f"{stats.triangles:,} triangles, {stats.lights} light); shadow map "
-            f"{sc.rsm_vsm.shadow_map_size}, indirect 1/{sc.rsm_vsm.indirect_resolution} by "
-            f"default. F12 = `bpy.ops.render.render()` to its return, best of {a.repeat} "
+            f"{sc.rsm_vsm.shadow_map_size}, local_fraction {sc.rsm_vsm.local_fraction:g}, "
+            f"sample_radius {sc.rsm_vsm.sample_radius:g}, indirect 1/"
+            f"{sc.rsm_vsm.indirect_resolution} unless said. F12 = `bpy.ops.render.render()` to its return, best of {a.repeat} "
             f"after a warm-up. First (cold) frame at {sz(a.sizes[0])}, with context creation "
             f"and shader compiles: {ms(cold)} ms. RSS after loading Blender + scene: "
             f"{rss_base:.0f} MB.")
@@ -288,6 +296,8 @@ def main(argv=None):
                 save_png(OUT / f"ours_{sz(size)}.png", r["passes"]["Combined"])
                 save_png(OUT / f"recomputed_{sz(size)}.png",
                          r["passes"]["IndirectRecomputed"].repeat(3, -1))
+    stages = list(STAGES) + sorted({k for r in main_runs.values() for k in r["timings"]}
+                                   - set(STAGES))
     rows, stage_rows = [], []
     for (size, samples), r in main_runs.items():
         core = r["core"]
@@ -295,7 +305,7 @@ def main(argv=None):
                      ms(r["extract"]), ms(core), ms(r["write"]),
                      ms(r["engine"] - r["extract"] - core - r["write"]),
                      f"{100 * r['recomputed']:.1f}", f"{r['rss']:.0f}", f"{r['gl']:.0f}"])
-        stage_rows.append([sz(size), samples] + [ms(r["timings"].get(s)) for s in STAGES]
+        stage_rows.append([sz(size), samples] + [ms(r["timings"].get(s)) for s in stages]
                           + [ms(sum(r["timings"].values()))])
     rep.add("## Our engine, F12 through Blender (indirect 1/4)\n\n"
             "Blender = F12 minus the engine callback (depsgraph, pipeline, result, "
@@ -304,7 +314,7 @@ def main(argv=None):
             + table(["size", "samples", "F12 ms", "Blender ms", "Extract ms", "Core ms",
                      "Write ms", "Other ms", "recomputed %", "peak RSS MB", "GL MB"], rows))
     rep.add("## Core stages of the same frames (ms, each ends with ctx.finish())\n\n"
-            + table(["size", "samples"] + list(STAGES) + ["sum"], stage_rows))
+            + table(["size", "samples"] + stages + ["sum"], stage_rows))
 
     # -- scaling: the full gather (indirect_resolution 1) against the interpolation
     mid = 400 if 400 in a.samples else a.samples[len(a.samples) // 2]
@@ -338,7 +348,12 @@ def main(argv=None):
     # -- EEVEE, warm
     eevee = {}
     if a.eevee_sizes:
-        sc.render.engine = "BLENDER_EEVEE"
+        if a.eevee_defaults:
+            sc.render.engine = "BLENDER_EEVEE"
+            how = "the scene's defaults"
+        else:
+            R.configure_eevee(sc, a.eevee_samples)
+            how = "tests/reference.configure_eevee: ray tracing, fast GI"
         set_size(sc, a.eevee_sizes[0])
         warm = f12()
         print(f"  EEVEE warm-up {sz(a.eevee_sizes[0])}: {warm:.1f} s", flush=True)
@@ -352,8 +367,8 @@ def main(argv=None):
             rows.append([sz(size), ms(t), ms(r["total"]) if r else "-",
                          f"{r['total'] / t:.4f}" if r else "-",
                          f"{t / r['total']:.0f}x" if r else "-"])
-        rep.add(f"## Warm EEVEE ({sc.eevee.taa_render_samples} render samples, scene "
-                f"defaults; warm-up frame {ms(warm)} ms) against ours at {mid} samples\n\n"
+        rep.add(f"## Warm EEVEE ({sc.eevee.taa_render_samples} render samples, {how}; "
+                f"warm-up frame {ms(warm)} ms) against ours at {mid} samples\n\n"
                 + table(["size", "EEVEE F12 ms", "ours F12 ms", "ours / EEVEE",
                          "EEVEE is slower by"], rows) + f"\n\nPeak RSS after EEVEE: "
                 f"{rss_mb():.0f} MB.")
@@ -363,8 +378,7 @@ def main(argv=None):
     if ref is not None:
         n = a.error_res
         set_size(sc, (n, n))
-        sc.render.engine = "RSM_VSM"
-        sc.rsm_vsm.samples, sc.rsm_vsm.indirect_resolution = mid, 4
+        R.configure_ours(sc, samples=mid, indirect_resolution=4)
         R.render_to_array(sc)  # warm-up at this size
         our_runs = [R.render_to_array(sc) for _ in range(a.repeat + 1)]
         ours_px, ours_t = our_runs[0][0], min(t for _, t in our_runs)

@@ -194,6 +194,25 @@ def test_geometry_edit_reextracts_only_that_mesh(world, synced, counted):
     assert new_cube.positions[:, 2].min() == pytest.approx(-1.0)  # object space
 
 
+def test_edit_mode_changes_are_seen(world, synced, counted):
+    """In edit mode a modified mesh evaluates to a wrapper whose attributes lack positions:
+    the cache must still see the edit (by the collections extraction reads)."""
+    smooth = bpy.data.objects["Smooth"]
+    bpy.context.view_layer.objects.active = smooth
+    assert bpy.ops.object.mode_set(mode='EDIT') == {'FINISHED'}
+    s = new_session(world)
+    synced.append(s)
+    z0 = s.scene.meshes[instance(s, "Smooth").mesh].positions[:, 2].min()
+    counted.clear()
+    bpy.ops.mesh.select_all(action='SELECT')
+    bpy.ops.transform.translate(value=(0, 0, 1))
+    bpy.context.view_layer.update()
+    assert counted == mesh_names("Smooth")
+    z1 = s.scene.meshes[instance(s, "Smooth").mesh].positions[:, 2].min()
+    assert z1 == pytest.approx(z0 + 1.0, abs=1e-5)
+    bpy.ops.object.mode_set(mode='OBJECT')
+
+
 def test_light_and_material_changes_are_patched(world, synced, counted):
     s = new_session(world)
     synced.append(s)

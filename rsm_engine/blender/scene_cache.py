@@ -27,49 +27,81 @@ import threading
 
 import numpy as np
 
-# Mesh attributes that decide extract.mesh_from_blender's output: corner positions come
-# from position + .corner_vert, triangles from the face offsets and positions, normals from
-# the topology, sharp flags and custom normals, slots from material_index.
-HASHED_ATTRIBUTES = ("position", ".edge_verts", ".corner_vert", ".corner_edge",
-                     "material_index", "sharp_face", "sharp_edge", "custom_normal")
+# What decides extract.mesh_from_blender's output: corner positions come from the vertex
+# positions and corners, triangles from the face offsets and positions, normals from the
+# topology, sharp flags and custom normals, slots from the face material indices. They are
+# read as attributes (a plain copy, ~1 ms per million values)...
+_ATTRIBUTES = ("position", ".edge_verts", ".corner_vert", ".corner_edge", "material_index",
+               "sharp_face", "sharp_edge", "custom_normal")
 # attribute data_type -> (foreach_get property, numpy dtype, values per element)
 _RAW = {
     'FLOAT': ("value", np.float32, 1), 'INT': ("value", np.int32, 1),
     'BOOLEAN': ("value", np.bool_, 1), 'INT8': ("value", np.int32, 1),
     'FLOAT_VECTOR': ("vector", np.float32, 3), 'FLOAT2': ("vector", np.float32, 2),
     'INT32_2D': ("value", np.int32, 2), 'INT16_2D': ("value", np.int32, 2),
-    'FLOAT_COLOR': ("color", np.float32, 4), 'BYTE_COLOR': ("color", np.float32, 4),
-    'QUATERNION': ("value", np.float32, 4),
 }
+# ... or, where they are not all there (an edit-mode mesh evaluates to a wrapper whose
+# ``attributes`` lack positions and topology), through the mesh collections that
+# mesh_from_blender reads itself, which are always filled but 10-100x slower.
+_COLLECTIONS = (
+    ("vertices", "co", np.float32, 3),
+    ("edges", "vertices", np.int32, 2),
+    ("edges", "use_edge_sharp", np.bool_, 1),
+    ("loops", "vertex_index", np.int32, 1),
+    ("loops", "edge_index", np.int32, 1),
+    ("polygons", "material_index", np.int32, 1),
+    ("polygons", "use_smooth", np.bool_, 1),
+)
 
 
-def _raw(collection, prop, dtype, width, n):
+def _read(items, prop, dtype, width, n):
     out = np.empty(n * width, dtype)
     if n:
-        collection.foreach_get(prop, out)
-    return out
+        items.foreach_get(prop, out)
+    return out.tobytes()
 
 
-def fingerprint(me):
-    """Digest of an evaluated mesh's geometry, or None when it cannot be read cheaply."""
-    h = hashlib.sha1()
-    counts = (len(me.vertices), len(me.edges), len(me.loops), len(me.polygons))
-    h.update(repr(counts).encode())
-    attributes = me.attributes
-    for name in HASHED_ATTRIBUTES:
-        attr = attributes.get(name)
+def _attribute_reads(me):
+    """(name, attribute, spec) to hash, or None when the attributes cannot be trusted."""
+    if me.is_editmode:
+        return None
+    attrs = me.attributes
+    sizes = {'POINT': len(me.vertices), 'EDGE': len(me.edges), 'CORNER': len(me.loops),
+             'FACE': len(me.polygons)}
+    reads = []
+    for name in _ATTRIBUTES:
+        attr = attrs.get(name)
         if attr is None:
-            h.update(b"-")
+            if name in ("position", ".corner_vert") and sizes['POINT']:
+                return None
             continue
         spec = _RAW.get(attr.data_type)
-        if spec is None:
+        if spec is None or len(attr.data) != sizes.get(attr.domain, -1):
             return None
-        h.update(f"{name}:{attr.data_type}:{attr.domain}".encode())
-        h.update(_raw(attr.data, *spec, len(attr.data)).tobytes())
-    h.update(_raw(me.polygons, "loop_start", np.int32, 1, counts[3]).tobytes())
-    if getattr(me, "has_custom_normals", False) and attributes.get("custom_normal") is None:
+        reads.append((name, attr, spec))
+    return reads
+
+
+def fingerprint(me) -> bytes:
+    """SHA-1 digest of everything an evaluated mesh's extraction depends on."""
+    h = hashlib.sha1()
+    counts = (len(me.vertices), len(me.edges), len(me.loops), len(me.polygons))
+    h.update(f"{counts}{getattr(me, 'normals_domain', '')}".encode())
+    h.update(_read(me.polygons, "loop_start", np.int32, 1, counts[3]))
+    reads = _attribute_reads(me)
+    if reads is not None:
+        for name, attr, spec in reads:
+            h.update(f"{name}:{attr.data_type}:{attr.domain}".encode())
+            h.update(_read(attr.data, *spec, len(attr.data)))
+    else:
+        h.update(b"collections")
+        for collection, prop, dtype, width in _COLLECTIONS:
+            items = getattr(me, collection)
+            h.update(_read(items, prop, dtype, width, len(items)))
+    if getattr(me, "has_custom_normals", False) and (reads is None or not any(
+            name == "custom_normal" for name, _, _ in reads)):
         # Blender < 4.4 keeps custom normals outside the attributes: hash the result.
-        h.update(_raw(me.corner_normals, "vector", np.float32, 3, counts[2]).tobytes())
+        h.update(_read(me.corner_normals, "vector", np.float32, 3, counts[2]))
     return h.digest()
 
 
@@ -137,9 +169,8 @@ class CachePass:
         if found:
             self.identity_hits += 1
         else:
-            digest = fingerprint(me)
+            key = (name, fingerprint(me))
             cache.fingerprints += 1
-            key = (name, digest) if digest is not None else None
             with cache._lock:
                 found = key is not None and key in cache._meshes
                 mesh = cache._meshes.get(key)
@@ -149,8 +180,6 @@ class CachePass:
                 mesh = build()
                 self.extracted += 1
                 cache.extractions += 1
-                if key is None:
-                    return mesh  # unreadable attribute type: never cached
                 with cache._lock:
                     cache._meshes[key] = mesh
         self._used.add(key)

@@ -1,0 +1,248 @@
+"""Fidelity report: our engine, EEVEE and low-sample Cycles against the Cycles reference.
+
+    .venv/bin/python scripts/compare.py                 # all scenes at 256x256
+    .venv/bin/python scripts/compare.py --res 128 --scenes cornell_spot --no-eevee
+
+Every image is compared with the cached Cycles `onebounce` reference (direct + one diffuse
+bounce, tests/reference.py) by rRMSE in linear light. Writes out/compare/REPORT.md and one
+PNG strip per scene: ours | EEVEE | Cycles reference | ours - Cycles in false colour.
+Times are wall-clock seconds of bpy.ops.render.render (sync, render, writing the EXR) in this
+process; EEVEE and our engine are warmed up once first (shader compilation, GL context) and
+that first render is reported separately. First run: the references take minutes.
+"""
+from __future__ import annotations
+
+import argparse
+import struct
+import sys
+import time
+import zlib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+
+import conftest  # noqa: E402  (sets a throw-away Blender user dir before bpy; enable_addon)
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+
+import metrics as M  # noqa: E402
+import reference as R  # noqa: E402
+import scenes  # noqa: E402
+
+OUT = ROOT / "out" / "compare"
+CYCLES_SEED = 4242  # not the reference's seed: low-spp noise must be independent of it
+
+
+def write_png(path, rgb8):
+    """(H, W, 3) uint8, rows bottom-up (Blender's order) -> PNG file."""
+    h, w, _ = rgb8.shape
+    rows = np.ascontiguousarray(rgb8[::-1])
+    raw = b"".join(b"\0" + rows[j].tobytes() for j in range(h))
+
+    def chunk(tag, data):
+        return (struct.pack(">I", len(data)) + tag + data
+                + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF))
+
+    Path(path).write_bytes(b"\x89PNG\r\n\x1a\n"
+                           + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+                           + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+
+
+def render(name, res, setup):
+    scenes.build(name, res)
+    sc = bpy.context.scene
+    setup(sc)
+    return R.render_to_array(sc)
+
+
+def run_warm(name, res, setup):
+    """(pixels, first-render seconds, warm seconds): the same scene rendered twice (like
+    pressing F12 again); the second render is the timed one."""
+    _, first = render(name, res, setup)
+    px, warm = R.render_to_array(bpy.context.scene)
+    return px, first, warm
+
+
+def ours_available():
+    try:
+        conftest.enable_addon()
+    except Exception as e:  # noqa: BLE001  (report, don't die: the rest is still useful)
+        print(f"our engine is not available: {e}", file=sys.stderr)
+        return False
+    return R.OURS in {getattr(c, "bl_idname", "") for c in bpy.types.RenderEngine.__subclasses__()}
+
+
+def error_breakdown(name, res, ref_on, ref_off, on, off, extra):
+    """Shares of our squared error (vs onebounce) by component and by pixel class."""
+    e = on - ref_on
+    tot = float((e ** 2).sum())
+    e_dir = off - ref_off
+    e_ind = (on - off) - (ref_on - ref_off)
+    scenes.build(name, res)
+    ids, _ = R.object_ids()
+    p = np.pad(ids, 1, mode="edge")
+    silhouette = ((p[1:-1, 1:-1] != p[:-2, 1:-1]) | (p[1:-1, 1:-1] != p[2:, 1:-1])
+                  | (p[1:-1, 1:-1] != p[1:-1, :-2]) | (p[1:-1, 1:-1] != p[1:-1, 2:]))
+    shadow_edge = M.gradient_mask(ref_off, rel=0.25, dilate=1) & ~silhouette
+    ratio = float((on - off).mean() / (ref_on - ref_off).mean())
+    sq = lambda x, m=None: float(((x if m is None else x[m]) ** 2).sum()) / tot  # noqa: E731
+    rows = {
+        "direct part (ours off - Cycles direct)": sq(e_dir),
+        "indirect part (ours on-off vs Cycles onebounce-direct)": sq(e_ind),
+        "  indirect where ours is too bright (leaks: no indirect occlusion)":
+            sq(np.clip(e_ind, 0, None)),
+        "  indirect where ours is too dark (near-field, missed texels)":
+            sq(np.clip(e_ind, None, 0)),
+        "all error on object silhouettes / creases (1 px, geometry aliasing)": sq(e, silhouette),
+        "all error on shadow edges (Cycles direct gradient, not silhouettes)": sq(e, shadow_edge),
+        "direct error on shadow edges": sq(e_dir, shadow_edge),
+        "(not a share) mean indirect radiance, ours / Cycles": ratio,
+    }
+    if "converged" in extra:  # sampling + interpolation: what a converged gather removes
+        conv = extra["converged"]
+        rows["sampling + interpolation (default minus converged gather)"] = (
+            sq(e) - float(((conv - ref_on) ** 2).sum()) / tot)
+    if "blur0" in extra:
+        b0 = extra["blur0"]
+        rows["VSM softening (default minus blur 0, direct)"] = (
+            sq(e_dir) - float(((b0 - ref_off) ** 2).sum()) / tot)
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--res", type=int, default=256)
+    ap.add_argument("--scenes", default=",".join(scenes.SCENES))
+    ap.add_argument("--spp", default="1,4,16", help="Cycles sample counts")
+    ap.add_argument("--eevee-samples", default="4,16",
+                    help="EEVEE render samples (its GI brightens with more samples here)")
+    ap.add_argument("--no-eevee", action="store_true")
+    ap.add_argument("--no-ours", action="store_true")
+    ap.add_argument("--no-breakdown", action="store_true",
+                    help="skip the extra renders that attribute our error")
+    a = ap.parse_args(argv)
+    if not 16 <= a.res <= 256:
+        ap.error("--res must be between 16 and 256 (Cycles references on 2 cores)")
+    names = a.scenes.split(",")
+    for n in names:
+        if n not in scenes.SCENES:
+            ap.error(f"unknown scene '{n}', choose from {', '.join(scenes.SCENES)}")
+    spps = [int(s) for s in a.spp.split(",")]
+    OUT.mkdir(parents=True, exist_ok=True)
+    have_ours = not a.no_ours and ours_available()
+
+    # one throw-away Cycles render with the denoiser: loads kernels and OIDN once
+    render(names[0], 16, lambda sc: R.configure_cycles(sc, samples=1, denoise=True))
+
+    results, breakdowns, md_imgs = {}, {}, []
+    for name in names:
+        print(f"== {name}", flush=True)
+        ref_on = R.reference(name, a.res, "onebounce", verbose=True)
+        ref_off = R.reference(name, a.res, "direct", verbose=True)
+        rows, imgs = [], {}
+
+        def add(label, px, secs, first=None, ind=None):
+            err = M.rrmse(px, ref_on)
+            rows.append(dict(label=label, time=secs, first=first, err=err, ind=ind))
+            print(f"  {label:28s} {secs:7.2f} s  rRMSE {err:.4f}", flush=True)
+
+        if have_ours:
+            on, first, warm = run_warm(name, a.res, lambda sc: R.configure_ours(sc))
+            off, _ = render(name, a.res, lambda sc: R.configure_ours(sc, indirect_strength=0.0))
+            ind = M.indirect_rrmse(on, off, ref_on, ref_off)
+            add("ours (defaults)", on, warm, first, ind)
+            imgs["ours"] = on
+            extra = {}
+            if not a.no_breakdown:
+                extra["converged"], t = render(name, a.res, lambda sc: R.configure_ours(
+                    sc, samples=2048, indirect_resolution=1))
+                add("ours, 2048 samples, full-res gather", extra["converged"], t, ind=None)
+                extra["blur0"], _ = render(name, a.res, lambda sc: R.configure_ours(
+                    sc, indirect_strength=0.0, blur_radius=0.0))
+                breakdowns[name] = error_breakdown(name, a.res, ref_on, ref_off, on, off, extra)
+        if not a.no_eevee:
+            best = None
+            for es in [int(x) for x in a.eevee_samples.split(",")]:
+                px, first, warm = run_warm(name, a.res, lambda sc: R.configure_eevee(sc, es))
+                add(f"EEVEE ({es} samples, ray tracing)", px, warm, first)
+                if best is None or rows[-1]["err"] < best:
+                    best, imgs["eevee"] = rows[-1]["err"], px  # strip shows EEVEE's best
+        for spp in spps:
+            for dn in (False, True):
+                px, t = render(name, a.res, lambda sc: R.configure_cycles(
+                    sc, "onebounce", samples=spp, seed=CYCLES_SEED, denoise=dn))
+                add(f"Cycles {spp} spp, 1 bounce" + (" + OIDN" if dn else ""), px, t)
+        results[name] = rows
+
+        # strip: ours | EEVEE | Cycles | ours - Cycles; one exposure for all, from the reference
+        y = ref_on @ np.array([0.2126, 0.7152, 0.0722])
+        exposure = float(np.log2(0.5 / max(np.percentile(y, 90), 1e-6)))
+        blank = np.full_like(ref_on, 0.02)
+        tiles = [M.to_srgb8(imgs.get("ours", blank), exposure),
+                 M.to_srgb8(imgs.get("eevee", blank), exposure),
+                 M.to_srgb8(ref_on, exposure),
+                 M.false_colour(imgs.get("ours", ref_on) - ref_on, 0.5 * float(y.mean()))]
+        gap = np.zeros((a.res, 4, 3), np.uint8)
+        strip = np.concatenate([t for tile in tiles for t in (tile, gap)][:-1], axis=1)
+        png = OUT / f"{name}.png"
+        write_png(png, strip)
+        md_imgs.append((name, png.name, exposure))
+
+    write_report(a, names, results, breakdowns, md_imgs, have_ours)
+    print(f"wrote {OUT / 'REPORT.md'}")
+
+
+def write_report(a, names, results, breakdowns, md_imgs, have_ours):
+    L = [f"# Fidelity report ({a.res}x{a.res})", "",
+         f"Blender {bpy.app.version_string}, CPU: 2 shared cores, GL: Mesa llvmpipe. "
+         "Error: rRMSE = sqrt(mean((img - ref)^2)) / sqrt(mean(ref^2)) over linear RGB against "
+         "the Cycles `onebounce` reference (direct + one diffuse bounce; "
+         + ", ".join(f"{n}: {R.reference_settings(n, a.res)['samples']} spp cap"
+                     for n in names)
+         + f", adaptive threshold {R.REFERENCE['threshold']}, every sample through the pixel "
+         "centre as our engine's default anti-aliasing 1 samples; two seeds differ by "
+         "rRMSE < 0.01 at 128x128, about twice that at 256x256 where the cap is a quarter). "
+         "Time: seconds of one render call in this process; *first* is the first render of "
+         "that engine (EEVEE shader compilation, our GL context and shaders; Mesa's on-disk "
+         "shader cache may shorten it on later runs).", ""]
+    if not have_ours:
+        L += ["**Our engine was not available in this run**: its rows are missing.", ""]
+    L += ["| scene | configuration | time s | first s | rRMSE | indirect rRMSE |",
+          "|---|---|---:|---:|---:|---:|"]
+    for n in names:
+        for r in results[n]:
+            first = f"{r['first']:.2f}" if r["first"] is not None else ""
+            ind = f"{r['ind']:.4f}" if r["ind"] is not None else ""
+            L.append(f"| {n} | {r['label']} | {r['time']:.2f} | {first} | {r['err']:.4f} | {ind} |")
+    L += ["", "## (time, error) points", "",
+          "Each configuration as (seconds, rRMSE), scene by scene, sorted by time:", ""]
+    for n in names:
+        pts = sorted(results[n], key=lambda r: r["time"])
+        L.append(f"- **{n}**: " + "; ".join(f"{r['label']} ({r['time']:.2f}, {r['err']:.3f})"
+                                             for r in pts))
+    if breakdowns:
+        L += ["", "## What our error is made of", "",
+              "Share of our total squared error (vs `onebounce`) per component or pixel class. "
+              "Overlapping rows; the direct and indirect parts add up to 1 minus their cross "
+              "term. *Sampling + interpolation* and *VSM softening* are measured by switching "
+              "the effect off (2048 samples on a full-resolution gather; blur radius 0) and "
+              "can be negative when switching it off makes the image worse.", "",
+              "| component | " + " | ".join(breakdowns) + " |",
+              "|---|" + "---:|" * len(breakdowns)]
+        keys = list(next(iter(breakdowns.values())))
+        for k in keys:
+            L.append(f"| {k} | " + " | ".join(f"{breakdowns[n].get(k, float('nan')):.3f}"
+                                              for n in breakdowns) + " |")
+    L += ["", "## Images", "",
+          "Each strip: ours | EEVEE | Cycles `onebounce` | ours - Cycles (red: ours brighter, "
+          "blue: darker, full at half the reference's mean luminance). Exposure 2^e with e "
+          "chosen from the reference's 90th-percentile luminance, same for all tiles, then "
+          "the sRGB curve.", ""]
+    for n, f, ex in md_imgs:
+        L += [f"**{n}** (e = {ex:+.2f})", "", f"![{n}]({f})", ""]
+    (OUT / "REPORT.md").write_text("\n".join(L) + "\n")
+
+
+if __name__ == "__main__":
+    main()

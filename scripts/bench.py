@@ -1,6 +1,6 @@
 """Benchmark: RSM + VSM through Blender against warm EEVEE and against Cycles at equal error.
 
-    .venv/bin/python scripts/bench.py            # the full run (about 10 min on 2 cores)
+    .venv/bin/python scripts/bench.py            # the full run (5-10 min on 2 shared cores)
     .venv/bin/python scripts/bench.py --quick    # 640x360 and 400 samples only
     .venv/bin/python scripts/bench.py --sizes 640x360 --samples 400 --eevee-sizes ""
 
@@ -42,7 +42,6 @@ import importlib
 import math
 import os
 import resource
-import statistics
 import sys
 import tempfile
 import time

@@ -370,11 +370,14 @@ def test_extreme_values_stay_finite(startup, tmp_path, capfd, change):
     reports(capfd)
     p = render_passes(scene, tmp_path / "x.exr")
     rep, _ = reports(capfd)
-    assert rep == []
+    name = change.__name__
+    if name == "_light_at_float_max":  # left out, and the user is told which light
+        assert len(rep) == 1 and rep[0][0] == "Warning" and "'Light'" in rep[0][1], rep
+    else:
+        assert rep == []
     assert_physical(p)
     direct = p["Direct"].sum(-1)
     floor = (p["Normal"][..., 2] > 0.99) & (p["Depth"][..., 0] < 1e9)
-    name = change.__name__
     if name in ("_power_zero", "_light_at_float_max"):  # 1000 W from 3e38 m away is 0
         assert np.all(p["Direct"] == 0) and np.all(p["Indirect"] == 0)
     elif name == "_power_huge":  # light is linear in power: 1e9 W is 1e6 x the 1000 W frame

@@ -162,7 +162,7 @@ def test_no_opengl_context_is_one_error_naming_cause_and_fix(startup, tmp_path, 
     scene = startup
     eng = module("blender.engine")
     eng.release()  # the context is made once per process; force a new one
-    monkeypatch.setenv(module("render.gl").BACKEND_ENV, "bogus")
+    monkeypatch.setenv("RSM_VSM_GL_BACKEND", "bogus")  # render.gl.BACKEND_ENV
     scene.render.filepath = str(tmp_path / "nogl.exr")
     reports(capfd)
     try:
@@ -177,7 +177,7 @@ def test_no_opengl_context_is_one_error_naming_cause_and_fix(startup, tmp_path, 
     assert message in str(err.value)
     assert message.startswith("Could not create an OpenGL 4.1 context with the 'bogus' "
                               "backend: ")
-    assert "driver" in message  # the fix
+    assert "Unset the environment variable RSM_VSM_GL_BACKEND" in message  # the fix
     assert "Traceback" not in out
     assert not (tmp_path / "nogl.exr").exists()
     assert_physical(render_passes(scene, tmp_path / "next.exr"))  # and it recovers

@@ -119,6 +119,7 @@ class _Job:
     quality: str
     future: object
     stop: threading.Event
+    ended: threading.Event = dataclasses.field(default_factory=threading.Event)
 
 
 def _default_submit(fn):
@@ -279,8 +280,8 @@ class ViewportSession:
 
     @property
     def busy(self) -> bool:
-        job = self._job
-        return job is not None and not job.future.done()
+        """A job was started and its frame not yet taken (a redraw is coming)."""
+        return self._job is not None
 
     def _start(self, want, view, settings, quality):
         scene = self._scene_for(view)
@@ -294,7 +295,7 @@ class ViewportSession:
 
         job = _Job(want, quality, self._submit(run), stop)
         self._job = job
-        job.future.add_done_callback(lambda _f: self._job_done())
+        job.future.add_done_callback(lambda _f: self._job_done(job))
 
     def _collect(self, job):
         try:
@@ -309,22 +310,22 @@ class ViewportSession:
         self._latest = Frame(job.want, job.quality, res.passes["Combined"], seconds,
                              res.timings, res.warnings)
 
-    def _job_done(self):  # on the GL thread
+    def _job_done(self, job):  # on the GL thread
         redraw = self._redraw
-        if redraw is not None and not self._closed:
-            try:
+        try:
+            if redraw is not None and not self._closed:
                 redraw()
-            except ReferenceError:  # the engine went away
-                pass
+        except ReferenceError:  # the engine went away
+            pass
+        finally:
+            job.ended.set()
 
     def wait(self, timeout=None):
-        """Block until the running job (if any) ended; for tests and benchmarks."""
+        """Block until the running job (if any) ended and asked for its redraw; for tests
+        and benchmarks."""
         job = self._job
         if job is not None:
-            try:
-                job.future.exception(timeout=timeout)
-            except Exception:
-                pass
+            job.ended.wait(timeout)
 
     def free(self):
         """The viewport closed: stop the job and let go of this viewport's meshes."""

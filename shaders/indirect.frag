@@ -21,7 +21,10 @@
 
 uniform sampler2D g_position;
 uniform sampler2D g_normal;
-uniform sampler2D u_pattern;  // xy: local set (Hammersley), zw: global set (R2), float32
+// One row per interleaved sample set, already shifted: xy the local polar offset
+// xi1 * (sin 2 pi xi2, cos 2 pi xi2) for a unit radius (Hammersley), zw the global point in
+// the unit square (R2). Rows 0-15: the 4x4 sets; rows 16-19: the 2x2 sets. Float32.
+uniform sampler2D u_pattern;
 uniform int u_samples;
 uniform int u_local_samples;  // how many of u_samples use the local set
 uniform float u_radius;       // r_max as a fraction of the map (2D) or face (cube)
@@ -43,19 +46,14 @@ uniform mat4 u_light_view_proj;
 
 out vec4 out_irradiance;
 
-// Per-pixel Cranley-Patterson shift of the pattern from an interleaved table (4x4, or 2x2
-// on the coarse grid, whose pixels are already far apart), so neighbouring pixels use
-// different sample sets; denoise.frag merges them. Deterministic: frames are bit-identical.
+// Each pixel takes one of the interleaved sets (4x4, or 2x2 on the coarse grid, whose
+// pixels are already far apart), so neighbouring pixels use different sample sets;
+// denoise.frag merges them. Deterministic: frames are bit-identical.
 uniform int u_period;  // 2 or 4
 
-vec2 pixel_shift(ivec2 p) {
-    const float bayer4[16] = float[16](0., 8., 2., 10., 12., 4., 14., 6.,
-                                       3., 11., 1., 9., 15., 7., 13., 5.);
-    const float bayer2[4] = float[4](0., 2., 3., 1.);
-    float sets = float(u_period * u_period);
-    float b = u_period == 2 ? bayer2[(p.x & 1) + 2 * (p.y & 1)]
-                            : bayer4[(p.x & 3) + 4 * (p.y & 3)];
-    return vec2((b + 0.5) / sets, fract(b * 0.6180339887));
+int pattern_row(ivec2 p) {
+    if (u_period == 2) return 16 + (p.x & 1) + 2 * (p.y & 1);
+    return (p.x & 3) + 4 * (p.y & 3);
 }
 
 vec3 emitter(vec3 x, vec3 n, vec4 xp, vec3 np, vec3 flux) {
@@ -85,7 +83,7 @@ void main() {
     }
     vec3 x = texelFetch(g_position, px, 0).xyz;
     vec3 n = n4.xyz;
-    vec2 shift = pixel_shift(pattern_px);
+    int row = pattern_row(pattern_px);
     vec3 sum = vec3(0.0);
     float texels = u_map_size * u_map_size;
 
@@ -110,10 +108,10 @@ void main() {
     float n_global = float(u_samples - n_local);
 
     for (int i = 0; i < u_samples; ++i) {
-        vec4 pattern = texelFetch(u_pattern, ivec2(i, 0), 0);
+        vec4 pattern = texelFetch(u_pattern, ivec2(i, row), 0);
         bool local = i < n_local;
-        vec2 xi = fract((local ? pattern.xy : pattern.zw) + shift);
-        vec2 offset = r_max * xi.x * vec2(sin(2.0 * PI * xi.y), cos(2.0 * PI * xi.y));
+        vec2 offset = r_max * pattern.xy;
+        vec2 xi = pattern.zw;
 #ifdef CUBE
         vec3 d;
         if (local) {

@@ -148,3 +148,12 @@ def test_supersampling_averages_subpixels(renderer):
     assert plain.passes["Combined"][32, 40, 0] in (pytest.approx(lit, rel=1e-4), 0.0)
     assert aa.passes["Depth"][32, 20, 0] == pytest.approx(5.0, rel=1e-4)
     assert aa.passes["Combined"].shape == plain.passes["Combined"].shape
+
+
+def test_only_requested_passes_are_read_back(renderer):
+    scene = plane_scene(sun(strength=3.0))
+    every = render(renderer, scene)
+    some = render(renderer, scene, passes=("Combined", "Depth"))
+    assert set(some.passes) == {"Combined", "Depth"}
+    assert {"Combined", "Direct", "Indirect", "Shadow", "Depth", "Normal"} <= set(every.passes)
+    assert np.array_equal(some.passes["Combined"], every.passes["Combined"])

@@ -16,7 +16,7 @@ import bpy
 import numpy as np
 
 from ..render.errors import RenderCancelled, RenderError
-from . import extract, properties, viewport
+from . import extract, properties, scene_cache, viewport
 
 # One renderer (one EGL context) per process, shared by final renders, previews and the
 # preferences' OpenGL check. An EGL context can be current on one thread only, while
@@ -178,12 +178,15 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
         self._stats("Synchronizing scene")
         self.update_progress(0.0)
         t0 = time.perf_counter()
+        # Material previews keep their own cache slot, so they don't empty the final one.
+        cache = scene_cache.shared().begin("preview" if self.is_preview else "final")
         core_scene, stats = extract.extract_scene(depsgraph, camera, width, height, window,
-                                                  should_stop=self._should_stop)
+                                                  should_stop=self._should_stop, cache=cache)
         if core_scene is None or self._should_stop():
             raise RenderCancelled("Synchronizing scene")
         t_extract = time.perf_counter() - t0
         settings = properties.to_settings(scene.rsm_vsm, render, w, h, preview=self.is_preview)
+        settings.passes = tuple(p[0] for p in list_passes(scene, view_layer))  # read only these
         summary = (f"{stats.instances} objects, {stats.triangles:,} triangles, "
                    f"{stats.lights} lights")
         self._stats(f"{summary} | synced in {t_extract:.2f}s")

@@ -82,8 +82,11 @@ def view_from_region(region_data, space_data, width, height, scene=None) -> View
 
 
 def viewport_settings(scene, width, height) -> Settings:
-    """The refined viewport frame: the scene's settings with its viewport variants."""
-    return properties.to_settings(scene.rsm_vsm, scene.render, width, height, viewport=True)
+    """The refined viewport frame: the scene's settings with its viewport variants. Only
+    Combined is drawn, so only Combined is read back."""
+    settings = properties.to_settings(scene.rsm_vsm, scene.render, width, height, viewport=True)
+    settings.passes = ("Combined",)
+    return settings
 
 
 def low_cost(settings: Settings) -> Settings:

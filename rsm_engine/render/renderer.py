@@ -150,7 +150,7 @@ class Renderer:
             if self._pattern is not None:
                 self._pattern[1].release()
             data = sample_pattern(samples, local).tobytes()
-            texture = self.ctx.texture((samples, 1), 4, data, dtype="f4")
+            texture = self.ctx.texture((samples, 20), 4, data, dtype="f4")
             texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
             self._pattern = ((samples, local), texture)
         return self._pattern[1]
@@ -627,7 +627,7 @@ class _Frame:
         self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
 
     def readback(self):
-        """One float32 read per pass, from the resolve when supersampling."""
+        """One float32 read per requested pass, from the resolve when supersampling."""
         if self.aa > 1:
             sources = {"Combined": (self.resolved, 0), "Direct": (self.resolved, 1),
                        "Indirect": (self.resolved, 2), "aux": (self.resolved, 3),
@@ -636,15 +636,20 @@ class _Frame:
             sources = {"Combined": (self.out, 0), "Direct": (self.lit, 0),
                        "Indirect": (self.out, 1), "aux": (self.out, 2),
                        "Normal": (self.gbuffer, 1)}
+        aux_passes = {"Shadow": 0, "Depth": 1, "IndirectRecomputed": 2}
+        wanted = set(self.s.passes) or set(sources) | set(aux_passes)
         passes = self.result.passes
-        read = {name: target.read(i, 4) for name, (target, i) in sources.items()}
-        passes["Combined"] = read["Combined"]
-        for name in ("Direct", "Indirect", "Normal"):
-            passes[name] = read[name][..., :3].copy()
-        aux = read["aux"]
-        passes["Shadow"] = aux[..., 0:1].copy()
-        passes["Depth"] = aux[..., 1:2].copy()
-        passes["IndirectRecomputed"] = aux[..., 2:3].copy()
+        for name in ("Combined", "Direct", "Indirect", "Normal"):
+            if name in wanted:
+                target, attachment = sources[name]
+                image = target.read(attachment, 4)
+                passes[name] = image if name == "Combined" else image[..., :3].copy()
+        if wanted & set(aux_passes):
+            target, attachment = sources["aux"]
+            aux = target.read(attachment, 4)
+            for name, channel in aux_passes.items():
+                if name in wanted:
+                    passes[name] = aux[..., channel:channel + 1].copy()
 
     def debug_flux(self, view, maps):
         """The light's flux buffer (the RSM paper's Figure 1), resampled to the frame;

@@ -31,11 +31,30 @@ def r2(n: int) -> np.ndarray:
     return np.mod(0.5 + i * np.array([1 / g, 1 / g**2]), 1.0).astype(np.float32)
 
 
+BAYER4 = (0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5)
+BAYER2 = (0, 2, 3, 1)
+
+
+def set_shifts() -> np.ndarray:
+    """(20, 2) Cranley-Patterson shifts: 16 for the 4x4 interleave, then 4 for the 2x2."""
+    shifts = []
+    for table in (BAYER4, BAYER2):
+        sets = len(table)
+        shifts += [((b + 0.5) / sets, (b * 0.6180339887) % 1.0) for b in table]
+    return np.array(shifts)
+
+
 def sample_pattern(samples: int, local: int) -> np.ndarray:
-    """(samples, 4) float32: xy the local Hammersley set of ``local`` points (padded), zw
-    the global R2 set."""
-    pattern = np.zeros((samples, 4), np.float32)
-    if local:
-        pattern[:local, :2] = hammersley(local)
-    pattern[:, 2:] = r2(samples)
-    return pattern
+    """(20, samples, 4) float32, one row per interleaved set (see shaders/indirect.frag):
+    xy the local polar offset for unit radius from the Hammersley set of ``local`` points,
+    zw the global R2 point, both after the set's shift, so the shader needs no trigonometry."""
+    base_local = hammersley(max(local, 1)).astype(np.float64)
+    base_global = r2(samples).astype(np.float64)
+    rows = np.zeros((20, samples, 4))
+    for row, shift in enumerate(set_shifts()):
+        xi = np.mod(base_local + shift, 1.0)
+        polar = xi[:, :1] * np.stack([np.sin(2 * np.pi * xi[:, 1]),
+                                      np.cos(2 * np.pi * xi[:, 1])], axis=1)
+        rows[row, :local, :2] = polar[:local]
+        rows[row, :, 2:] = np.mod(base_global + shift, 1.0)
+    return rows.astype(np.float32)

@@ -266,7 +266,7 @@ def main(argv=None):
     probe = Probe(pkg)
     rss_base = rss_mb()
 
-    R.configure_ours(sc)
+    R.configure_ours(sc, debug_interpolation=True)  # the IndirectRecomputed pass
     set_size(sc, a.sizes[0])
     probe.last.clear()
     cold = f12()

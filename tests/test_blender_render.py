@@ -152,10 +152,10 @@ def test_passes_in_multilayer_exr(startup, tmp_path):
     scene = startup
     vl = bpy.context.view_layer
     vl.use_pass_z = vl.use_pass_normal = True
-    scene.rsm_vsm.debug_rsm = True
+    scene.rsm_vsm.debug_rsm = scene.rsm_vsm.debug_interpolation = True
     d = render_exr(scene, tmp_path / "passes.exr")
     want = {"Combined": "RGBA", "Depth": "Z", "Normal": "XYZ", "Direct": "RGB",
-            "Indirect": "RGB", "Shadow": "X", "RSM": "RGB"}
+            "Indirect": "RGB", "Shadow": "X", "RSM": "RGB", "IndirectRecomputed": "X"}
     assert set(d) == {f"ViewLayer.{p}.{c}" for p, cs in want.items() for c in cs}
     assert all(a.shape == (48, 64) for a in d.values())
     # Nothing blank: the cube is directly lit, its normals are unit, the RSM sees flux.
@@ -165,10 +165,14 @@ def test_passes_in_multilayer_exr(startup, tmp_path):
     assert 0.05 < hit.mean() < 0.9
     np.testing.assert_allclose(np.linalg.norm(n[hit], axis=-1), 1.0, atol=1e-3)
     assert np.all(d["ViewLayer.Depth.Z"][~hit] == 1e10)
+    # Full gathers only on geometry, and only on a minority of it (edges, corners).
+    recomputed = d["ViewLayer.IndirectRecomputed.X"]
+    assert set(np.unique(recomputed)) <= {0.0, 1.0}
+    assert recomputed[~hit].max() == 0.0 and 0.0 < recomputed[hit].mean() < 0.5
 
     # Toggles off: only our light passes stay.
     vl.use_pass_z = vl.use_pass_normal = False
-    scene.rsm_vsm.debug_rsm = False
+    scene.rsm_vsm.debug_rsm = scene.rsm_vsm.debug_interpolation = False
     d = render_exr(scene, tmp_path / "fewer.exr")
     assert {k.split(".")[1] for k in d} == {"Combined", "Direct", "Indirect", "Shadow"}
 

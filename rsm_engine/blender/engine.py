@@ -108,6 +108,8 @@ def list_passes(scene, view_layer):
     yield "Shadow", 1, "X", 'VALUE'
     if scene.rsm_vsm.debug_rsm:
         yield "RSM", 3, "RGB", 'COLOR'
+    if scene.rsm_vsm.debug_interpolation:
+        yield "IndirectRecomputed", 1, "X", 'VALUE'
 
 
 class RSMVSMRenderEngine(bpy.types.RenderEngine):

@@ -92,6 +92,11 @@ def _settings_class():
         name="RSM Debug Pass", default=False,
         description="Also output the first shadow-casting light's reflective shadow map "
                     "flux buffer as an \"RSM\" pass")
+    ann["debug_interpolation"] = BoolProperty(
+        name="Interpolation Debug Pass", default=False,
+        description="Also output an \"IndirectRecomputed\" pass: 1 where the indirect light "
+                    "was gathered in full because interpolating it from the coarse grid "
+                    "would cross an edge, 0 where it was interpolated")
     ann["initialized"] = BoolProperty(
         default=False, options={'HIDDEN'},
         description="Set once this scene took its defaults from the add-on preferences")

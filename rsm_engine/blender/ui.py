@@ -121,6 +121,7 @@ class RSMVSM_RENDER_PT_passes(RSMVSMButtonsPanel, Panel):
         col.label(text="Direct, Indirect and Shadow are always written", icon='INFO')
         col = layout.column(heading="Debug")
         col.prop(context.scene.rsm_vsm, "debug_rsm", text="Reflective Shadow Map")
+        col.prop(context.scene.rsm_vsm, "debug_interpolation", text="Indirect Recomputed")
 
 
 class RSMVSM_LIGHT_PT_shadow(Panel):

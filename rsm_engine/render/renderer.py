@@ -3,11 +3,12 @@
 Per frame:
 1. Camera G-buffer (position + view depth, normal, albedo, emission).
 2. The interpolation mask: which pixels may take indirect light from the low-resolution
-   grid, and which need a full gather (marked in a depth buffer).
+   grid, and which need a full gather (listed compactly).
 3. Per light, reusing one set of targets: RSM + VSM moments from the light (2D or cube),
    the separable blur of the moments, direct light, and the RSM gather on the low-resolution
-   grid and on the marked full-resolution pixels.
-4. Composite into the passes, read back once each as float32.
+   grid and on the listed full-resolution pixels.
+4. The interleaved-sample denoise, composite into the passes, an optional supersampling
+   resolve, and one float32 readback per requested pass.
 """
 from __future__ import annotations
 
@@ -124,26 +125,23 @@ class Renderer:
             self.geometry.end_frame()
 
     # -- resources shared by the passes ---------------------------------------------------
+    def _reuse(self, name, key, make):
+        """The GPU resource stored under ``name``, made anew only when ``key`` changed."""
+        resource = self._targets.get(name)
+        if resource is None or resource.key != key:
+            if resource is not None:
+                resource.release()
+            resource = self._targets[name] = make()
+        return resource
+
     def target(self, name, size, formats, depth=False):
         """A framebuffer of float textures, reused while its size and layout hold."""
         key = (tuple(size), tuple(formats), depth)
-        target = self._targets.get(name)
-        if target is None or target.key != key:
-            if target is not None:
-                target.release()
-            target = _Target(self.ctx, key, size, formats, depth)
-            self._targets[name] = target
-        return target
+        return self._reuse(name, key, lambda: _Target(self.ctx, key, size, formats, depth))
 
     def cube(self, name, size, components, linear):
         key = ("cube", size, components, linear)
-        cube = self._targets.get(name)
-        if cube is None or cube.key != key:
-            if cube is not None:
-                cube.release()
-            cube = _Cube(self.ctx, key, size, components, linear)
-            self._targets[name] = cube
-        return cube
+        return self._reuse(name, key, lambda: _Cube(self.ctx, key, size, components, linear))
 
     def pattern(self, samples: int, local: int):
         if self._pattern is None or self._pattern[0] != (samples, local):

@@ -66,6 +66,8 @@ def parse_sizes(text):
 
 def parse_args(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--viewport-size", default="960x540",
+                   help="interactive and refined viewport frames at this size; '' skips")
     p.add_argument("--quick", action="store_true",
                    help="640x360 at 400 samples only, one timed run, EEVEE and Cycles at "
                         "640x360")
@@ -465,6 +467,13 @@ def main(argv=None):
                      "yes" if err < 0.02 else "NO"])
     if rows:
         rep.add("## Targets of issue 5\n\n" + table(["target", "measured", "met"], rows))
+    if a.viewport_size:  # last: it loads the demo scene over the benchmark's file
+        from bench_viewport import bench_viewport
+        w, h = (int(v) for v in a.viewport_size.split("x"))
+        lines = []
+        bench_viewport(w, h, pkg=pkg, out=lines.append)
+        rep.add(f"## Rendered viewport ({a.viewport_size}, demo Cornell box)\n\n"
+                + "\n".join(line if line[:1] in "|#" else f"- {line}" for line in lines))
     rep.add(f"Peak RSS of the whole run: {rss_mb():.0f} MB. Wall time of the run: "
             f"{time.perf_counter() - t_start:.0f} s. Images in out/bench/.")
     rep.write(a.output)

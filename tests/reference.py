@@ -4,6 +4,8 @@ Kinds:
 - ``direct``: ``max_bounces = 0``: camera ray, surface hit, light sampling; no indirect.
 - ``onebounce``: ``max_bounces = 1`` with diffuse 1 and every other bounce type 0: direct light
   plus exactly one diffuse bounce (light -> surface -> surface -> camera), what RSM estimates.
+- ``direct_box``: ``direct`` through Cycles' 1 px box pixel filter, for the direct-only test
+  against our 4x4 supersampling.
 
 Settings common to both: CPU, denoising off, fixed seed, no sample clamping, adaptive
 sampling with a low noise threshold, and a 0.01 px pixel filter: every sample goes through
@@ -35,6 +37,10 @@ CACHE = ROOT / ".cache" / "references"
 KINDS = {
     "direct": dict(max_bounces=0, diffuse_bounces=0),
     "onebounce": dict(max_bounces=1, diffuse_bounces=1),
+    # direct light through a 1 px box filter: compared with our 4x4 supersampling, so hard
+    # shadow edges are judged by where they fall inside a pixel, not by which side of the
+    # edge one point sample lands on
+    "direct_box": dict(max_bounces=0, diffuse_bounces=0, pixel_filter="BOX"),
 }
 # Reference quality: adaptive sampling stops a pixel when its noise estimate is below
 # `threshold`; `samples` caps it. Caps at 128x128 chosen so that two seeds differ by
@@ -166,6 +172,8 @@ def render_reference(name: str, resolution: int, kind: str, settings=None, keep=
     sc = bpy.context.scene
     configure_cycles(sc, kind, samples=s["samples"], seed=s["seed"],
                      adaptive_threshold=s["threshold"], adaptive_min_samples=s["min_samples"])
+    if "pixel_filter" in KINDS[kind]:
+        sc.cycles.pixel_filter_type = KINDS[kind]["pixel_filter"]  # BOX is always 1 px
     return render_to_array(sc, keep=keep)
 
 

@@ -118,13 +118,6 @@ ONEBOUNCE_MAX = {"cornell_spot": 0.083, "sun_room": 0.065, "point_room": 0.066,
                  "shadow_shapes": 0.034}
 INDIRECT_MAX = {"cornell_spot": 0.18, "sun_room": 0.095, "point_room": 0.215,
                 "shadow_shapes": 0.29}
-# Cornell direct-only is 0.054 today: 79% of its squared error sits on shadow-edge pixels
-# (0.0009 without edge pixels), so hard shadow placement misses the 0.03 aim. Kept as a
-# strict xfail so it is visible and turns into a failure to remove once it passes.
-DIRECT_XFAIL = {"cornell_spot": "shadow edges: direct-only rRMSE 0.054 > 0.03 (0.0009 "
-                                "without edge pixels); for the core author"}
-
-
 def render_ours(name, **settings):
     scenes.build(name, RES)
     sc = bpy.context.scene
@@ -133,13 +126,15 @@ def render_ours(name, **settings):
     return px
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=DIRECT_XFAIL[n]))
-    if n in DIRECT_XFAIL else n for n in ("cornell_spot", "point_room")])
+# Point-sampled, the Cornell box's direct light was 0.054: 79% of the squared error sat on
+# hard shadow-edge pixels (0.0009 without them), single pixels flipping between lit and
+# shadowed when the edge moved by a fraction of a pixel. Both sides anti-aliased with a
+# 1 px box, the test measures where the edge falls instead: 0.018 (Cornell), 0.004 (room).
+@pytest.mark.parametrize("name", ["cornell_spot", "point_room"])
 def test_direct_only_matches_cycles_direct(addon, name):
     """Units, spot cone and hard shadow placement: rRMSE <= 0.03 with a small blur."""
-    ours = render_ours(name, indirect_strength=0.0, blur_radius=0.5)
-    err = M.rrmse(ours, R.reference(name, RES, "direct"))
+    ours = render_ours(name, indirect_strength=0.0, blur_radius=0.5, antialiasing=4)
+    err = M.rrmse(ours, R.reference(name, RES, "direct_box"))
     assert err <= 0.03, f"{name}: direct-only rRMSE {err:.4f} > 0.03"
 
 

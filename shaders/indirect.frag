@@ -21,6 +21,33 @@
 
 uniform sampler2D g_position;
 uniform sampler2D g_normal;
+
+// Screen-space indirect occlusion (the RSM itself has none): a sample's light counts as
+// blocked when a point of the segment to its texel lies behind the surface the camera sees
+// there, by less than u_occlusion_thickness metres (EEVEE's "thickness" idea). Points off
+// screen, behind the camera or over the background count as open.
+#define OCCLUSION_TAPS 2
+uniform bool u_occlusion;
+uniform mat4 u_camera_view_proj;
+uniform vec3 u_camera_pos;
+uniform vec3 u_camera_forward;
+uniform float u_occlusion_thickness;
+
+float screen_visibility(vec3 x, vec3 xp) {
+    vec2 gsize = vec2(textureSize(g_position, 0));
+    for (int k = 1; k <= OCCLUSION_TAPS; ++k) {
+        vec3 p = mix(x, xp, float(k) / float(OCCLUSION_TAPS + 1));
+        vec4 clip = u_camera_view_proj * vec4(p, 1.0);
+        if (clip.w <= 0.0) continue;
+        vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
+        if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
+        float seen = texelFetch(g_position, ivec2(uv * gsize), 0).w;
+        if (seen <= 0.0) continue;
+        float behind = dot(p - u_camera_pos, u_camera_forward) - seen;
+        if (behind > 0.02 * seen && behind < u_occlusion_thickness) return 0.0;
+    }
+    return 1.0;
+}
 // One row per interleaved sample set, already shifted: xy the local polar offset
 // xi1 * (sin 2 pi xi2, cos 2 pi xi2) for a unit radius (Hammersley), zw the global point in
 // the unit square (R2). Rows 0-15: the 4x4 sets; rows 16-19: the 2x2 sets. Float32.
@@ -136,7 +163,8 @@ void main() {
             if (r <= r_max)
                 p_local = texel_width * texel_width * m * m * m / (2.0 * PI * max(r, 1e-12) * r_max);
         }
-        vec3 f_x = emitter(x, n, texture(rsm_position, d), np.xyz, texture(rsm_flux, d).rgb);
+        vec4 xp = texture(rsm_position, d);
+        vec3 f_x = emitter(x, n, xp, np.xyz, texture(rsm_flux, d).rgb);
 #else
         vec2 uv = local ? uv0 + offset : xi;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
@@ -146,9 +174,10 @@ void main() {
         float r = length(uv - uv0);
         float p_local = (n_local > 0 && r <= r_max)
             ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
-        vec3 f_x = emitter(x, n, texelFetch(rsm_position, t, 0), np.xyz,
-                           texelFetch(rsm_flux, t, 0).rgb);
+        vec4 xp = texelFetch(rsm_position, t, 0);
+        vec3 f_x = emitter(x, n, xp, np.xyz, texelFetch(rsm_flux, t, 0).rgb);
 #endif
+        if (u_occlusion && (f_x.r + f_x.g + f_x.b) > 0.0) f_x *= screen_visibility(x, xp.xyz);
         sum += f_x / (float(n_local) * p_local + n_global * p_global);
     }
     out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi

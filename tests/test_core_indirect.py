@@ -142,5 +142,75 @@ def test_same_scene_twice_is_bit_identical(renderer):
     settings = fast_settings(resolution=(96, 72), indirect_resolution=2)
     a = renderer.render(scene, settings).passes
     b = Renderer().render(scene, settings).passes
+    again = renderer.render(scene, settings).passes  # after another context was current
     for name in a:
         assert np.array_equal(a[name], b[name]), name
+        assert np.array_equal(a[name], again[name]), name
+
+
+def blocked_wall() -> Scene:
+    """Spot-lit floor at x > 0.4, a 2 m high, 0.6 m deep block at x in [-0.3, 0.3] and a
+    wall at x = -2 behind it: the block stands between the lit floor and the wall."""
+    from core_helpers import box
+    from rsm_engine.render.transforms import object_matrix
+    floor = quad((-2, -1, 0), (4, 0, 0), (0, 2, 0), "Floor")
+    wall = quad((-2, -1, 0), (0, 2, 0), (0, 0, 2), "Wall")
+    camera = Camera(look_at((0.0, -6.0, 1.0), (0.0, 0.0, 1.0)),
+                    perspective(math.tan(math.radians(22)), 0.1, 50.0), 0.1, 50.0)
+    light = spot((1.2, 0.0, 1.5), size_deg=60, blend=0.1, power=2000.0)
+    return Scene(camera=camera, meshes=[floor, wall, box((0.6, 0.6, 2.0), "Block")],
+                 instances=[Instance(0, np.eye(4), (0,)), Instance(1, np.eye(4), (0,)),
+                            Instance(2, object_matrix((0, 0, 1.0)), (0,))],
+                 materials=[Material("White", (ALBEDO,) * 3)], lights=[light])
+
+
+def segments_hit_box(a, b, lo, hi):
+    """Which segments a -> b[i] pass through the axis-aligned box (slab test)."""
+    d = b - a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1, t2 = (lo - a) / d, (hi - a) / d
+    t_in = np.nanmax(np.minimum(t1, t2), axis=1)
+    t_out = np.nanmin(np.maximum(t1, t2), axis=1)
+    return (t_out >= np.maximum(t_in, 0)) & (t_in < 1 - 1e-6) & (t_out > 1e-6)
+
+
+def test_screen_space_occlusion_moves_towards_exact_visibility(renderer):
+    """Against a brute-force sum with exact segment-box visibility: the screen-space test
+    removes a real part of the light the block stops (only the paths the camera can see
+    behind: it cannot know what lies behind the block), and never more than it stops."""
+    scene = blocked_wall()
+    settings = dict(resolution=SIZE, samples=2048, shadow_map_size=256)
+    on = renderer.render(scene, fast_settings(**settings)).passes
+    off = renderer.render(scene, fast_settings(indirect_occlusion=False, **settings)).passes
+    maps = renderer.capture_light_maps(scene, fast_settings(**settings))
+    valid = maps["normal"].reshape(-1, 4)[:, 3] > 0
+    texels = maps["position"].reshape(-1, 4)[valid, :3].astype(np.float64)
+    depth = on["Depth"][..., 0]
+    ours_on = ours_off = exact = 0.0
+    for py in (40, 60):
+        for px in range(0, SIZE[0], 3):
+            x = pixel_world(scene, depth[py, px], px, py, SIZE)
+            if abs(x[0] + 2.0) > 1e-3:
+                continue  # not the wall
+            hidden = segments_hit_box(x, texels, np.array([-0.3, -0.3, 0.0]),
+                                      np.array([0.3, 0.3, 2.0]))
+            full = brute_force_irradiance(maps, x, np.array([1.0, 0, 0]))[0]
+            visible_maps = dict(maps, normal=maps["normal"].reshape(-1, 4)[valid].copy(),
+                                position=maps["position"].reshape(-1, 4)[valid],
+                                flux=maps["flux"].reshape(-1, 4)[valid])
+            visible_maps["normal"][hidden, 3] = 0.0
+            exact += brute_force_irradiance(visible_maps, x, np.array([1.0, 0, 0]))[0]
+            ours_on += on["Indirect"][py, px, 0] * math.pi / ALBEDO
+            ours_off += off["Indirect"][py, px, 0] * math.pi / ALBEDO
+            assert full > 0
+    assert exact < 0.5 * ours_off  # the block really stops most of it
+    assert ours_on < 0.85 * ours_off
+    assert ours_on > 0.95 * exact
+
+
+def test_occlusion_leaves_an_open_view_alone(renderer):
+    scene = floor_and_wall()
+    settings = dict(resolution=SIZE, samples=1024, shadow_map_size=256)
+    on = renderer.render(scene, fast_settings(**settings)).passes["Indirect"]
+    off = renderer.render(scene, fast_settings(indirect_occlusion=False, **settings)).passes
+    assert on.mean() == pytest.approx(off["Indirect"].mean(), rel=0.01)

@@ -39,6 +39,16 @@ def settings_annotations():
             description="Share of the samples taken near the pixel in the reflective shadow "
                         "map; the rest spread over the whole map and reach distant lit "
                         "surfaces"),
+        "indirect_occlusion": BoolProperty(
+            name="Occlusion", default=_D.indirect_occlusion,
+            description="Stop bounced light whose path passes behind a surface the camera "
+                        "sees (screen space: objects off screen or hidden behind others "
+                        "do not block)"),
+        "occlusion_thickness": FloatProperty(
+            name="Thickness", default=_D.occlusion_thickness, min=0.0, soft_max=10.0,
+            subtype='DISTANCE', unit='LENGTH',
+            description="How deep behind a seen surface objects are assumed to be solid "
+                        "when testing bounced light for occlusion"),
         "indirect_strength": FloatProperty(
             name="Indirect Strength", default=_D.indirect_strength, min=0.0, max=100.0,
             soft_max=4.0,

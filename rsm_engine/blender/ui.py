@@ -75,6 +75,11 @@ class RSMVSM_RENDER_PT_indirect(RSMVSMButtonsPanel, Panel):
         sub = col.column(align=True)
         sub.prop(s, "indirect_resolution", text="Downscale Render")
         sub.prop(s, "viewport_indirect_resolution", text="Viewport")
+        col = layout.column(heading="Occlusion")
+        col.prop(s, "indirect_occlusion", text="")
+        sub = col.column()
+        sub.active = s.indirect_occlusion
+        sub.prop(s, "occlusion_thickness")
 
 
 class RSMVSM_RENDER_PT_shadows(RSMVSMButtonsPanel, Panel):

@@ -74,17 +74,18 @@ class Renderer:
     def release(self):
         if self.ctx is None:
             return
-        self.geometry.release()
-        for target in self._targets.values():
-            target.release()
-        self._targets.clear()
-        for vao in self._fullscreen.values():
-            vao.release()
-        self._fullscreen.clear()
-        if self._pattern is not None:
-            self._pattern[1].release()
-            self._pattern = None
-        self.programs.release()
+        with self.ctx:  # our objects live in our context
+            self.geometry.release()
+            for target in self._targets.values():
+                target.release()
+            self._targets.clear()
+            for vao in self._fullscreen.values():
+                vao.release()
+            self._fullscreen.clear()
+            if self._pattern is not None:
+                self._pattern[1].release()
+                self._pattern = None
+            self.programs.release()
         self.ctx.release()
         self.ctx = None
 
@@ -94,21 +95,26 @@ class Renderer:
         ctx = self._context()
         result = RenderResult()
         frame = _Frame(self, scene, settings, result, progress, should_stop)
-        try:
-            frame.run()
-        except moderngl.Error as exc:
-            raise RenderError(f"OpenGL error while rendering: {exc}") from exc
-        finally:
-            self.geometry.end_frame()
-            ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
+        with ctx:  # current on this thread, also when another Renderer made its own since
+            try:
+                frame.run()
+            except moderngl.Error as exc:
+                raise RenderError(f"OpenGL error while rendering: {exc}") from exc
+            finally:
+                self.geometry.end_frame()
+                ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
         return result
 
     def capture_light_maps(self, scene: Scene, settings: Settings, light_index: int = 0) -> dict:
         """One light's RSM and blurred VSM moments as numpy arrays, for tests and debugging:
         'position' (xyz + texel area), 'normal', 'flux', 'moments'; cube maps stack 6 faces
         in GL order. Also 'view', the LightView."""
-        self._context()
+        ctx = self._context()
         frame = _Frame(self, scene, settings, RenderResult(), None, None)
+        with ctx:
+            return self._capture(frame, scene, light_index)
+
+    def _capture(self, frame, scene, light_index):
         try:
             frame.prepare()
             view, maps = frame.light_maps(scene.lights[light_index])
@@ -352,9 +358,11 @@ class _Frame:
         program = self.programs.get("scene.vert", "gbuffer.frag")
         view = np.asarray(cam.view_matrix, np.float64)
         cam_to_world = np.linalg.inv(view)
-        _set(program, u_view_proj=np.asarray(cam.projection_matrix, np.float64) @ view,
-             u_camera_pos=cam_to_world[:3, 3], u_camera_forward=-cam_to_world[:3, 2],
-             u_ortho=cam.is_ortho)
+        self.camera = dict(u_camera_view_proj=np.asarray(cam.projection_matrix, np.float64) @ view,
+                           u_camera_pos=cam_to_world[:3, 3],
+                           u_camera_forward=-cam_to_world[:3, 2])
+        _set(program, u_view_proj=self.camera["u_camera_view_proj"], u_ortho=cam.is_ortho,
+             **self.camera)
 
         def material(m):
             _set(program, u_albedo=np.asarray(m.base_color[:3], np.float64),
@@ -544,7 +552,9 @@ class _Frame:
         self.additive(False)
 
     def indirect_pass(self, view, maps):
-        uniforms = dict(self.light_uniforms(view), u_samples=self.samples,
+        uniforms = dict(self.light_uniforms(view), **self.camera, u_samples=self.samples,
+                        u_occlusion=bool(self.s.indirect_occlusion),
+                        u_occlusion_thickness=float(max(self.s.occlusion_thickness, 0.0)),
                         u_local_samples=self.local_samples,
                         u_radius=float(min(max(self.s.sample_radius, 1e-4), 1.0)),
                         u_map_size=float(view.size), u_target_size=np.array(self.size, float),

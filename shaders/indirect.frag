@@ -32,16 +32,17 @@ uniform mat4 u_camera_view_proj;
 uniform vec3 u_camera_pos;
 uniform vec3 u_camera_forward;
 uniform float u_occlusion_thickness;
+uniform sampler2D u_occlusion_depth;  // view depth, downsampled (occlusion_depth.frag)
 
 float screen_visibility(vec3 x, vec3 xp) {
-    vec2 gsize = vec2(textureSize(g_position, 0));
+    vec2 gsize = vec2(textureSize(u_occlusion_depth, 0));
     for (int k = 1; k <= OCCLUSION_TAPS; ++k) {
         vec3 p = mix(x, xp, float(k) / float(OCCLUSION_TAPS + 1));
         vec4 clip = u_camera_view_proj * vec4(p, 1.0);
         if (clip.w <= 0.0) continue;
         vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
-        float seen = texelFetch(g_position, ivec2(uv * gsize), 0).w;
+        float seen = texelFetch(u_occlusion_depth, ivec2(uv * gsize), 0).r;
         if (seen <= 0.0) continue;
         float behind = dot(p - u_camera_pos, u_camera_forward) - seen;
         if (behind > 0.02 * seen && behind < u_occlusion_thickness) return 0.0;

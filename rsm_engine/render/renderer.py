@@ -34,6 +34,7 @@ MAX_FRAME_BYTES = 8 << 30  # refuse frames whose targets would not fit rather th
 FRAME_BYTES_PER_PIXEL = 208  # G-buffer, light accumulators, interpolation, composite
 MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 LIST_WIDTH = 1024  # texels per row of the compact pixel list
+OCCLUSION_DEPTH_SCALE = 4  # output pixels per texel edge of the occlusion test's depth
 
 # Light-map attachments: position + texel area, normal, reflected flux, moments.
 LIGHT_MAP_FORMATS = ((4, "f4"), (4, "f4"), (4, "f4"), (2, "f4"))
@@ -370,6 +371,19 @@ class _Frame:
 
         self.r.geometry.draw(program, self.visible, material)
         self.ctx.disable(moderngl.DEPTH_TEST)
+        if self.s.indirect_occlusion:
+            self.occlusion_depth_pass()
+
+    def occlusion_depth_pass(self):
+        w, h = self.size
+        scale = OCCLUSION_DEPTH_SCALE * self.aa
+        self.occlusion_depth = self.r.target(
+            "occlusion_depth", (math.ceil(w / scale), math.ceil(h / scale)), [(1, "f4")])
+        program = self.programs.get("fullscreen.vert", "occlusion_depth.frag")
+        _set(program, u_scale=scale)
+        _bind(program, g_position=self.gbuffer.textures[0])
+        self.occlusion_depth.fbo.use()
+        self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
 
     def prepare_accumulators(self):
         w, h = self.size
@@ -560,6 +574,9 @@ class _Frame:
                         u_map_size=float(view.size), u_target_size=np.array(self.size, float),
                         u_light_view_proj=None if view.cube else view.view_proj())
         textures = dict(g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1],
+                        u_occlusion_depth=(self.occlusion_depth.textures[0]
+                                           if self.s.indirect_occlusion
+                                           else self.gbuffer.textures[0]),
                         u_pattern=self.r.pattern(self.samples, self.local_samples), rsm_position=maps["position"],
                         rsm_normal=maps["normal"], rsm_flux=maps["flux"])
         define = self.cube_define(view)

@@ -43,7 +43,7 @@ float screen_visibility(vec3 x, vec3 xp) {
         vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
         float seen = texelFetch(u_occlusion_depth, ivec2(uv * gsize), 0).r;
-        if (seen <= 0.0) continue;
+        if (seen >= 1e29) continue;  // background in the block
         float behind = dot(p - u_camera_pos, u_camera_forward) - seen;
         if (behind > 0.02 * seen && behind < u_occlusion_thickness) return 0.0;
     }

@@ -112,15 +112,14 @@ def test_reference_noise_below_one_percent():
 
 # ---------------------------------------------------------------- our engine vs Cycles
 # Regression guards: today's value at RES with default settings plus ~10%. With the
-# screen-space indirect occlusion (default on): rRMSE 0.0621 / 0.0585 / 0.0364 / 0.0322,
-# indirect-only 0.111 / 0.0855 / 0.117 / 0.423 (cornell, sun room, point room, shadow
+# screen-space indirect occlusion (default on): rRMSE 0.0620 / 0.0585 / 0.0409 / 0.0302,
+# indirect-only 0.114 / 0.0857 / 0.133 / 0.286 (cornell, sun room, point room, shadow
 # shapes); without it they were 0.0747 / 0.0585 / 0.0594 / 0.0299 and 0.161 / 0.0857 /
-# 0.193 / 0.262: the open shadow_shapes scene loses (thin poles over-occlude), the closed
-# rooms gain. They are not goals; lowering them is the point of fidelity work.
-ONEBOUNCE_MAX = {"cornell_spot": 0.069, "sun_room": 0.065, "point_room": 0.041,
-                 "shadow_shapes": 0.036}
-INDIRECT_MAX = {"cornell_spot": 0.125, "sun_room": 0.095, "point_room": 0.13,
-                "shadow_shapes": 0.47}
+# 0.193 / 0.262. They are not goals; lowering them is the point of fidelity work.
+ONEBOUNCE_MAX = {"cornell_spot": 0.069, "sun_room": 0.065, "point_room": 0.045,
+                 "shadow_shapes": 0.034}
+INDIRECT_MAX = {"cornell_spot": 0.125, "sun_room": 0.095, "point_room": 0.146,
+                "shadow_shapes": 0.315}
 def render_ours(name, **settings):
     scenes.build(name, RES)
     sc = bpy.context.scene

@@ -60,11 +60,15 @@ class Renderer:
 
     # -- context -------------------------------------------------------------------------
     def _context(self):
+        """The context, made current on this thread: another Renderer may have made its
+        own current since (it stays current afterwards, for hosts that use it directly)."""
         if self.ctx is None:
             self.ctx = gl.create_context()
             self.programs = gl.Programs(self.ctx)
             self.geometry = GeometryCache(self.ctx)
             self.ctx.enable_direct(0x884F)  # GL_TEXTURE_CUBE_MAP_SEAMLESS
+        else:
+            self.ctx.mglo.__enter__()
         return self.ctx
 
     def gl_info(self) -> dict:
@@ -75,18 +79,18 @@ class Renderer:
     def release(self):
         if self.ctx is None:
             return
-        with self.ctx:  # our objects live in our context
-            self.geometry.release()
-            for target in self._targets.values():
-                target.release()
-            self._targets.clear()
-            for vao in self._fullscreen.values():
-                vao.release()
-            self._fullscreen.clear()
-            if self._pattern is not None:
-                self._pattern[1].release()
-                self._pattern = None
-            self.programs.release()
+        self._context()  # our objects live in our context
+        self.geometry.release()
+        for target in self._targets.values():
+            target.release()
+        self._targets.clear()
+        for vao in self._fullscreen.values():
+            vao.release()
+        self._fullscreen.clear()
+        if self._pattern is not None:
+            self._pattern[1].release()
+            self._pattern = None
+        self.programs.release()
         self.ctx.release()
         self.ctx = None
 
@@ -96,24 +100,22 @@ class Renderer:
         ctx = self._context()
         result = RenderResult()
         frame = _Frame(self, scene, settings, result, progress, should_stop)
-        with ctx:  # current on this thread, also when another Renderer made its own since
-            try:
-                frame.run()
-            except moderngl.Error as exc:
-                raise RenderError(f"OpenGL error while rendering: {exc}") from exc
-            finally:
-                self.geometry.end_frame()
-                ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
+        try:
+            frame.run()
+        except moderngl.Error as exc:
+            raise RenderError(f"OpenGL error while rendering: {exc}") from exc
+        finally:
+            self.geometry.end_frame()
+            ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
         return result
 
     def capture_light_maps(self, scene: Scene, settings: Settings, light_index: int = 0) -> dict:
         """One light's RSM and blurred VSM moments as numpy arrays, for tests and debugging:
         'position' (xyz + texel area), 'normal', 'flux', 'moments'; cube maps stack 6 faces
         in GL order. Also 'view', the LightView."""
-        ctx = self._context()
+        self._context()
         frame = _Frame(self, scene, settings, RenderResult(), None, None)
-        with ctx:
-            return self._capture(frame, scene, light_index)
+        return self._capture(frame, scene, light_index)
 
     def _capture(self, frame, scene, light_index):
         try:

@@ -34,17 +34,21 @@ uniform vec3 u_camera_forward;
 uniform float u_occlusion_thickness;
 uniform sampler2D u_occlusion_depth;  // view depth, downsampled (occlusion_depth.frag)
 
-float screen_visibility(vec3 x, vec3 xp) {
+// Points of a segment map linearly to clip space and to view depth, so the ends are
+// transformed once (x's once per pixel, the texel's once per sample).
+float screen_visibility(vec4 clip_x, float depth_x, vec3 xp) {
     vec2 gsize = vec2(textureSize(u_occlusion_depth, 0));
+    vec4 clip_p = u_camera_view_proj * vec4(xp, 1.0);
+    float depth_p = dot(xp - u_camera_pos, u_camera_forward);
     for (int k = 1; k <= OCCLUSION_TAPS; ++k) {
-        vec3 p = mix(x, xp, float(k) / float(OCCLUSION_TAPS + 1));
-        vec4 clip = u_camera_view_proj * vec4(p, 1.0);
+        float t = float(k) / float(OCCLUSION_TAPS + 1);
+        vec4 clip = mix(clip_x, clip_p, t);
         if (clip.w <= 0.0) continue;
         vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
         float seen = texelFetch(u_occlusion_depth, ivec2(uv * gsize), 0).r;
         if (seen >= 1e29) continue;  // background in the block
-        float behind = dot(p - u_camera_pos, u_camera_forward) - seen;
+        float behind = mix(depth_x, depth_p, t) - seen;
         if (behind > 0.02 * seen && behind < u_occlusion_thickness) return 0.0;
     }
     return 1.0;
@@ -134,6 +138,8 @@ void main() {
     float p_global = 1.0 / texels;
 #endif
     float n_global = float(u_samples - n_local);
+    vec4 clip_x = u_camera_view_proj * vec4(x, 1.0);
+    float depth_x = dot(x - u_camera_pos, u_camera_forward);
 
     for (int i = 0; i < u_samples; ++i) {
         vec4 pattern = texelFetch(u_pattern, ivec2(i, row), 0);
@@ -178,7 +184,8 @@ void main() {
         vec4 xp = texelFetch(rsm_position, t, 0);
         vec3 f_x = emitter(x, n, xp, np.xyz, texelFetch(rsm_flux, t, 0).rgb);
 #endif
-        if (u_occlusion && (f_x.r + f_x.g + f_x.b) > 0.0) f_x *= screen_visibility(x, xp.xyz);
+        if (u_occlusion && (f_x.r + f_x.g + f_x.b) > 0.0)
+            f_x *= screen_visibility(clip_x, depth_x, xp.xyz);
         sum += f_x / (float(n_local) * p_local + n_global * p_global);
     }
     out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi

@@ -34,6 +34,7 @@ MAX_FRAME_BYTES = 8 << 30  # refuse frames whose targets would not fit rather th
 FRAME_BYTES_PER_PIXEL = 208  # G-buffer, light accumulators, interpolation, composite
 MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 LIST_WIDTH = 1024  # texels per row of the compact pixel list
+LIST_ROWS_STEP = 8  # its height grows in steps of this many rows
 OCCLUSION_DEPTH_SCALE = 4  # output pixels per texel edge of the occlusion test's depth
 
 # Light-map attachments: position + texel area, normal, reflected flux, moments.
@@ -412,8 +413,9 @@ class _Frame:
         rows, cols = np.nonzero(marked)
         self.fallback_count = count = len(rows)
         if count:
-            list_w = min(count, LIST_WIDTH)
-            list_h = -(-count // list_w)
+            # Rows rounded up, so frames of an animation or a viewport reuse the targets.
+            list_w = LIST_WIDTH
+            list_h = -(-count // (list_w * LIST_ROWS_STEP)) * LIST_ROWS_STEP
             pixels = np.full((list_h * list_w, 2), -1.0, np.float32)
             pixels[:count] = np.stack([cols, rows], axis=1)
             self.pixel_list = self.r.target("pixel_list", (list_w, list_h), [(2, "f4")])

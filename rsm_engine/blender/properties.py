@@ -124,11 +124,6 @@ class RSMVSM_LightSettings(bpy.types.PropertyGroup):
         "use_shadow_map_size": BoolProperty(
             name="Custom Shadow Map Size", default=False,
             description="Use a shadow map size for this light instead of the scene's"),
-        "antialiasing": IntProperty(
-            name="Anti-Aliasing", default=_D.antialiasing, min=1, max=4,
-            description="Subpixels per axis, averaged into each pixel: 2 renders 4 samples a "
-                        "pixel for smooth edges at about 4 times the cost of the direct "
-                        "light"),
         "shadow_map_size": IntProperty(
             name="Shadow Map Size", default=_D.shadow_map_size, min=64, max=16384,
             soft_max=8192, subtype='PIXEL',

@@ -116,6 +116,11 @@ class SceneCache:
         self.extractions = 0  # mesh_from_blender calls, over the cache's life
         self.fingerprints = 0
 
+    def lookup(self, key):
+        """(found, mesh) for a cache key; a None key is never found."""
+        with self._lock:
+            return key is not None and key in self._meshes, self._meshes.get(key)
+
     def begin(self, user) -> "CachePass":
         """Start one extraction for ``user``; call the pass's finish() when it completed."""
         with self._lock:
@@ -163,17 +168,13 @@ class CachePass:
             uid = getattr(me, "session_uid", None)
             ident = (me.as_pointer(), uid) if uid is not None else None
         key = self._previous.get(ident) if ident is not None else None
-        with cache._lock:
-            found = key is not None and key in cache._meshes
-            mesh = cache._meshes.get(key)
+        found, mesh = cache.lookup(key)
         if found:
             self.identity_hits += 1
         else:
             key = (name, fingerprint(me))
             cache.fingerprints += 1
-            with cache._lock:
-                found = key is not None and key in cache._meshes
-                mesh = cache._meshes.get(key)
+            found, mesh = cache.lookup(key)
             if found:
                 self.content_hits += 1
             else:

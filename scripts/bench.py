@@ -20,8 +20,8 @@ What is measured, and how:
   pipeline setup, result allocation, compositing, freeing. The engine itself only shows
   the total in its stats line.
 - Peak RSS is ``resource.getrusage(RUSAGE_SELF).ru_maxrss`` (the process high-water mark,
-  so it only grows); GL bytes are summed from the renderer's live targets, cube maps,
-  pattern texture and mesh buffers (texture sizes x components x 4 bytes).
+  so it only grows); GL bytes are summed from the renderer's live targets, cube maps
+  and mesh buffers (texture sizes x components x 4 bytes).
 - EEVEE (``BLENDER_EEVEE``) with the fidelity suite's comparable settings
   (tests/reference.configure_eevee, --eevee-samples) or the scene's defaults
   (--eevee-defaults): rendered once at the first EEVEE size to compile its shaders, then
@@ -146,7 +146,7 @@ class Probe:
 
 
 def gl_bytes(renderer) -> int:
-    """Bytes held by the renderer's GL objects (targets, cubes, pattern, mesh buffers)."""
+    """Bytes held by the renderer's GL objects (targets, cubes, mesh buffers)."""
     if renderer is None or renderer.ctx is None:
         return 0
 
@@ -161,8 +161,6 @@ def gl_bytes(renderer) -> int:
                 total += target.size[0] * target.size[1] * 4
         else:  # a cube map and its staging buffer
             total += tex(target.texture, 6) + target.staging.size
-    if renderer._pattern is not None:
-        total += tex(renderer._pattern[1])
     for _, gpu in renderer.geometry._meshes.values():
         if gpu is not None:
             total += gpu.vbo.size + gpu.ibo.size

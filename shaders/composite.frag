@@ -17,7 +17,7 @@ uniform bool u_film_transparent;
 
 layout(location = 0) out vec4 out_combined;
 layout(location = 1) out vec4 out_indirect;
-layout(location = 2) out vec4 out_aux;  // shadow, depth, recomputed mask
+layout(location = 2) out vec4 out_aux;  // depth (first: read alone), shadow, recomputed
 
 const float BACKGROUND_DEPTH = 1e10;  // what Cycles writes for the background
 
@@ -29,7 +29,7 @@ void main() {
     if (n4.w == 0.0) {
         out_combined = u_film_transparent ? vec4(0.0) : vec4(u_world, 1.0);
         out_indirect = vec4(0.0, 0.0, 0.0, 1.0);
-        out_aux = vec4(1.0, BACKGROUND_DEPTH, 0.0, 0.0);
+        out_aux = vec4(BACKGROUND_DEPTH, 1.0, 0.0, 0.0);
         return;
     }
     vec3 albedo = texelFetch(g_albedo, px, 0).rgb;
@@ -55,5 +55,5 @@ void main() {
     vec3 emission = texelFetch(g_emission, px, 0).rgb;
     out_combined = vec4(emission + u_world * albedo + direct + indirect, 1.0);
     out_indirect = vec4(indirect, 1.0);
-    out_aux = vec4(shadow, texelFetch(g_position, px, 0).w, recomputed, 0.0);
+    out_aux = vec4(texelFetch(g_position, px, 0).w, shadow, recomputed, 0.0);
 }

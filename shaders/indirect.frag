@@ -53,10 +53,14 @@ float screen_visibility(vec4 clip_x, float depth_x, vec3 xp) {
     }
     return 1.0;
 }
-// One row per interleaved sample set, already shifted: xy the local polar offset
-// xi1 * (sin 2 pi xi2, cos 2 pi xi2) for a unit radius (Hammersley), zw the global point in
-// the unit square (R2). Rows 0-15: the 4x4 sets; rows 16-19: the 2x2 sets. Float32.
-uniform sampler2D u_pattern;
+// The sample sets, computed here rather than read from a texture (a per-sample fetch cost
+// more than the arithmetic): sample i of the local set is the Hammersley point
+// ((i + 0.5) / n_local, radical inverse of i), of the global set Roberts' R2 point i + 1
+// (fixed point, so exact for any i), each shifted by its interleaved set's
+// Cranley-Patterson offset (sampling.py). Sets 0-15: the 4x4 interleave; 16-19: the 2x2.
+uniform vec2 u_set_shift[20];
+const float GOLDEN = 0.6180339887;
+const vec2 R2 = vec2(0.7548776662, 0.5698402910);
 uniform int u_samples;
 uniform int u_local_samples;  // how many of u_samples use the local set
 uniform float u_radius;       // r_max as a fraction of the map (2D) or face (cube)
@@ -64,15 +68,26 @@ uniform int u_scale;          // G-buffer pixels per target pixel
 #ifdef PIXEL_LIST
 uniform sampler2D u_pixel_list;  // G-buffer pixel per target pixel; x < 0: unused slot
 #endif
-uniform float u_map_size;     // texels per map (or face) edge
+// Two levels of the map, both reduced from the light's (rsm_reduce.frag): the bounce map
+// for the local samples, which carry the near field, and a coarser one for the global
+// samples, whose uniform reads over the whole map then stay in cache; far away a cluster
+// of texels is as good as its members. Densities are per texel of the fine level: a coarse texel stands for
+// (u_map_size / u_far_map_size)^2 of them. Both see the same continuous light, so the
+// balance heuristic blends the two levels: fine near x's projection, coarse far from it.
+uniform float u_map_size;     // texels per map (or face) edge, fine level
+uniform float u_far_map_size; // the same for the reduced level
 #ifdef CUBE
-uniform samplerCube rsm_position;
-uniform samplerCube rsm_normal;
-uniform samplerCube rsm_flux;
+#define MAP samplerCube
 #else
-uniform sampler2D rsm_position;
-uniform sampler2D rsm_normal;
-uniform sampler2D rsm_flux;
+#define MAP sampler2D
+#endif
+uniform MAP rsm_position;
+uniform MAP rsm_normal;
+uniform MAP rsm_flux;
+uniform MAP rsm_far_position;
+uniform MAP rsm_far_normal;
+uniform MAP rsm_far_flux;
+#ifndef CUBE
 uniform mat4 u_light_view_proj;
 #endif
 
@@ -88,11 +103,23 @@ int pattern_row(ivec2 p) {
     return (p.x & 3) + 4 * (p.y & 3);
 }
 
-vec3 emitter(vec3 x, vec3 n, vec4 xp, vec3 np, vec3 flux) {
+// The receiving point, for the sample loops below.
+vec3 x;
+vec3 n;
+vec4 clip_x;    // its clip-space position and view depth, for the occlusion test
+float depth_x;
+
+// One texel's irradiance at x: F_p/pi cos_p cos / (d^2 (d^2 + A_p/pi)) without the 1/pi.
+vec3 texel_light(vec4 xp, vec3 np, vec3 flux) {
     vec3 v = x - xp.xyz;
     float d2 = dot(v, v);
     float k = max(dot(np, v), 0.0) * max(-dot(n, v), 0.0) / (d2 * (d2 + xp.w / PI) + 1e-30);
+    if (k > 0.0 && u_occlusion) k *= screen_visibility(clip_x, depth_x, xp.xyz);
     return flux * k;
+}
+
+bool outside(vec2 uv) {
+    return any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)));
 }
 
 void main() {
@@ -113,10 +140,11 @@ void main() {
         out_irradiance = vec4(0.0);
         return;
     }
-    vec3 x = texelFetch(g_position, px, 0).xyz;
-    vec3 n = n4.xyz;
-    int row = pattern_row(pattern_px);
-    vec3 sum = vec3(0.0);
+    x = texelFetch(g_position, px, 0).xyz;
+    n = n4.xyz;
+    clip_x = u_camera_view_proj * vec4(x, 1.0);
+    depth_x = dot(x - u_camera_pos, u_camera_forward);
+    vec2 shift = u_set_shift[pattern_row(pattern_px)];
     float texels = u_map_size * u_map_size;
 
 #ifdef CUBE
@@ -138,28 +166,52 @@ void main() {
     float p_global = 1.0 / texels;
 #endif
     float n_global = float(u_samples - n_local);
-    vec4 clip_x = u_camera_view_proj * vec4(x, 1.0);
-    float depth_x = dot(x - u_camera_pos, u_camera_forward);
+    // Each sample counts f / (n_local p_local + n_global p_global); p_local per texel is
+    // the polar density 1 / (2 pi r r_max) times the texel's area.
+    vec3 sum = vec3(0.0);
 
-    for (int i = 0; i < u_samples; ++i) {
-        vec4 pattern = texelFetch(u_pattern, ivec2(i, row), 0);
-        bool local = i < n_local;
-        vec2 offset = r_max * pattern.xy;
-        vec2 xi = pattern.zw;
+    // Local samples: r = r_max * radius, so the polar density needs no square root.
+    float inv_local = 1.0 / float(max(u_local_samples, 1));
+    float turn = shift.y;
+    for (int i = 0; i < n_local; ++i, turn = fract(turn + GOLDEN)) {
+        float radius = max(fract((float(i) + 0.5) * inv_local + shift.x), 1e-6);
+        float angle = 2.0 * PI * turn;
+        vec2 offset = (r_max * radius) * vec2(sin(angle), cos(angle));
 #ifdef CUBE
-        vec3 d;
-        if (local) {
-            vec2 s = st0 + offset;
-            d = s.x * ds + s.y * dt + d0;
-        } else {
-            int g = min(int(xi.x * 6.0), 5);
-            vec2 s = vec2(fract(xi.x * 6.0), xi.y) * 2.0 - 1.0;
-            d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
-        }
+        vec2 s = st0 + offset;
+        vec3 d = s.x * ds + s.y * dt + d0;
         vec4 np = texture(rsm_normal, d);
         if (np.w == 0.0) continue;
-        // Local density of this texel: the polar density on the home face's plane times
-        // the texel's area on that plane (texel_width^2 * max|d/h|^3 off the home face).
+        // The texel's area on the home face's plane: texel_width^2 * max|d|^3 (|d0.d| = 1).
+        float m = max(max(abs(s.x), abs(s.y)), 1.0);
+        float p_local = texel_width * texel_width * m * m * m / (2.0 * PI * radius * r_max * r_max);
+        vec3 light = texel_light(texture(rsm_position, d), np.xyz, texture(rsm_flux, d).rgb);
+#else
+        vec2 uv = uv0 + offset;
+        if (outside(uv)) continue;
+        ivec2 t = ivec2(uv * u_map_size);
+        vec4 np = texelFetch(rsm_normal, t, 0);
+        if (np.w == 0.0) continue;
+        float p_local = 1.0 / (texels * 2.0 * PI * radius * r_max * r_max);
+        vec3 light = texel_light(texelFetch(rsm_position, t, 0), np.xyz,
+                                 texelFetch(rsm_flux, t, 0).rgb);
+#endif
+        sum += light / (float(n_local) * p_local + n_global * p_global);
+    }
+
+    // Global samples, uniform over the map: R2 points n_local + 1 ...
+    vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
+    float far_share = (u_far_map_size * u_far_map_size) / texels;  // per fine texel
+    for (int i = n_local; i < u_samples; ++i) {
+        xi = fract(xi + R2);
+#ifdef CUBE
+        int g = min(int(xi.x * 6.0), 5);
+        vec2 s = vec2(fract(xi.x * 6.0), xi.y) * 2.0 - 1.0;
+        vec3 d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
+        vec4 np = texture(rsm_far_normal, d);
+        if (np.w == 0.0) continue;
+        // Its local density, should the local pattern reach it: the polar density on the
+        // home face's plane times the texel's area there (texel_width^2 max|d/h|^3).
         float p_local = 0.0;
         float h = dot(d, d0);
         if (n_local > 0 && h > 0.0) {
@@ -170,23 +222,19 @@ void main() {
             if (r <= r_max)
                 p_local = texel_width * texel_width * m * m * m / (2.0 * PI * max(r, 1e-12) * r_max);
         }
-        vec4 xp = texture(rsm_position, d);
-        vec3 f_x = emitter(x, n, xp, np.xyz, texture(rsm_flux, d).rgb);
+        vec3 light = texel_light(texture(rsm_far_position, d), np.xyz,
+                                 texture(rsm_far_flux, d).rgb);
 #else
-        vec2 uv = local ? uv0 + offset : xi;
-        if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
-        ivec2 t = ivec2(uv * u_map_size);
-        vec4 np = texelFetch(rsm_normal, t, 0);
+        ivec2 t = ivec2(xi * u_far_map_size);
+        vec4 np = texelFetch(rsm_far_normal, t, 0);
         if (np.w == 0.0) continue;
-        float r = length(uv - uv0);
+        float r = length(xi - uv0);
         float p_local = (n_local > 0 && r <= r_max)
             ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
-        vec4 xp = texelFetch(rsm_position, t, 0);
-        vec3 f_x = emitter(x, n, xp, np.xyz, texelFetch(rsm_flux, t, 0).rgb);
+        vec3 light = texel_light(texelFetch(rsm_far_position, t, 0), np.xyz,
+                                 texelFetch(rsm_far_flux, t, 0).rgb);
 #endif
-        if (u_occlusion && (f_x.r + f_x.g + f_x.b) > 0.0)
-            f_x *= screen_visibility(clip_x, depth_x, xp.xyz);
-        sum += f_x / (float(n_local) * p_local + n_global * p_global);
+        sum += far_share * light / (float(n_local) * p_local + n_global * p_global);
     }
     out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi
 }

@@ -4,7 +4,7 @@
 uniform sampler2D u_combined;
 uniform sampler2D u_direct;
 uniform sampler2D u_indirect;
-uniform sampler2D u_aux;       // shadow, depth, recomputed
+uniform sampler2D u_aux;       // depth, shadow, recomputed
 uniform sampler2D g_normal;
 uniform int u_factor;
 
@@ -31,6 +31,6 @@ void main() {
     out_combined = combined / n;
     out_direct = direct / n;
     out_indirect = indirect / n;
-    out_aux = vec4(aux.x / n, texelFetch(u_aux, centre, 0).y, aux.z / n, 0.0);
+    out_aux = vec4(texelFetch(u_aux, centre, 0).x, aux.y / n, aux.z / n, 0.0);
     out_normal = texelFetch(g_normal, centre, 0);
 }

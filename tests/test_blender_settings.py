@@ -10,7 +10,7 @@ bpy = pytest.importorskip("bpy")
 from conftest import ADDON, reset_startup_scene  # noqa: E402
 
 SETTINGS = ("samples", "sample_radius", "indirect_strength", "indirect_resolution",
-            "shadow_map_size", "blur_radius", "light_bleed_reduction", "min_variance")
+            "shadow_map_size", "bounce_map_size", "blur_radius", "light_bleed_reduction", "min_variance")
 
 
 def mod(name):

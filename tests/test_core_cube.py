@@ -97,3 +97,22 @@ def test_all_six_directions_cast_shadows_and_bounce(renderer):
         assert res.passes["Direct"].mean() > 0
         assert res.passes["Indirect"].mean() > 0
         assert np.isfinite(res.passes["Combined"]).all()
+
+
+def test_cube_bounce_map_is_reduced_per_face_keeping_flux(renderer):
+    scene = room_scene()
+    full = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=256,
+                                                            bounce_map_size=256))
+    maps = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=256,
+                                                            bounce_map_size=128))
+    assert full["flux"].shape == (6, 128, 128, 4)  # a face is half the map size
+    assert maps["flux"].shape == (6, 64, 64, 4)
+    assert maps["far_flux"].shape == (6, 16, 16, 4)
+    for face in range(6):
+        for level in ("", "far_"):
+            assert maps[level + "flux"][face, ..., :3].sum() == pytest.approx(
+                full["flux"][face, ..., :3].sum(), rel=1e-4), (face, level)
+    lit = [renderer.render(scene, fast_settings(samples=512, shadow_map_size=256,
+                                                bounce_map_size=size)).passes["Indirect"]
+           for size in (256, 128)]
+    assert lit[1].mean() == pytest.approx(lit[0].mean(), rel=0.03)

@@ -92,6 +92,36 @@ def test_flux_is_area_weighted_so_map_size_does_not_matter(renderer):
     assert total[1] == pytest.approx(total[0], rel=0.01)
 
 
+@pytest.mark.parametrize("fine, coarse", [(512, 128), (512, 200), (300, 128)])
+def test_bounce_map_reduction_keeps_flux_area_and_light(renderer, fine, coarse):
+    """The gather's maps are reduced from the light's (to the bounce map size for the
+    local samples, 4x coarser for the global ones): same total flux and area (exactly,
+    whether or not the sizes divide), flux-weighted positions on the lit surface, and the
+    same bounce light on the wall."""
+    scene = floor_and_wall()
+    full = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=fine,
+                                                            bounce_map_size=fine))
+    maps = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=fine,
+                                                            bounce_map_size=coarse))
+    assert full["flux"].shape == (fine, fine, 4)
+    assert maps["flux"].shape == (coarse, coarse, 4)
+    assert maps["far_flux"].shape == (coarse // 4, coarse // 4, 4)
+    assert maps["moments"].shape == (fine, fine, 2)  # shadows keep their resolution
+    for level in ("", "far_"):
+        for name, channel in (("flux", 0), ("position", 3)):
+            assert maps[level + name][..., channel].astype(np.float64).sum() == pytest.approx(
+                full[name][..., channel].astype(np.float64).sum(), rel=1e-4), level + name
+        lit = maps[level + "flux"][..., 0] > 0
+        assert np.abs(maps[level + "position"][lit, 2]).max() < 1e-4  # on the floor, z = 0
+        assert np.allclose(maps[level + "normal"][lit, :3], (0, 0, 1), atol=1e-4)
+    wall = {}
+    for size in (fine, coarse):
+        res = renderer.render(scene, fast_settings(resolution=SIZE, samples=2048,
+                                                   shadow_map_size=fine, bounce_map_size=size))
+        wall[size] = res.passes["Indirect"][20:76, 30:66].mean()
+    assert wall[coarse] == pytest.approx(wall[fine], rel=0.02)
+
+
 def test_total_flux_is_what_the_floor_reflects(renderer):
     """Summed RSM flux = albedo x the light's flux through the floor (numerical integral)."""
     scene = floor_and_wall()

@@ -79,6 +79,13 @@ def settings_annotations():
             soft_max=8192, subtype='PIXEL',
             description="Resolution of each light's shadow and reflective shadow maps "
                         "(clamped to what the OpenGL driver allows)"),
+        "bounce_map_size": IntProperty(
+            name="Bounce Map Size", default=_D.bounce_map_size, min=16, max=8192,
+            soft_max=2048, subtype='PIXEL',
+            description="Resolution of the reflective shadow map the indirect light is "
+                        "gathered from, reduced from the shadow map with its total light "
+                        "kept: smaller is faster, larger resolves finer detail in the "
+                        "bounced light near contacts"),
         "blur_radius": FloatProperty(
             name="Softness", default=_D.blur_radius, min=0.0, max=64.0, soft_max=16.0,
             description="Gaussian blur radius of the variance shadow map in texels: "

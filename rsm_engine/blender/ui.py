@@ -72,6 +72,7 @@ class RSMVSM_RENDER_PT_indirect(RSMVSMButtonsPanel, Panel):
         sub.prop(s, "viewport_samples", text="Viewport")
         col.prop(s, "sample_radius", text="Radius")
         col.prop(s, "local_fraction")
+        col.prop(s, "bounce_map_size", text="Map Size")
         sub = col.column(align=True)
         sub.prop(s, "indirect_resolution", text="Downscale Render")
         sub.prop(s, "viewport_indirect_resolution", text="Viewport")

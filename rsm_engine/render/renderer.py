@@ -24,7 +24,7 @@ from . import gl
 from .errors import RenderCancelled, RenderError
 from .geometry import GeometryCache
 from .light_views import LightView, intensity_factor, light_view, spot_smooth, uses_cube
-from .sampling import sample_pattern
+from .sampling import set_shifts
 from .scene import LIGHT_TYPES, Scene, Settings
 
 LIGHT_TYPE_IDS = {"POINT": 0, "SUN": 1, "SPOT": 2, "AREA": 3}
@@ -39,6 +39,8 @@ OCCLUSION_DEPTH_SCALE = 4  # output pixels per texel edge of the occlusion test'
 
 # Light-map attachments: position + texel area, normal, reflected flux, moments.
 LIGHT_MAP_FORMATS = ((4, "f4"), (4, "f4"), (4, "f4"), (2, "f4"))
+RSM_NAMES = ("position", "normal", "flux")
+FAR_MAP_DIVISOR = 4  # the global samples' map is this many times coarser than the local's
 
 
 @dataclass
@@ -56,7 +58,6 @@ class Renderer:
         self.programs = None
         self.geometry = None
         self._targets: dict = {}
-        self._pattern = None
         self._fullscreen: dict = {}
 
     # -- context -------------------------------------------------------------------------
@@ -88,9 +89,6 @@ class Renderer:
         for vao in self._fullscreen.values():
             vao.release()
         self._fullscreen.clear()
-        if self._pattern is not None:
-            self._pattern[1].release()
-            self._pattern = None
         self.programs.release()
         self.ctx.release()
         self.ctx = None
@@ -112,8 +110,10 @@ class Renderer:
 
     def capture_light_maps(self, scene: Scene, settings: Settings, light_index: int = 0) -> dict:
         """One light's RSM and blurred VSM moments as numpy arrays, for tests and debugging:
-        'position' (xyz + texel area), 'normal', 'flux', 'moments'; cube maps stack 6 faces
-        in GL order. Also 'view', the LightView."""
+        'position' (xyz + texel area), 'normal', 'flux' as the local samples read them
+        (reduced to the bounce map size), the global samples' coarser 'far_position',
+        'far_normal', 'far_flux', and 'moments' at the shadow map size; cube maps stack 6
+        faces in GL order. Also 'view', the LightView."""
         self._context()
         frame = _Frame(self, scene, settings, RenderResult(), None, None)
         return self._capture(frame, scene, light_index)
@@ -126,7 +126,7 @@ class Renderer:
             out = {"view": view}
             for name, texture in maps.items():
                 comps = 2 if name == "moments" else 4
-                n = view.size
+                n = texture.size[0]
                 faces = [texture.read(f) for f in range(6)] if view.cube else [texture.read()]
                 arrays = [np.frombuffer(b, np.float32).reshape(n, n, comps) for b in faces]
                 out[name] = np.stack(arrays) if view.cube else arrays[0].copy()
@@ -153,16 +153,6 @@ class Renderer:
         key = ("cube", size, components, linear)
         return self._reuse(name, key, lambda: _Cube(self.ctx, key, size, components, linear))
 
-    def pattern(self, samples: int, local: int):
-        if self._pattern is None or self._pattern[0] != (samples, local):
-            if self._pattern is not None:
-                self._pattern[1].release()
-            data = sample_pattern(samples, local).tobytes()
-            texture = self.ctx.texture((samples, 20), 4, data, dtype="f4")
-            texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
-            self._pattern = ((samples, local), texture)
-        return self._pattern[1]
-
     def fullscreen(self, program):
         vao = self._fullscreen.get(id(program))
         if vao is None:
@@ -185,9 +175,12 @@ class _Target:
         self.fbo = ctx.framebuffer(self.textures, self.depth)
 
     def read(self, attachment, components):
-        data = self.fbo.read(components=components, attachment=attachment, dtype="f4")
+        # Straight into a numpy array: no bytes object and no copy, and numpy's large
+        # allocations take huge pages, whose first touch is far cheaper.
         w, h = self.size
-        return np.frombuffer(data, np.float32).reshape(h, w, components).copy()
+        out = np.empty((h, w, components), np.float32)
+        self.fbo.read_into(out, components=components, attachment=attachment, dtype="f4")
+        return out
 
     def release(self):
         self.fbo.release()
@@ -221,12 +214,17 @@ def _set(program, **uniforms):
     for name, value in uniforms.items():
         if value is None or program.get(name, None) is None:
             continue
-        if isinstance(value, np.ndarray) and value.shape == (4, 4):
+        if isinstance(value, bytes):  # an array, packed
+            program[name].write(value)
+        elif isinstance(value, np.ndarray) and value.shape == (4, 4):
             program[name].write(np.ascontiguousarray(value.T, dtype=np.float32).tobytes())
         elif isinstance(value, np.ndarray):
             program[name].value = tuple(float(v) for v in value)
         else:
             program[name].value = value
+
+
+SET_SHIFTS = set_shifts().astype(np.float32).tobytes()
 
 
 def _bind(program, **textures):
@@ -488,28 +486,68 @@ class _Frame:
         def material(m):
             _set(program, u_albedo=np.asarray(m.base_color[:3], np.float64))
 
+        near, far = self.bounce_map_sizes(view)
         if not view.cube:
             target.fbo.use()
             target.fbo.clear(depth=1.0)
             _set(program, u_view_proj=view.view_proj(), u_light_view=view.views[0])
             self.r.geometry.draw(program, self.casters, material)
             self.ctx.disable(moderngl.DEPTH_TEST)
-            return view, {"position": target.textures[0], "normal": target.textures[1],
-                          "flux": target.textures[2], "moments": target.textures[3]}
+            near_map, far_map = self.reduce_rsm(target, near, far)
+            maps = {name: near_map.textures[i] for i, name in enumerate(RSM_NAMES)}
+            maps.update({"far_" + k: far_map.textures[i] for i, k in enumerate(RSM_NAMES)})
+            maps["moments"] = target.textures[3]
+            return view, maps
 
-        cubes = {name: self.r.cube(f"cube_{name}", n, comps, linear)
-                 for name, comps, linear in (("position", 4, False), ("normal", 4, False),
-                                             ("flux", 4, False), ("moments", 2, True))}
+        specs = [(name, near, 4, False) for name in RSM_NAMES] + [("moments", n, 2, True)]
+        if far < near:
+            specs += [("far_" + name, far, 4, False) for name in RSM_NAMES]
+        cubes = {name: self.r.cube(f"cube_{name}", size, comps, linear)
+                 for name, size, comps, linear in specs}
         for face in range(6):
             target.fbo.use()
             target.fbo.clear(depth=1.0)
+            self.ctx.enable(moderngl.DEPTH_TEST)
             _set(program, u_view_proj=view.view_proj(face), u_light_view=view.views[face])
             self.r.geometry.draw(program, self.casters, material)
-            for attachment, name in enumerate(("position", "normal", "flux", "moments")):
-                cubes[name].copy_face(face, target, attachment, LIGHT_MAP_FORMATS[attachment][0])
-        self.ctx.disable(moderngl.DEPTH_TEST)
+            self.ctx.disable(moderngl.DEPTH_TEST)
+            cubes["moments"].copy_face(face, target, 3, 2)
+            near_map, far_map = self.reduce_rsm(target, near, far)
+            for attachment, name in enumerate(RSM_NAMES):
+                cubes[name].copy_face(face, near_map, attachment, 4)
+                if far < near:
+                    cubes["far_" + name].copy_face(face, far_map, attachment, 4)
         self._moments_cube = cubes["moments"]
-        return view, {name: cube.texture for name, cube in cubes.items()}
+        maps = {name: cube.texture for name, cube in cubes.items()}
+        if far == near:
+            maps.update({"far_" + name: maps[name] for name in RSM_NAMES})
+        return view, maps
+
+    def bounce_map_sizes(self, view) -> tuple:
+        """Edges of the two reflective shadow maps the gather reads (a cube face's for
+        cubes): the local samples' (the bounce map size, at most the shadow map's) and the
+        global samples' (FAR_MAP_DIVISOR times coarser)."""
+        size = max(int(self.s.bounce_map_size), 16)
+        near = min(max(size // 2, 16) if view.cube else size, view.size)
+        return near, max(near // FAR_MAP_DIVISOR, min(near, 16))
+
+    def reduce_rsm(self, light_map: "_Target", near, far) -> tuple:
+        """The light map's position, normal and flux reduced to near^2 and from there to
+        far^2 texels (rsm_reduce.frag); a size equal to its source's reuses the source."""
+        levels = []
+        source = light_map
+        for name, size in (("rsm_near", near), ("rsm_far", far)):
+            if size < source.size[0]:
+                reduced = self.r.target(name, (size, size), LIGHT_MAP_FORMATS[:3])
+                program = self.programs.get("fullscreen.vert", "rsm_reduce.frag")
+                _set(program, u_coarse_size=size)
+                _bind(program, u_position=source.textures[0], u_normal=source.textures[1],
+                      u_flux=source.textures[2])
+                reduced.fbo.use()
+                self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+                source = reduced
+            levels.append(source)
+        return tuple(levels)
 
     def blur(self, view, maps):
         """Separable Gaussian over the moments; maps["moments"] becomes the blurred one."""
@@ -570,19 +608,21 @@ class _Frame:
         self.additive(False)
 
     def indirect_pass(self, view, maps):
+        near, far = self.bounce_map_sizes(view)
         uniforms = dict(self.light_uniforms(view), **self.camera, u_samples=self.samples,
+                        u_set_shift=SET_SHIFTS,
                         u_occlusion=bool(self.s.indirect_occlusion),
                         u_occlusion_thickness=float(max(self.s.occlusion_thickness, 0.0)),
                         u_local_samples=self.local_samples,
                         u_radius=float(min(max(self.s.sample_radius, 1e-4), 1.0)),
-                        u_map_size=float(view.size), u_target_size=np.array(self.size, float),
+                        u_map_size=float(near), u_far_map_size=float(far),
                         u_light_view_proj=None if view.cube else view.view_proj())
         textures = dict(g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1],
                         u_occlusion_depth=(self.occlusion_depth.textures[0]
                                            if self.s.indirect_occlusion
                                            else self.gbuffer.textures[0]),
-                        u_pattern=self.r.pattern(self.samples, self.local_samples), rsm_position=maps["position"],
-                        rsm_normal=maps["normal"], rsm_flux=maps["flux"])
+                        **{"rsm_" + name: maps[name] for name in RSM_NAMES},
+                        **{"rsm_far_" + name: maps["far_" + name] for name in RSM_NAMES})
         define = self.cube_define(view)
         self.additive(True)
         if not self.interpolate:
@@ -665,25 +705,25 @@ class _Frame:
             sources = {"Combined": (self.out, 0), "Direct": (self.lit, 0),
                        "Indirect": (self.out, 1), "aux": (self.out, 2),
                        "Normal": (self.gbuffer, 1)}
-        aux_passes = {"Shadow": 0, "Depth": 1, "IndirectRecomputed": 2}
+        aux_passes = {"Depth": 0, "Shadow": 1, "IndirectRecomputed": 2}
         wanted = set(self.s.passes) or set(sources) | set(aux_passes)
         passes = self.result.passes
         for name in ("Combined", "Direct", "Indirect", "Normal"):
             if name in wanted:
                 target, attachment = sources[name]
-                image = target.read(attachment, 4)
-                passes[name] = image if name == "Combined" else image[..., :3].copy()
-        if wanted & set(aux_passes):
+                passes[name] = target.read(attachment, 4 if name == "Combined" else 3)
+        channels = [c for name, c in aux_passes.items() if name in wanted]
+        if channels:  # Depth alone (Blender's default passes) reads one channel
             target, attachment = sources["aux"]
-            aux = target.read(attachment, 4)
+            aux = target.read(attachment, max(channels) + 1)
             for name, channel in aux_passes.items():
                 if name in wanted:
-                    passes[name] = aux[..., channel:channel + 1].copy()
+                    passes[name] = aux if aux.shape[2] == 1 else aux[..., channel:channel + 1].copy()
 
     def debug_flux(self, view, maps):
         """The light's flux buffer (the RSM paper's Figure 1), resampled to the frame;
         cube maps are laid out as a 3x2 atlas of faces."""
-        n = view.size
+        n = maps["flux"].size[0]
         if view.cube:
             faces = [np.frombuffer(maps["flux"].read(f), np.float32).reshape(n, n, 4)
                      for f in range(6)]

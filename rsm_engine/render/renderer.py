@@ -399,8 +399,7 @@ class _Frame:
         self.low = self.r.target("indirect_low", self.low_size, [(4, "f4")])
         self.low.fbo.clear()
         self.weights = self.r.target("weights", self.size, [(4, "f4"), (1, "f4")])
-        self.weights.fbo.use()
-        self.weights.fbo.clear()
+        self.weights.fbo.use()  # no clear: the mask pass writes every pixel
         program = self.programs.get("fullscreen.vert", "interpolation_mask.frag")
         _set(program, u_scale=self.scale, u_low_size=self.low_size, **self.footprint())
         _bind(program, g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1])
@@ -414,15 +413,22 @@ class _Frame:
             # Rows rounded up, so frames of an animation or a viewport reuse the targets.
             list_w = LIST_WIDTH
             list_h = -(-count // (list_w * LIST_ROWS_STEP)) * LIST_ROWS_STEP
-            pixels = np.full((list_h * list_w, 2), -1.0, np.float32)
-            pixels[:count] = np.stack([cols, rows], axis=1)
+            # The rasteriser shades the list in 4x4 blocks of slots: each block takes 16
+            # pixels of one 4x4 tile of the frame, so its reads of the maps stay coherent.
+            order = np.lexsort((cols % 4, rows % 4, cols // 4, rows // 4))
+            rows, cols = rows[order], cols[order]
+            k = np.arange(count)
+            block, within = k // 16, k % 16
+            slot_x = (block % (list_w // 4)) * 4 + within % 4
+            slot_y = (block // (list_w // 4)) * 4 + within // 4
+            pixels = np.full((list_h, list_w, 2), -1.0, np.float32)
+            pixels[slot_y, slot_x] = np.stack([cols, rows], axis=1)
             self.pixel_list = self.r.target("pixel_list", (list_w, list_h), [(2, "f4")])
             self.pixel_list.textures[0].write(pixels.tobytes())
             self.list_values = self.r.target("list_values", (list_w, list_h), [(4, "f4")])
             self.list_values.fbo.clear()
-            slots = np.stack([np.arange(count) % list_w, np.arange(count) // list_w], axis=1)
             self.scatter_points = self.r.geometry.frame_buffer(
-                np.hstack([pixels[:count], slots.astype(np.float32)]).tobytes())
+                np.stack([cols, rows, slot_x, slot_y], axis=1).astype(np.float32).tobytes())
 
     def footprint(self) -> dict:
         """World size of a pixel at depth 1 (perspective) or the pixel size (ortho)."""

@@ -53,11 +53,11 @@ float screen_visibility(vec4 clip_x, float depth_x, vec3 xp) {
     }
     return 1.0;
 }
-// The sample sets, computed here rather than read from a texture (a per-sample fetch cost
-// more than the arithmetic): sample i of the local set is the Hammersley point
-// ((i + 0.5) / n_local, radical inverse of i), of the global set Roberts' R2 point i + 1
-// (fixed point, so exact for any i), each shifted by its interleaved set's
-// Cranley-Patterson offset (sampling.py). Sets 0-15: the 4x4 interleave; 16-19: the 2x2.
+// The sample sets, computed here rather than read from a pattern texture (one fetch more
+// per sample): sample i of the local set is the golden-ratio lattice point
+// ((i + 0.5) / n_local, frac(i / phi)) as (radius / r_max, turns), sample i of the global
+// set Roberts' R2 point i + 1, both stepped incrementally and shifted by the interleaved
+// set's Cranley-Patterson offset (sampling.py). Sets 0-15: the 4x4 interleave; 16-19: 2x2.
 uniform vec2 u_set_shift[20];
 const float GOLDEN = 0.6180339887;
 const vec2 R2 = vec2(0.7548776662, 0.5698402910);
@@ -71,9 +71,10 @@ uniform sampler2D u_pixel_list;  // G-buffer pixel per target pixel; x < 0: unus
 // Two levels of the map, both reduced from the light's (rsm_reduce.frag): the bounce map
 // for the local samples, which carry the near field, and a coarser one for the global
 // samples, whose uniform reads over the whole map then stay in cache; far away a cluster
-// of texels is as good as its members. Densities are per texel of the fine level: a coarse texel stands for
-// (u_map_size / u_far_map_size)^2 of them. Both see the same continuous light, so the
-// balance heuristic blends the two levels: fine near x's projection, coarse far from it.
+// of texels is as good as its members. Densities are per texel of the fine level, a
+// coarse texel standing for (u_map_size / u_far_map_size)^2 of them. Both see the same
+// continuous light, so the balance heuristic blends the two levels: fine near x's
+// projection, coarse far from it.
 uniform float u_map_size;     // texels per map (or face) edge, fine level
 uniform float u_far_map_size; // the same for the reduced level
 #ifdef CUBE
@@ -220,7 +221,8 @@ void main() {
             vec3 a = abs(dh);
             float m = max(a.x, max(a.y, a.z));
             if (r <= r_max)
-                p_local = texel_width * texel_width * m * m * m / (2.0 * PI * max(r, 1e-12) * r_max);
+                p_local = texel_width * texel_width * m * m * m
+                        / (2.0 * PI * max(r, 1e-12) * r_max);
         }
         vec3 light = texel_light(texture(rsm_far_position, d), np.xyz,
                                  texture(rsm_far_flux, d).rgb);

@@ -719,12 +719,13 @@ class _Frame:
                 target, attachment = sources[name]
                 passes[name] = target.read(attachment, 4 if name == "Combined" else 3)
         channels = [c for name, c in aux_passes.items() if name in wanted]
-        if channels:  # Depth alone (Blender's default passes) reads one channel
+        if channels:  # only the channels up to the last one wanted (Depth is first)
             target, attachment = sources["aux"]
             aux = target.read(attachment, max(channels) + 1)
             for name, channel in aux_passes.items():
                 if name in wanted:
-                    passes[name] = aux if aux.shape[2] == 1 else aux[..., channel:channel + 1].copy()
+                    single = aux.shape[2] == 1
+                    passes[name] = aux if single else aux[..., channel:channel + 1].copy()
 
     def debug_flux(self, view, maps):
         """The light's flux buffer (the RSM paper's Figure 1), resampled to the frame;

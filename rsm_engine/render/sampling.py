@@ -1,6 +1,6 @@
 """The interleaved sample sets of the RSM gather. shaders/indirect.frag computes each
-sample itself (a Hammersley set for the local polar offsets, Roberts' R2 sequence for the
-global points, both stratified, so far fewer samples reach a given error than with
+sample itself (a golden-ratio lattice for the local polar offsets, Roberts' R2 sequence for
+the global points, both stratified, so far fewer samples reach a given error than with
 independent random numbers); each set only differs by the Cranley-Patterson shift below."""
 from __future__ import annotations
 

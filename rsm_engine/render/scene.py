@@ -141,7 +141,8 @@ class Settings:
     indirect_occlusion: bool = True  # screen-space test of each sample's path (indirect.frag)
     occlusion_thickness: float = 0.5  # metres behind a seen surface that still block
     shadow_map_size: int = 1024
-    bounce_map_size: int = 512  # the RSM the gather reads, reduced from the light's map
+    bounce_map_size: int = 512  # RSM edge the local samples read (reduced from the light's
+    # map, flux kept); the global samples read one 4x coarser (renderer.FAR_MAP_DIVISOR)
     blur_radius: float = 2.0  # VSM Gaussian blur radius in shadow-map texels
     light_bleed_reduction: float = 0.2
     min_variance: float = 1e-6

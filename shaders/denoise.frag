@@ -1,8 +1,9 @@
-// Geometry-aware filter over gathered irradiance. Each pixel of a PxP block used a
-// different shift of the sample pattern (interleaved sampling, P = u_period), so averaging
-// neighbours on the same surface combines the P^2 sample sets and removes the pattern. The
-// window is (P+1)^2 with half weight on its outer rows and columns: centred (no shift along
-// gradients) and still giving each set the same weight.
+// Geometry-aware filter over gathered irradiance. Neighbouring pixels used different
+// shifts of the sample pattern (indirect.frag: 4x4 interleaved sets for a dense gather,
+// a shift per pixel on the coarse grid and the listed pixels), so averaging neighbours on
+// the same surface combines their sample sets. The window is (P+1)^2, P = u_period, with
+// half weight on its outer rows and columns: centred (no shift along gradients) and, for
+// the PxP interleave, giving each set the same weight.
 uniform sampler2D u_source;   // irradiance; alpha > 0 where a gather ran
 uniform sampler2D g_position;
 uniform sampler2D g_normal;

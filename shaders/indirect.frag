@@ -57,8 +57,8 @@ float screen_visibility(vec4 clip_x, float depth_x, vec3 xp) {
 // per sample): sample i of the local set is the golden-ratio lattice point
 // ((i + 0.5) / n_local, frac(i / phi)) as (radius / r_max, turns), sample i of the global
 // set Roberts' R2 point i + 1, both stepped incrementally and shifted by the interleaved
-// set's Cranley-Patterson offset (sampling.py). Sets 0-15: the 4x4 interleave; 16-19: 2x2.
-uniform vec2 u_set_shift[20];
+// pixel's Cranley-Patterson offset (pixel_shift below).
+uniform vec2 u_set_shift[16];
 const float GOLDEN = 0.6180339887;
 const vec2 R2 = vec2(0.7548776662, 0.5698402910);
 uniform int u_samples;
@@ -94,14 +94,19 @@ uniform mat4 u_light_view_proj;
 
 out vec4 out_irradiance;
 
-// Each pixel takes one of the interleaved sets (4x4, or 2x2 on the coarse grid, whose
-// pixels are already far apart), so neighbouring pixels use different sample sets;
-// denoise.frag merges them. Deterministic: frames are bit-identical.
-uniform int u_period;  // 2 or 4
+// Each pixel's shift of the sample sets. A dense full-resolution gather interleaves 16
+// sets in 4x4 blocks, which the 5x5 window of denoise.frag weighs evenly. The coarse grid
+// and the listed pixels are sparser than the window balances, and a few repeating sets
+// leave errors that are smooth over many pixels (neighbours with the same set read the
+// same texels): each of their pixels takes its own shift, interleaved gradient noise
+// (Jimenez 2014), so that neighbours' errors are independent and average out.
+uniform bool u_pixel_shift;
 
-int pattern_row(ivec2 p) {
-    if (u_period == 2) return 16 + (p.x & 1) + 2 * (p.y & 1);
-    return (p.x & 3) + 4 * (p.y & 3);
+vec2 pixel_shift(ivec2 p) {
+    if (!u_pixel_shift) return u_set_shift[(p.x & 3) + 4 * (p.y & 3)];
+    const vec3 IGN = vec3(0.06711056, 0.00583715, 52.9829189);
+    vec2 q = vec2(p);
+    return fract(IGN.z * fract(vec2(dot(q, IGN.xy), dot(q + 5.588238, IGN.xy))));
 }
 
 // The receiving point, for the sample loops below.
@@ -145,7 +150,7 @@ void main() {
     n = n4.xyz;
     clip_x = u_camera_view_proj * vec4(x, 1.0);
     depth_x = dot(x - u_camera_pos, u_camera_forward);
-    vec2 shift = u_set_shift[pattern_row(pattern_px)];
+    vec2 shift = pixel_shift(pattern_px);
     float texels = u_map_size * u_map_size;
 
 #ifdef CUBE

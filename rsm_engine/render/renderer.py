@@ -449,8 +449,9 @@ class _Frame:
 
     @staticmethod
     def period(scale):
-        """Interleave period: 4x4 sample sets at full resolution, 2x2 on a coarse grid,
-        whose filter would otherwise blur over 4 grid cells."""
+        """The denoise window's period: 4 (5x5) at full resolution, which weighs the 16
+        interleaved sets of a dense gather evenly; 2 (3x3) on the coarse grid, whose
+        filter would otherwise blur over 4 grid cells."""
         return 4 if scale == 1 else 2
 
     def light_uniforms(self, view: LightView) -> dict:
@@ -633,20 +634,20 @@ class _Frame:
         self.additive(True)
         if not self.interpolate:
             program = self.programs.get("fullscreen.vert", "indirect.frag", **define)
-            _set(program, **uniforms, u_scale=1, u_period=self.period(1))
+            _set(program, **uniforms, u_scale=1, u_pixel_shift=False)
             _bind(program, **textures)
             self.full.fbo.use()
             self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
         else:
             program = self.programs.get("fullscreen.vert", "indirect.frag", **define)
-            _set(program, **uniforms, u_scale=self.scale, u_period=self.period(self.scale))
+            _set(program, **uniforms, u_scale=self.scale, u_pixel_shift=True)
             _bind(program, **textures)
             self.low.fbo.use()
             self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
             if self.fallback_count:
                 program = self.programs.get("fullscreen.vert", "indirect.frag", PIXEL_LIST=1,
                                             **define)
-                _set(program, **uniforms, u_scale=1, u_period=self.period(1))
+                _set(program, **uniforms, u_scale=1, u_pixel_shift=True)
                 _bind(program, **textures, u_pixel_list=self.pixel_list.textures[0])
                 self.list_values.fbo.use()
                 self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)

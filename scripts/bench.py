@@ -10,8 +10,11 @@ of view). Markdown tables go to stdout and to out/bench/BENCH.md, with a few PNG
 
 What is measured, and how:
 - "F12": wall time of ``bpy.ops.render.render()`` (no file written) to its return, i.e. to the
-  Render Result. Each size is rendered once to warm up (targets), then --repeat times; the
-  fastest run is reported with its own breakdown (the machine is shared).
+  Render Result, with the scene's default passes (Combined; our Direct/Indirect/Shadow
+  passes are off by default, as Cycles' are). Each size is rendered once to warm up
+  (targets), then --repeat times; the fastest run is reported with its own breakdown (the
+  machine is shared). One more, untimed frame with the Indirect and IndirectRecomputed
+  passes feeds the error columns and the PNGs.
 - The breakdown comes from wrapping the bridge's functions in this process (nothing is
   edited): ``extract.extract_scene``, ``Renderer.render`` (the core's
   ``RenderResult.timings`` per stage, each ending in ctx.finish()), the engine's
@@ -184,11 +187,21 @@ def set_size(sc, size):
     sc.render.resolution_percentage = 100
 
 
+def measured_passes(sc, on):
+    """The Indirect and IndirectRecomputed passes the error tables read, or the scene's
+    default passes (Combined only), which the timed frames use."""
+    for view_layer in sc.view_layers:
+        view_layer.rsm_vsm.use_pass_indirect = on
+    sc.rsm_vsm.debug_interpolation = on
+
+
 def ours(sc, probe, size, samples, scale, repeat, warm):
-    """Best of `repeat` F12 frames with their breakdown (after one warm-up if `warm`)."""
+    """Best of `repeat` F12 frames with Blender's default passes and their breakdown (after
+    one warm-up if `warm`), plus the passes of one more, untimed frame for the errors."""
     import reference as R
     R.configure_ours(sc, samples=samples, indirect_resolution=scale)
     set_size(sc, size)
+    measured_passes(sc, False)
     if warm:
         f12()
     best = None
@@ -202,6 +215,11 @@ def ours(sc, probe, size, samples, scale, repeat, warm):
             best = run
     best["rss"] = rss_mb()
     best["gl"] = gl_bytes(probe.renderer()) / 2**20
+    measured_passes(sc, True)
+    probe.last.clear()
+    f12()
+    best["passes"] = probe.last["passes"]
+    measured_passes(sc, False)
     rec = best["passes"].get("IndirectRecomputed")
     best["recomputed"] = float(rec.mean()) if rec is not None and scale > 1 else float("nan")
     return best
@@ -266,7 +284,8 @@ def main(argv=None):
     probe = Probe(pkg)
     rss_base = rss_mb()
 
-    R.configure_ours(sc, debug_interpolation=True)  # the IndirectRecomputed pass
+    R.configure_ours(sc)
+    measured_passes(sc, False)
     set_size(sc, a.sizes[0])
     probe.last.clear()
     cold = f12()
@@ -279,8 +298,8 @@ def main(argv=None):
             f"{stats.triangles:,} triangles, {stats.lights} light); shadow map "
             f"{sc.rsm_vsm.shadow_map_size}, local_fraction {sc.rsm_vsm.local_fraction:g}, "
             f"sample_radius {sc.rsm_vsm.sample_radius:g}, indirect 1/"
-            f"{sc.rsm_vsm.indirect_resolution} unless said. F12 = `bpy.ops.render.render()` to its return, best of {a.repeat} "
-            f"after a warm-up. First (cold) frame at {sz(a.sizes[0])}, with context creation "
+            f"{sc.rsm_vsm.indirect_resolution} unless said. F12 = `bpy.ops.render.render()` to its return "
+            f"with the default passes (Combined), best of {a.repeat} after a warm-up. First (cold) frame at {sz(a.sizes[0])}, with context creation "
             f"and shader compiles: {ms(cold)} ms. RSS after loading Blender + scene: "
             f"{rss_base:.0f} MB.")
 

@@ -151,12 +151,15 @@ def read_exr(path):
 
 
 def setup_render(scene, width=64, height=48, samples=64, shadow_map_size=256):
-    """Small, fast RSM_VSM settings for tests."""
+    """Small, fast RSM_VSM settings for tests, with our light passes on (tests read them)."""
     scene.render.engine = 'RSM_VSM'
     r = scene.render
     r.resolution_x, r.resolution_y, r.resolution_percentage = width, height, 100
     scene.rsm_vsm.samples = samples
     scene.rsm_vsm.shadow_map_size = shadow_map_size
+    for view_layer in scene.view_layers:
+        ours = view_layer.rsm_vsm
+        ours.use_pass_direct = ours.use_pass_indirect = ours.use_pass_shadow = True
 
 
 def render_exr(scene, path, multilayer=True):

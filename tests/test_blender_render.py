@@ -152,6 +152,8 @@ def test_passes_in_multilayer_exr(startup, tmp_path):
     scene = startup
     vl = bpy.context.view_layer
     vl.use_pass_z = vl.use_pass_normal = True
+    ours = vl.rsm_vsm
+    ours.use_pass_direct = ours.use_pass_indirect = ours.use_pass_shadow = True
     scene.rsm_vsm.debug_rsm = scene.rsm_vsm.debug_interpolation = True
     d = render_exr(scene, tmp_path / "passes.exr")
     want = {"Combined": "RGBA", "Depth": "Z", "Normal": "XYZ", "Direct": "RGB",
@@ -170,11 +172,17 @@ def test_passes_in_multilayer_exr(startup, tmp_path):
     assert set(np.unique(recomputed)) <= {0.0, 1.0}
     assert recomputed[~hit].max() == 0.0 and 0.0 < recomputed[hit].mean() < 0.5
 
-    # Toggles off: only our light passes stay.
+    # Toggles off, one at a time: each pass goes with its toggle; at the end only Combined.
     vl.use_pass_z = vl.use_pass_normal = False
     scene.rsm_vsm.debug_rsm = scene.rsm_vsm.debug_interpolation = False
     d = render_exr(scene, tmp_path / "fewer.exr")
     assert {k.split(".")[1] for k in d} == {"Combined", "Direct", "Indirect", "Shadow"}
+    ours.use_pass_indirect = False
+    d = render_exr(scene, tmp_path / "no_indirect.exr")
+    assert {k.split(".")[1] for k in d} == {"Combined", "Direct", "Shadow"}
+    ours.use_pass_direct = ours.use_pass_shadow = False
+    d = render_exr(scene, tmp_path / "combined.exr")
+    assert {k.split(".")[1] for k in d} == {"Combined"}
 
 
 def test_border_render_is_the_same_pixels_as_full_frame(startup, tmp_path):

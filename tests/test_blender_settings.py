@@ -97,10 +97,18 @@ def test_version_update_upgrades_old_settings(addon):
     vu, props = mod("version_update"), mod("properties")
     s = bpy.context.scene.rsm_vsm
     assert s.initialized and s.settings_version == props.SETTINGS_VERSION
+    passes = bpy.context.view_layer.rsm_vsm
+    assert not (passes.use_pass_direct or passes.use_pass_indirect or passes.use_pass_shadow)
     s.settings_version = 0  # as a file from before versioning would have it
     vu.do_versions(None)
     assert s.settings_version == props.SETTINGS_VERSION
     assert vu.do_versions in bpy.app.handlers.version_update
+    # Files from version 1 always had the light passes: they keep them.
+    assert passes.use_pass_direct and passes.use_pass_indirect and passes.use_pass_shadow
+    vu.do_versions(None)  # current files are left alone
+    passes.use_pass_direct = False
+    vu.do_versions(None)
+    assert not passes.use_pass_direct
 
 
 def test_blender_panels_shown_for_our_engine(addon):

@@ -103,9 +103,13 @@ def list_passes(scene, view_layer):
         yield "Depth", 1, "Z", 'VALUE'
     if view_layer.use_pass_normal:
         yield "Normal", 3, "XYZ", 'VECTOR'
-    yield "Direct", 3, "RGB", 'COLOR'
-    yield "Indirect", 3, "RGB", 'COLOR'
-    yield "Shadow", 1, "X", 'VALUE'
+    ours = view_layer.rsm_vsm
+    if ours.use_pass_direct:
+        yield "Direct", 3, "RGB", 'COLOR'
+    if ours.use_pass_indirect:
+        yield "Indirect", 3, "RGB", 'COLOR'
+    if ours.use_pass_shadow:
+        yield "Shadow", 1, "X", 'VALUE'
     if scene.rsm_vsm.debug_rsm:
         yield "RSM", 3, "RGB", 'COLOR'
     if scene.rsm_vsm.debug_interpolation:

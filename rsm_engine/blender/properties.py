@@ -12,7 +12,7 @@ from ..render.scene import Settings
 ADDON_PACKAGE = __package__.rpartition(".rsm_engine.blender")[0]
 
 # Bumped whenever a setting is renamed or changes meaning; see version_update.py.
-SETTINGS_VERSION = 1
+SETTINGS_VERSION = 2  # 2: the Direct, Indirect and Shadow passes became optional
 
 _D = Settings()
 # Viewport variants of render settings (as Cycles' viewport samples): name -> Settings field.
@@ -144,6 +144,23 @@ class RSMVSM_LightSettings(bpy.types.PropertyGroup):
     }
 
 
+class RSMVSM_ViewLayerSettings(bpy.types.PropertyGroup):
+    """Our light passes, each written only when asked for, as Cycles' passes are."""
+    __annotations__ = {
+        "use_pass_direct": BoolProperty(
+            name="Direct", default=False,
+            description="Deliver the direct light (the lights with their soft shadows, "
+                        "without the bounce) as a \"Direct\" pass"),
+        "use_pass_indirect": BoolProperty(
+            name="Indirect", default=False,
+            description="Deliver the one-bounce indirect light as an \"Indirect\" pass"),
+        "use_pass_shadow": BoolProperty(
+            name="Shadow", default=False,
+            description="Deliver how much of the lights' direct light reaches each pixel, "
+                        "from 0 (in shadow) to 1 (lit), as a \"Shadow\" pass"),
+    }
+
+
 def addon_preferences(context=None):
     """The add-on's preferences, or None (not enabled as an add-on, or prefs not loaded)."""
     prefs = (context or bpy.context).preferences
@@ -209,7 +226,7 @@ def to_settings(s, render, width, height, preview=False, viewport=False) -> Sett
     return st
 
 
-classes = (RSMVSM_SceneSettings, RSMVSM_LightSettings)
+classes = (RSMVSM_SceneSettings, RSMVSM_LightSettings, RSMVSM_ViewLayerSettings)
 
 
 def register():
@@ -219,9 +236,12 @@ def register():
         type=RSMVSM_SceneSettings, name="RSM + VSM", description="RSM + VSM render settings")
     bpy.types.Light.rsm_vsm = PointerProperty(
         type=RSMVSM_LightSettings, name="RSM + VSM", description="RSM + VSM light settings")
+    bpy.types.ViewLayer.rsm_vsm = PointerProperty(
+        type=RSMVSM_ViewLayerSettings, name="RSM + VSM", description="RSM + VSM passes")
 
 
 def unregister():
+    del bpy.types.ViewLayer.rsm_vsm
     del bpy.types.Light.rsm_vsm
     del bpy.types.Scene.rsm_vsm
     for cls in reversed(classes):

@@ -13,10 +13,13 @@ from bpy.app.handlers import persistent
 from . import properties
 
 
-def _upgrade(settings, version):
-    # Version 1 is the first release: nothing to migrate yet. Future steps look like:
-    #   if version < 2 and "softness" in settings:
-    #       settings.blur_radius = settings["softness"]
+def _upgrade(scene, version):
+    # Steps read old raw values where a setting was renamed, e.g.
+    #   if version < N and "softness" in settings: settings.blur_radius = settings["softness"]
+    if version < 2:  # the light passes were always written: keep them for these files
+        for view_layer in scene.view_layers:
+            v = view_layer.rsm_vsm
+            v.use_pass_direct = v.use_pass_indirect = v.use_pass_shadow = True
     return properties.SETTINGS_VERSION
 
 
@@ -27,7 +30,7 @@ def do_versions(_):
             continue
         s = scene.rsm_vsm
         if s.initialized and s.settings_version < properties.SETTINGS_VERSION:
-            s.settings_version = _upgrade(s, s.settings_version)
+            s.settings_version = _upgrade(scene, s.settings_version)
         elif s.initialized and s.settings_version > properties.SETTINGS_VERSION:
             # Left as saved, so the newer add-on still reads it; handlers cannot report.
             print(f"RSM + VSM: scene '{scene.name}' was saved by a newer version of the "

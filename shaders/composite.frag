@@ -15,9 +15,12 @@ uniform vec3 u_world;
 uniform float u_indirect_strength;
 uniform bool u_film_transparent;
 
+// Without ALL_OUTPUTS only Combined is written (the default passes, the viewport).
 layout(location = 0) out vec4 out_combined;
+#ifdef ALL_OUTPUTS
 layout(location = 1) out vec4 out_indirect;
 layout(location = 2) out vec4 out_aux;  // depth (first: read alone), shadow, recomputed
+#endif
 
 const float BACKGROUND_DEPTH = 1e10;  // what Cycles writes for the background
 
@@ -28,8 +31,10 @@ void main() {
     vec4 n4 = texelFetch(g_normal, px, 0);
     if (n4.w == 0.0) {
         out_combined = u_film_transparent ? vec4(0.0) : vec4(u_world, 1.0);
+#ifdef ALL_OUTPUTS
         out_indirect = vec4(0.0, 0.0, 0.0, 1.0);
         out_aux = vec4(BACKGROUND_DEPTH, 1.0, 0.0, 0.0);
+#endif
         return;
     }
     vec3 albedo = texelFetch(g_albedo, px, 0).rgb;
@@ -54,6 +59,8 @@ void main() {
     float shadow = unshadowed > 0.0 ? clamp(luminance(direct) / unshadowed, 0.0, 1.0) : 1.0;
     vec3 emission = texelFetch(g_emission, px, 0).rgb;
     out_combined = vec4(emission + u_world * albedo + direct + indirect, 1.0);
+#ifdef ALL_OUTPUTS
     out_indirect = vec4(indirect, 1.0);
     out_aux = vec4(texelFetch(g_position, px, 0).w, shadow, recomputed, 0.0);
+#endif
 }

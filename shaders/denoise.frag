@@ -12,10 +12,24 @@ uniform float u_footprint;    // as in interpolation_mask.frag
 uniform bool u_ortho;
 uniform int u_period;
 
+#ifdef PIXEL_LIST
+// Run over the compact list of listed pixels (indirect.frag's): the target is the list.
+uniform sampler2D u_pixel_list;
+#endif
+
 out vec4 out_irradiance;
 
 void main() {
+#ifdef PIXEL_LIST
+    vec2 listed = texelFetch(u_pixel_list, ivec2(gl_FragCoord.xy), 0).xy;
+    if (listed.x < 0.0) {
+        out_irradiance = vec4(0.0);
+        return;
+    }
+    ivec2 p = ivec2(listed);
+#else
     ivec2 p = ivec2(gl_FragCoord.xy);
+#endif
     ivec2 size = textureSize(u_source, 0);
     ivec2 gsize = textureSize(g_position, 0);
     vec4 centre = texelFetch(u_source, p, 0);

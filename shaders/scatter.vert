@@ -1,4 +1,4 @@
-// One point per listed pixel, carrying the list slot its gathered value sits in.
+// One point per listed pixel, carrying the list slot its value sits in.
 in vec2 in_pixel;
 in vec2 in_slot;
 uniform vec2 u_target_size;

@@ -36,6 +36,8 @@ MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 LIST_WIDTH = 1024  # texels per row of the compact pixel list
 LIST_ROWS_STEP = 8  # its height grows in steps of this many rows
 OCCLUSION_DEPTH_SCALE = 4  # output pixels per texel edge of the occlusion test's depth
+AUX_PASSES = {"Depth": 0, "Shadow": 1, "IndirectRecomputed": 2}  # channels of one target
+PASS_NAMES = ("Combined", "Direct", "Indirect", "Normal", *AUX_PASSES)  # Settings.passes
 
 # Light-map attachments: position + texel area, normal, reflected flux, moments.
 LIGHT_MAP_FORMATS = ((4, "f4"), (4, "f4"), (4, "f4"), (2, "f4"))
@@ -174,12 +176,12 @@ class _Target:
         self.depth = ctx.depth_texture(self.size) if depth else None
         self.fbo = ctx.framebuffer(self.textures, self.depth)
 
-    def read(self, attachment, components):
+    def read(self, attachment, components, dtype="f4"):
         # Straight into a numpy array: no bytes object and no copy, and numpy's large
         # allocations take huge pages, whose first touch is far cheaper.
         w, h = self.size
-        out = np.empty((h, w, components), np.float32)
-        self.fbo.read_into(out, components=components, attachment=attachment, dtype="f4")
+        out = np.empty((h, w, components), np.float32 if dtype == "f4" else np.uint8)
+        self.fbo.read_into(out, components=components, attachment=attachment, dtype=dtype)
         return out
 
     def release(self):
@@ -338,9 +340,11 @@ class _Frame:
             self.result.passes["RSM"] = np.zeros((*self.out_size[::-1], 3), np.float32)
         if self.indirect:
             with self.stage("Denoise", 0.93):
-                self.scatter_list()
-                self.full = self.denoise(self.full, "indirect_full_denoised", 1)
-                if self.interpolate:
+                if not self.interpolate:
+                    self.full = self.denoise(self.full, "indirect_full_denoised", 1)
+                else:
+                    if self.fallback_count:
+                        self.denoise_list()
                     self.low = self.denoise(self.low, "indirect_low_denoised", self.scale)
         with self.stage("Composite", 0.95):
             self.composite_pass()
@@ -398,7 +402,8 @@ class _Frame:
         self.low_size = (math.ceil(w / self.scale), math.ceil(h / self.scale))
         self.low = self.r.target("indirect_low", self.low_size, [(4, "f4")])
         self.low.fbo.clear()
-        self.weights = self.r.target("weights", self.size, [(4, "f4"), (1, "f4")])
+        # The mark is 8 bits: a quarter of the bytes to write and read back.
+        self.weights = self.r.target("weights", self.size, [(4, "f4"), (1, "f1")])
         self.weights.fbo.use()  # no clear: the mask pass writes every pixel
         program = self.programs.get("fullscreen.vert", "interpolation_mask.frag")
         _set(program, u_scale=self.scale, u_low_size=self.low_size, **self.footprint())
@@ -406,7 +411,7 @@ class _Frame:
         self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
         # A compact list of the marked pixels, gathered as a dense image of its own: a
         # rasteriser shades whole pixel blocks, so masking the full frame saves little.
-        marked = self.weights.read(1, 1)[..., 0] > 0.5
+        marked = self.weights.read(1, 1, "f1")[..., 0] > 127
         rows, cols = np.nonzero(marked)
         self.fallback_count = count = len(rows)
         if count:
@@ -446,6 +451,21 @@ class _Frame:
         out.fbo.use()
         self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
         return out
+
+    def denoise_list(self):
+        """The listed pixels' gathers, put back in the frame, filtered there as a dense pass
+        over the list (a full-frame pass would shade every pixel for a few percent of them)
+        and put back again, in a target of their own that the composite reads only there."""
+        self.scatter(self.list_values, self.full)
+        denoised = self.r.target("list_denoised", self.list_values.size, [(4, "f4")])
+        program = self.programs.get("fullscreen.vert", "denoise.frag", PIXEL_LIST=1)
+        _set(program, u_scale=1, u_period=self.period(1), **self.footprint())
+        _bind(program, u_source=self.full.textures[0], g_position=self.gbuffer.textures[0],
+              g_normal=self.gbuffer.textures[1], u_pixel_list=self.pixel_list.textures[0])
+        denoised.fbo.use()
+        self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+        self.full = self.r.target("indirect_full_denoised", self.size, [(4, "f4")])
+        self.scatter(denoised, self.full)
 
     @staticmethod
     def period(scale):
@@ -653,14 +673,12 @@ class _Frame:
                 self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
         self.additive(False)
 
-    def scatter_list(self):
-        """Put the list's gathered irradiance back at its pixels in the full target."""
-        if not (self.interpolate and self.fallback_count):
-            return
+    def scatter(self, values: "_Target", frame: "_Target"):
+        """Put values laid out as the compact list back at their pixels in the frame."""
         program = self.programs.get("scatter.vert", "scatter.frag")
         _set(program, u_target_size=np.array(self.size, float))
-        _bind(program, u_values=self.list_values.textures[0])
-        self.full.fbo.use()
+        _bind(program, u_values=values.textures[0])
+        frame.fbo.use()
         vao = self.r.geometry.frame_vertex_array(
             program, [(self.scatter_points, "2f 2f", "in_pixel", "in_slot")])
         vao.render(moderngl.POINTS, vertices=self.fallback_count)
@@ -677,8 +695,13 @@ class _Frame:
         return {"CUBE": 1} if view.cube else {}
 
     def composite_pass(self):
-        program = self.programs.get("fullscreen.vert", "composite.frag")
-        self.out = self.r.target("composite", self.size, [(4, "f4")] * 3)
+        # Indirect and the aux channels only when a pass needs them (or the resolve does).
+        wanted = set(self.s.passes) or set(PASS_NAMES)
+        everything = self.aa > 1 or bool(wanted & ({"Indirect"} | set(AUX_PASSES)))
+        program = self.programs.get("fullscreen.vert", "composite.frag",
+                                    **({"ALL_OUTPUTS": 1} if everything else {}))
+        self.out = self.r.target("composite_all" if everything else "composite", self.size,
+                                 [(4, "f4")] * (3 if everything else 1))
         self.out.fbo.use()
         low = self.low.textures[0] if self.interpolate else self.full.textures[0]
         weights = self.weights.textures[0] if self.interpolate else self.full.textures[0]
@@ -712,8 +735,8 @@ class _Frame:
             sources = {"Combined": (self.out, 0), "Direct": (self.lit, 0),
                        "Indirect": (self.out, 1), "aux": (self.out, 2),
                        "Normal": (self.gbuffer, 1)}
-        aux_passes = {"Depth": 0, "Shadow": 1, "IndirectRecomputed": 2}
-        wanted = set(self.s.passes) or set(sources) | set(aux_passes)
+        aux_passes = AUX_PASSES
+        wanted = set(self.s.passes) or set(PASS_NAMES)
         passes = self.result.passes
         for name in ("Combined", "Direct", "Indirect", "Normal"):
             if name in wanted:

@@ -3,7 +3,9 @@
 uniform sampler2D g_position;
 uniform sampler2D g_normal;
 uniform sampler2D g_albedo;
+#ifdef EMISSION
 uniform sampler2D g_emission;
+#endif
 uniform sampler2D u_direct;
 uniform sampler2D u_unshadowed;
 uniform sampler2D u_low_irradiance;   // low-resolution gather
@@ -57,7 +59,11 @@ void main() {
     vec3 direct = texelFetch(u_direct, px, 0).rgb;
     float unshadowed = luminance(texelFetch(u_unshadowed, px, 0).rgb);
     float shadow = unshadowed > 0.0 ? clamp(luminance(direct) / unshadowed, 0.0, 1.0) : 1.0;
+#ifdef EMISSION
     vec3 emission = texelFetch(g_emission, px, 0).rgb;
+#else
+    vec3 emission = vec3(0.0);
+#endif
     out_combined = vec4(emission + u_world * albedo + direct + indirect, 1.0);
 #ifdef ALL_OUTPUTS
     out_indirect = vec4(indirect, 1.0);

@@ -14,7 +14,9 @@ uniform bool u_shadowed;
 uniform float u_radius2;  // light radius squared when soft falloff is on, else 0
 
 layout(location = 0) out vec4 out_direct;      // shadowed radiance
+#ifdef ALL_OUTPUTS
 layout(location = 1) out vec4 out_unshadowed;  // radiance ignoring shadows (Shadow pass)
+#endif
 
 float visibility(vec3 x) {
     if (!u_shadowed) return 1.0;
@@ -35,7 +37,9 @@ void main() {
     vec4 n4 = texelFetch(g_normal, px, 0);
     if (n4.w == 0.0) {
         out_direct = vec4(0.0);
+#ifdef ALL_OUTPUTS
         out_unshadowed = vec4(0.0);
+#endif
         return;
     }
     vec3 x = texelFetch(g_position, px, 0).xyz;
@@ -51,5 +55,7 @@ void main() {
     }
     vec3 radiance = texelFetch(g_albedo, px, 0).rgb / PI * irradiance;
     out_direct = vec4(radiance * visibility(x), 1.0);
+#ifdef ALL_OUTPUTS
     out_unshadowed = vec4(radiance, 1.0);
+#endif
 }

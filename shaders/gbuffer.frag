@@ -13,7 +13,9 @@ uniform bool u_ortho;
 layout(location = 0) out vec4 out_position;  // xyz world, w = planar view depth
 layout(location = 1) out vec4 out_normal;    // xyz world, w = 1 on geometry
 layout(location = 2) out vec4 out_albedo;
+#ifdef EMISSION  // only when a material emits: one target fewer to write and read
 layout(location = 3) out vec4 out_emission;
+#endif
 
 void main() {
     vec3 n = surface_normal(v_normal, v_world);
@@ -22,5 +24,7 @@ void main() {
     out_position = vec4(v_world, dot(v_world - u_camera_pos, u_camera_forward));
     out_normal = vec4(n, 1.0);
     out_albedo = vec4(u_albedo, 1.0);
+#ifdef EMISSION
     out_emission = vec4(u_emission, 1.0);
+#endif
 }

@@ -295,6 +295,11 @@ class _Frame:
         # The indirect grid is relative to output pixels, so supersampling keeps its cost.
         self.scale = int(min(max(s.indirect_resolution, 1), 16)) * self.aa
         self.map_limit = min(limit, MAX_SHADOW_MAP_SIZE)
+        # Only Combined wanted (the default passes, the viewport): the passes write nothing
+        # else. Indirect, Shadow, Depth and the debug pass need the composite's other
+        # outputs and the unshadowed light; so does the supersampling resolve.
+        wanted = set(s.passes) or set(PASS_NAMES)
+        self.all_outputs = self.aa > 1 or bool(wanted & ({"Indirect"} | set(AUX_PASSES)))
         self.lights = []
         for light in self.scene.lights:
             if light.type not in LIGHT_TYPES:
@@ -356,12 +361,14 @@ class _Frame:
     # -- passes --------------------------------------------------------------------------
     def gbuffer_pass(self):
         cam = self.scene.camera
-        self.gbuffer = self.r.target("gbuffer", self.size, [(4, "f4")] * 4, depth=True)
+        self.emission = any(np.any(m.emission > 0) for m in self.scene.materials)
+        self.gbuffer = self.r.target("gbuffer", self.size,
+                                     [(4, "f4")] * (4 if self.emission else 3), depth=True)
         self.gbuffer.fbo.use()
         self.gbuffer.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.depth_func = "<"
-        program = self.programs.get("scene.vert", "gbuffer.frag")
+        program = self.programs.get("scene.vert", "gbuffer.frag", **self.emission_define())
         view = np.asarray(cam.view_matrix, np.float64)
         cam_to_world = np.linalg.inv(view)
         self.camera = dict(u_camera_view_proj=np.asarray(cam.projection_matrix, np.float64) @ view,
@@ -392,7 +399,8 @@ class _Frame:
 
     def prepare_accumulators(self):
         w, h = self.size
-        self.lit = self.r.target("direct", self.size, [(4, "f4"), (4, "f4")])
+        self.lit = (self.r.target("direct_all", self.size, [(4, "f4"), (4, "f4")])
+                    if self.all_outputs else self.r.target("direct", self.size, [(4, "f4")]))
         self.lit.fbo.clear()
         self.full = self.r.target("indirect_full", self.size, [(4, "f4")])
         self.full.fbo.clear()
@@ -624,7 +632,8 @@ class _Frame:
                 dest.copy_face(face, face_target, 0, 2)
 
     def direct_pass(self, view, maps):
-        program = self.programs.get("fullscreen.vert", "direct.frag", **self.cube_define(view))
+        program = self.programs.get("fullscreen.vert", "direct.frag", **self.cube_define(view),
+                                    **self.outputs_define())
         _set(program, **self.light_uniforms(view), u_shadowed=view.light.cast_shadow,
              u_light_view_proj=None if view.cube else view.view_proj())
         _bind(program, g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1],
@@ -694,14 +703,17 @@ class _Frame:
     def cube_define(view):
         return {"CUBE": 1} if view.cube else {}
 
+    def emission_define(self):
+        return {"EMISSION": 1} if self.emission else {}
+
+    def outputs_define(self):
+        return {"ALL_OUTPUTS": 1} if self.all_outputs else {}
+
     def composite_pass(self):
-        # Indirect and the aux channels only when a pass needs them (or the resolve does).
-        wanted = set(self.s.passes) or set(PASS_NAMES)
-        everything = self.aa > 1 or bool(wanted & ({"Indirect"} | set(AUX_PASSES)))
-        program = self.programs.get("fullscreen.vert", "composite.frag",
-                                    **({"ALL_OUTPUTS": 1} if everything else {}))
-        self.out = self.r.target("composite_all" if everything else "composite", self.size,
-                                 [(4, "f4")] * (3 if everything else 1))
+        program = self.programs.get("fullscreen.vert", "composite.frag", **self.outputs_define(),
+                                    **self.emission_define())
+        self.out = self.r.target("composite_all" if self.all_outputs else "composite",
+                                 self.size, [(4, "f4")] * (3 if self.all_outputs else 1))
         self.out.fbo.use()
         low = self.low.textures[0] if self.interpolate else self.full.textures[0]
         weights = self.weights.textures[0] if self.interpolate else self.full.textures[0]
@@ -710,8 +722,8 @@ class _Frame:
              u_indirect_strength=float(self.s.indirect_strength) if self.indirect else 0.0,
              u_film_transparent=bool(self.s.film_transparent))
         _bind(program, g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1],
-              g_albedo=self.gbuffer.textures[2], g_emission=self.gbuffer.textures[3],
-              u_direct=self.lit.textures[0], u_unshadowed=self.lit.textures[1],
+              g_albedo=self.gbuffer.textures[2], g_emission=self.gbuffer.textures[-1],
+              u_direct=self.lit.textures[0], u_unshadowed=self.lit.textures[-1],
               u_low_irradiance=low, u_weights=weights, u_full_irradiance=self.full.textures[0])
         self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
 

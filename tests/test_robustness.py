@@ -7,6 +7,7 @@ test_robustness_*.py files and test_fuzz.py.
 """
 from __future__ import annotations
 
+import importlib
 import math
 import re
 import sys
@@ -23,8 +24,9 @@ _REPORT = re.compile(r"^(Info|Warning|Error): (.*)$", re.M)
 
 
 def module(name):
-    """A module of the enabled add-on, e.g. module("blender.engine")."""
-    return sys.modules[f"{ADDON}.rsm_engine.{name}"]
+    """A module of the enabled add-on, e.g. module("blender.engine"); imported if the
+    add-on has not loaded it yet (the core loads on the first render)."""
+    return importlib.import_module(f"{ADDON}.rsm_engine.{name}")
 
 
 def reports(capfd):

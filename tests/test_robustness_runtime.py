@@ -189,7 +189,8 @@ def test_shader_compile_error_names_file_and_line(startup, tmp_path, capfd, monk
     shutil.copytree(gl.SHADER_DIR, tmp_path / "shaders")
     broken = tmp_path / "shaders" / "direct.frag"
     lines = broken.read_text().splitlines()
-    lines[30] = "    this is not glsl;"
+    line = lines.index("void main() {") + 2  # 1-based: the line after it
+    lines.insert(line - 1, "    this is not glsl;")
     broken.write_text("\n".join(lines))
     eng = module("blender.engine")
     eng.release()  # compiled programs are cached per context
@@ -197,7 +198,7 @@ def test_shader_compile_error_names_file_and_line(startup, tmp_path, capfd, monk
     scene.render.filepath = str(tmp_path / "broken.exr")
     reports(capfd)
     try:
-        with pytest.raises(RuntimeError, match=r"direct\.frag:31"):
+        with pytest.raises(RuntimeError, match=rf"direct\.frag:{line}\b"):
             bpy.ops.render.render(write_still=True)
     finally:
         monkeypatch.undo()

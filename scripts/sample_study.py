@@ -6,7 +6,7 @@
 
 No Blender: the core renders `rsm_engine/render/demo_scene.cornell_box` directly. The
 reference is the same engine brute-forced: --ref-samples samples at every pixel
-(indirect_resolution 1, local_fraction 0.5, sample_radius 0.3). Its own noise is estimated
+(indirect_resolution 1, the default local_fraction and sample_radius). Its own noise is estimated
 by a second reference at a quarter of the samples. Each scheme varies one of the switches
 the core has: local_fraction (0 = only the global uniform R2 set, 1 = only the paper's polar
 disc), sample_radius (r_max of the disc, fraction of the map) and indirect_resolution (the
@@ -37,10 +37,10 @@ import numpy as np  # noqa: E402
 from rsm_engine.render import renderer as core  # noqa: E402
 from rsm_engine.render.renderer import Renderer  # noqa: E402
 
-DEFAULT = dict(local_fraction=0.5, sample_radius=0.3, indirect_resolution=4)
+DEFAULT = dict(local_fraction=0.5, sample_radius=0.2, indirect_resolution=4)  # the core's
 GROUPS = {
     "fraction": [dict(local_fraction=f) for f in (0.0, 0.25, 0.5, 0.75, 1.0)],
-    "radius": [dict(sample_radius=r) for r in (0.1, 0.2, 0.5)],
+    "radius": [dict(sample_radius=r) for r in (0.1, 0.3, 0.5)],
     "resolution": [dict(indirect_resolution=n) for n in (1, 2, 8)],
     # An experiment, not a core switch: _Frame.denoise replaced by identity in this process
     # to see how much of the error floor the 4x4 merge of the interleaved sets causes.
@@ -151,8 +151,8 @@ def main(argv=None):
 
     lines = [
         f"# Sample study: {a.light} Cornell box (core demo scene), {a.size[0]}x{a.size[1]}",
-        f"GL: {info['renderer']}. Reference: {a.ref_samples} samples at every pixel (lf 0.5, "
-        f"r 0.3, 1/1), {ref_t:.1f} s. Its noise floor, rRMSE of a {a.ref_samples // 4}-sample "
+        f"GL: {info['renderer']}. Reference: {a.ref_samples} samples at every pixel (lf "
+        f"{DEFAULT['local_fraction']:g}, r {DEFAULT['sample_radius']:g}, 1/1), {ref_t:.1f} s. Its noise floor, rRMSE of a {a.ref_samples // 4}-sample "
         f"full gather against it: indirect {floor_ind:.4f}, combined {floor_comb:.4f}. The "
         f"indirect light is {100 * share:.0f}% of the frame's RMS. lf = local_fraction, "
         f"r = sample_radius, 1/N = indirect_resolution.",

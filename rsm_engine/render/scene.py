@@ -133,7 +133,7 @@ class Settings:
 
     resolution: tuple = (640, 360)  # (width, height) in pixels
     samples: int = 400  # RSM samples per gathered pixel
-    sample_radius: float = 0.3  # r_max as a fraction of the RSM width
+    sample_radius: float = 0.2  # r_max as a fraction of the RSM width (scripts/sample_study.py)
     local_fraction: float = 0.5  # share of samples near the pixel's RSM projection; the
     # rest spread over the whole map (see shaders/indirect.frag)
     indirect_strength: float = 1.0  # 1.0 = physically one diffuse bounce

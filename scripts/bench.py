@@ -482,6 +482,12 @@ def main(argv=None):
                      "yes" if up >= 8 else "NO"])
         rows.append(["1080p: rRMSE (indirect) vs the full gather < 0.02", f"{err:.4f}",
                      "yes" if err < 0.02 else "NO"])
+        # For reading that number: the full gather at 400 spp is noisy itself.
+        ref = ours(sc, probe, (1920, 1080), 1600, 1, 1, warm=False)["passes"]["Indirect"]
+        rows.append(["(the 400-spp full gather against a 1600-spp one)",
+                     f"{M.rrmse(r1['passes']['Indirect'], ref):.4f}", "-"])
+        rows.append(["(the interpolated frame against the 1600-spp full gather)",
+                     f"{M.rrmse(r4['passes']['Indirect'], ref):.4f}", "-"])
     if rows:
         rep.add("## Targets of issue 5\n\n" + table(["target", "measured", "met"], rows))
     if a.viewport_size:  # last: it loads the demo scene over the benchmark's file

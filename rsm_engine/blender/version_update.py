@@ -14,8 +14,8 @@ from . import properties
 
 
 def _upgrade(scene, version):
-    # Steps read old raw values where a setting was renamed, e.g.
-    #   if version < N and "softness" in settings: settings.blur_radius = settings["softness"]
+    # Steps read old raw values where a setting was renamed, e.g. (s = scene.rsm_vsm)
+    #   if version < N and "softness" in s: s.blur_radius = s["softness"]
     if version < 2:  # the light passes were always written: keep them for these files
         for view_layer in scene.view_layers:
             v = view_layer.rsm_vsm

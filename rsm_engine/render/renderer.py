@@ -230,7 +230,8 @@ SET_SHIFTS = set_shifts().astype(np.float32).tobytes()
 
 
 def _bind(program, **textures):
-    """Bind textures to consecutive units and point the samplers at them."""
+    """Bind textures to consecutive units and point the samplers at them (None: none)."""
+    textures = {name: t for name, t in textures.items() if t is not None}
     for unit, (name, texture) in enumerate(textures.items()):
         texture.use(location=unit)
         if program.get(name, None) is not None:
@@ -298,8 +299,8 @@ class _Frame:
         # Only Combined wanted (the default passes, the viewport): the passes write nothing
         # else. Indirect, Shadow, Depth and the debug pass need the composite's other
         # outputs and the unshadowed light; so does the supersampling resolve.
-        wanted = set(s.passes) or set(PASS_NAMES)
-        self.all_outputs = self.aa > 1 or bool(wanted & ({"Indirect"} | set(AUX_PASSES)))
+        self.wanted = set(s.passes) or set(PASS_NAMES)
+        self.all_outputs = self.aa > 1 or bool(self.wanted & ({"Indirect"} | set(AUX_PASSES)))
         self.lights = []
         for light in self.scene.lights:
             if light.type not in LIGHT_TYPES:
@@ -449,13 +450,16 @@ class _Frame:
         return dict(u_footprint=2.0 / (proj[1, 1] * self.size[1]),
                     u_ortho=self.scene.camera.is_ortho)
 
-    def denoise(self, source: "_Target", name, scale):
-        """The geometry-aware filter that merges the interleaved sample sets."""
-        out = self.r.target(name, source.size, [(4, "f4")])
-        program = self.programs.get("fullscreen.vert", "denoise.frag")
+    def denoise(self, source: "_Target", name, scale, size=None, pixel_list=None):
+        """The geometry-aware filter that merges the interleaved sample sets, into a target
+        of ``size`` (the source's); with ``pixel_list``, at the listed pixels only, the
+        target laid out as that list."""
+        out = self.r.target(name, size or source.size, [(4, "f4")])
+        defines = {"PIXEL_LIST": 1} if pixel_list is not None else {}
+        program = self.programs.get("fullscreen.vert", "denoise.frag", **defines)
         _set(program, u_scale=scale, u_period=self.period(scale), **self.footprint())
         _bind(program, u_source=source.textures[0], g_position=self.gbuffer.textures[0],
-              g_normal=self.gbuffer.textures[1])
+              g_normal=self.gbuffer.textures[1], u_pixel_list=pixel_list)
         out.fbo.use()
         self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
         return out
@@ -465,13 +469,8 @@ class _Frame:
         over the list (a full-frame pass would shade every pixel for a few percent of them)
         and put back again, in a target of their own that the composite reads only there."""
         self.scatter(self.list_values, self.full)
-        denoised = self.r.target("list_denoised", self.list_values.size, [(4, "f4")])
-        program = self.programs.get("fullscreen.vert", "denoise.frag", PIXEL_LIST=1)
-        _set(program, u_scale=1, u_period=self.period(1), **self.footprint())
-        _bind(program, u_source=self.full.textures[0], g_position=self.gbuffer.textures[0],
-              g_normal=self.gbuffer.textures[1], u_pixel_list=self.pixel_list.textures[0])
-        denoised.fbo.use()
-        self.r.fullscreen(program).render(moderngl.TRIANGLES, vertices=3)
+        denoised = self.denoise(self.full, "list_denoised", 1, size=self.list_values.size,
+                                pixel_list=self.pixel_list.textures[0])
         self.full = self.r.target("indirect_full_denoised", self.size, [(4, "f4")])
         self.scatter(denoised, self.full)
 
@@ -747,18 +746,16 @@ class _Frame:
             sources = {"Combined": (self.out, 0), "Direct": (self.lit, 0),
                        "Indirect": (self.out, 1), "aux": (self.out, 2),
                        "Normal": (self.gbuffer, 1)}
-        aux_passes = AUX_PASSES
-        wanted = set(self.s.passes) or set(PASS_NAMES)
-        passes = self.result.passes
+        wanted, passes = self.wanted, self.result.passes
         for name in ("Combined", "Direct", "Indirect", "Normal"):
             if name in wanted:
                 target, attachment = sources[name]
                 passes[name] = target.read(attachment, 4 if name == "Combined" else 3)
-        channels = [c for name, c in aux_passes.items() if name in wanted]
+        channels = [c for name, c in AUX_PASSES.items() if name in wanted]
         if channels:  # only the channels up to the last one wanted (Depth is first)
             target, attachment = sources["aux"]
             aux = target.read(attachment, max(channels) + 1)
-            for name, channel in aux_passes.items():
+            for name, channel in AUX_PASSES.items():
                 if name in wanted:
                     single = aux.shape[2] == 1
                     passes[name] = aux if single else aux[..., channel:channel + 1].copy()

@@ -4,6 +4,13 @@
 // the same surface combines their sample sets. The window is (P+1)^2, P = u_period, with
 // half weight on its outer rows and columns: centred (no shift along gradients) and, for
 // the PxP interleave, giving each set the same weight.
+//
+// On the coarse grid a wider window (u_wide_period) replaces it where every one of its
+// taps lies on the pixel's surface and within u_wide_share of the frame height of it: far
+// from edges the grid's error is noise, which the wider window averages down, while near
+// an edge, a thin object or a curved patch (a tap fails) the narrow window keeps the bias
+// low. The share bounds the window in the picture, not in grid cells: at small frames a
+// grid cell is a large piece of the scene and the narrow window stays.
 uniform sampler2D u_source;   // irradiance; alpha > 0 where a gather ran
 uniform sampler2D g_position;
 uniform sampler2D g_normal;
@@ -11,6 +18,8 @@ uniform int u_scale;          // G-buffer pixels per source pixel
 uniform float u_footprint;    // as in interpolation_mask.frag
 uniform bool u_ortho;
 uniform int u_period;
+uniform int u_wide_period;    // 0: no wider window
+uniform float u_wide_share;
 
 #ifdef PIXEL_LIST
 // Run over the compact list of listed pixels (indirect.frag's): the target is the list.
@@ -18,6 +27,33 @@ uniform sampler2D u_pixel_list;
 #endif
 
 out vec4 out_irradiance;
+
+ivec2 size;
+ivec2 gsize;
+vec3 x;
+vec3 n;
+float tolerance;
+
+// Source pixel q's irradiance and its distance to x, if it was gathered on x's surface.
+bool same_surface(ivec2 q, out vec3 value, out float distance) {
+    value = vec3(0.0);
+    distance = 0.0;
+    if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) return false;
+    vec4 e = texelFetch(u_source, q, 0);
+    if (e.a <= 0.0) return false;
+    ivec2 gq = min(q * u_scale + u_scale / 2, gsize - 1);
+    vec3 nq = texelFetch(g_normal, gq, 0).xyz;
+    vec3 delta = texelFetch(g_position, gq, 0).xyz - x;
+    if (dot(nq, n) < 0.9 || abs(dot(delta, n)) > tolerance) return false;
+    value = e.rgb;
+    distance = length(delta);
+    return true;
+}
+
+// Half weight on the outer rows and columns of a (2h+1)^2 window.
+float weight(int i, int j, int h) {
+    return (abs(i) == h ? 0.5 : 1.0) * (abs(j) == h ? 0.5 : 1.0);
+}
 
 void main() {
 #ifdef PIXEL_LIST
@@ -30,8 +66,8 @@ void main() {
 #else
     ivec2 p = ivec2(gl_FragCoord.xy);
 #endif
-    ivec2 size = textureSize(u_source, 0);
-    ivec2 gsize = textureSize(g_position, 0);
+    size = textureSize(u_source, 0);
+    gsize = textureSize(g_position, 0);
     vec4 centre = texelFetch(u_source, p, 0);
     if (centre.a <= 0.0) {
         out_irradiance = centre;
@@ -39,24 +75,48 @@ void main() {
     }
     ivec2 gp = min(p * u_scale + u_scale / 2, gsize - 1);
     vec4 x4 = texelFetch(g_position, gp, 0);
-    vec3 n = texelFetch(g_normal, gp, 0).xyz;
-    float tolerance = 0.5 * float(u_scale) * (u_ortho ? u_footprint : u_footprint * x4.w);
+    x = x4.xyz;
+    n = texelFetch(g_normal, gp, 0).xyz;
+    float pixel = u_ortho ? u_footprint : u_footprint * x4.w;  // world size of a pixel at x
+    tolerance = 0.5 * float(u_scale) * pixel;
+
     vec3 sum = vec3(0.0);
     float total = 0.0;
+    bool whole = true;  // every tap on x's surface
+    vec3 e;
+    float distance;
     int h = u_period / 2;
     for (int j = -h; j <= h; ++j) {
         for (int i = -h; i <= h; ++i) {
-            ivec2 q = p + ivec2(i, j);
-            if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
-            vec4 e = texelFetch(u_source, q, 0);
-            if (e.a <= 0.0) continue;
-            ivec2 gq = min(q * u_scale + u_scale / 2, gsize - 1);
-            vec3 nq = texelFetch(g_normal, gq, 0).xyz;
-            vec3 delta = texelFetch(g_position, gq, 0).xyz - x4.xyz;
-            if (dot(nq, n) < 0.9 || abs(dot(delta, n)) > tolerance) continue;
-            float w = (abs(i) == h ? 0.5 : 1.0) * (abs(j) == h ? 0.5 : 1.0);
-            sum += w * e.rgb;
+            if (!same_surface(p + ivec2(i, j), e, distance)) {
+                whole = false;
+                continue;
+            }
+            float w = weight(i, j, h);
+            sum += w * e;
             total += w;
+        }
+    }
+
+    int wide = u_wide_period / 2;
+    if (whole && wide > h) {
+        float reach = u_wide_share * float(gsize.y) * pixel;
+        vec3 wide_sum = vec3(0.0);
+        float wide_total = 0.0;
+        for (int j = -wide; j <= wide && whole; ++j) {
+            for (int i = -wide; i <= wide; ++i) {
+                if (!same_surface(p + ivec2(i, j), e, distance) || distance > reach) {
+                    whole = false;
+                    break;
+                }
+                float w = weight(i, j, wide);
+                wide_sum += w * e;
+                wide_total += w;
+            }
+        }
+        if (whole) {
+            sum = wide_sum;
+            total = wide_total;
         }
     }
     out_irradiance = vec4(sum / total, centre.a);

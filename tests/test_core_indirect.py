@@ -244,3 +244,45 @@ def test_occlusion_leaves_an_open_view_alone(renderer):
     on = renderer.render(scene, fast_settings(**settings)).passes["Indirect"]
     off = renderer.render(scene, fast_settings(indirect_occlusion=False, **settings)).passes
     assert on.mean() == pytest.approx(off["Indirect"].mean(), rel=0.01)
+
+
+def test_grid_wide_window_averages_noise_only_where_it_fits(renderer, monkeypatch):
+    """The coarse grid's 7x7 denoise window (renderer.GRID_WIDE_PERIOD): on the wall, far
+    from its edges, it brings the interpolated frame closer to a converged full gather; in
+    the band beside the floor, where the window would reach onto the floor, and in a frame
+    too small for it (GRID_WIDE_SHARE), it changes nothing."""
+    import rsm_engine.render.renderer as core
+    scene = floor_and_wall()
+    size = (512, 512)
+
+    def render(scale, samples, wide=True, frame=size):
+        if not wide:
+            monkeypatch.setattr(core, "GRID_WIDE_PERIOD", 0)
+        out = renderer.render(scene, fast_settings(
+            resolution=frame, samples=samples, shadow_map_size=512,
+            indirect_resolution=scale, passes=("Indirect", "Depth")))
+        monkeypatch.undo()
+        return out.passes
+
+    reference = render(1, 1024)["Indirect"]
+    wide, narrow = render(4, 256), render(4, 256, wide=False)
+    depth = wide["Depth"][..., 0]
+    height = np.full(depth.shape, np.nan)  # world z of wall pixels (x = 0)
+    for py in range(size[1]):
+        for px in range(160, 352, 8):
+            x = pixel_world(scene, depth[py, px], px, py, size)
+            if abs(x[0]) < 1e-3:
+                height[py, px] = x[2]
+    interior = (height > 0.3) & (height < 1.7)
+    edge = height < 0.03  # within 3 grid cells (22 mm each here) of the floor
+    assert interior.sum() > 1000 and edge.sum() > 20
+
+    def err(passes, mask):
+        a, b = passes["Indirect"][mask], reference[mask]
+        return math.sqrt(((a - b) ** 2).mean() / (b ** 2).mean())
+
+    assert err(wide, interior) < 0.8 * err(narrow, interior)
+    np.testing.assert_array_equal(wide["Indirect"][edge], narrow["Indirect"][edge])
+    small = (128, 128)
+    np.testing.assert_array_equal(render(4, 64, frame=small)["Indirect"],
+                                  render(4, 64, wide=False, frame=small)["Indirect"])

@@ -43,6 +43,8 @@ PASS_NAMES = ("Combined", "Direct", "Indirect", "Normal", *AUX_PASSES)  # Settin
 LIGHT_MAP_FORMATS = ((4, "f4"), (4, "f4"), (4, "f4"), (2, "f4"))
 RSM_NAMES = ("position", "normal", "flux")
 FAR_MAP_DIVISOR = 4  # the global samples' map is this many times coarser than the local's
+GRID_WIDE_PERIOD = 6  # the coarse grid's wider denoise window, 7x7 cells (denoise.frag) ...
+GRID_WIDE_SHARE = 0.05  # ... used where it lies within this share of the frame height
 
 
 @dataclass
@@ -457,7 +459,9 @@ class _Frame:
         out = self.r.target(name, size or source.size, [(4, "f4")])
         defines = {"PIXEL_LIST": 1} if pixel_list is not None else {}
         program = self.programs.get("fullscreen.vert", "denoise.frag", **defines)
-        _set(program, u_scale=scale, u_period=self.period(scale), **self.footprint())
+        _set(program, u_scale=scale, u_period=self.period(scale),
+             u_wide_period=GRID_WIDE_PERIOD if scale > 1 else 0,
+             u_wide_share=GRID_WIDE_SHARE, **self.footprint())
         _bind(program, u_source=source.textures[0], g_position=self.gbuffer.textures[0],
               g_normal=self.gbuffer.textures[1], u_pixel_list=pixel_list)
         out.fbo.use()
@@ -478,7 +482,8 @@ class _Frame:
     def period(scale):
         """The denoise window's period: 4 (5x5) at full resolution, which weighs the 16
         interleaved sets of a dense gather evenly; 2 (3x3) on the coarse grid, whose
-        filter would otherwise blur over 4 grid cells."""
+        filter would otherwise blur over 4 grid cells near edges (its 7x7 window runs only
+        where the whole window fits on one surface, GRID_WIDE_PERIOD)."""
         return 4 if scale == 1 else 2
 
     def light_uniforms(self, view: LightView) -> dict:

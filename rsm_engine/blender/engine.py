@@ -362,14 +362,9 @@ _DONE = ("done",)
 
 
 classes = (RSMVSMRenderEngine,)
-
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+register, _unregister_classes = bpy.utils.register_classes_factory(classes)
 
 
 def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()
     release()

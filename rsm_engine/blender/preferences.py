@@ -66,14 +66,9 @@ def _preferences_class():
 RSMVSM_Preferences = _preferences_class()
 
 classes = (RSMVSM_OT_check_opengl, RSMVSM_Preferences)
-
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+register, _unregister_classes = bpy.utils.register_classes_factory(classes)
 
 
 def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()
     _gl_check["result"] = None

@@ -227,11 +227,11 @@ def to_settings(s, render, width, height, preview=False, viewport=False) -> Sett
 
 
 classes = (RSMVSM_SceneSettings, RSMVSM_LightSettings, RSMVSM_ViewLayerSettings)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
 
 
 def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.Scene.rsm_vsm = PointerProperty(
         type=RSMVSM_SceneSettings, name="RSM + VSM", description="RSM + VSM render settings")
     bpy.types.Light.rsm_vsm = PointerProperty(
@@ -244,5 +244,4 @@ def unregister():
     del bpy.types.ViewLayer.rsm_vsm
     del bpy.types.Light.rsm_vsm
     del bpy.types.Scene.rsm_vsm
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

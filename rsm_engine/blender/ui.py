@@ -177,6 +177,7 @@ classes = (
     RSMVSM_LIGHT_PT_shadow,
 )
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
 _added = []  # panels we added our engine to, so unregister removes exactly those
 
 
@@ -185,13 +186,11 @@ def register():
         if ENGINE not in panel.COMPAT_ENGINES:
             panel.COMPAT_ENGINES.add(ENGINE)
             _added.append(panel)
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
 
 
 def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()
     for panel in _added:
         panel.COMPAT_ENGINES.discard(ENGINE)
     _added.clear()

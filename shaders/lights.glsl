@@ -70,10 +70,14 @@ int cube_face(vec3 d) {
 uniform float u_min_variance;
 uniform float u_bleed_reduction;
 
-float chebyshev(vec2 moments, float t) {
+float chebyshev_bound(vec2 moments, float t) {
     if (t <= moments.x) return 1.0;
     float variance = max(moments.y - moments.x * moments.x, u_min_variance);
     float d = t - moments.x;
-    float p = variance / (variance + d * d);
+    return variance / (variance + d * d);
+}
+
+float chebyshev(vec2 moments, float t) {
+    float p = chebyshev_bound(moments, t);
     return clamp((p - u_bleed_reduction) / (1.0 - u_bleed_reduction), 0.0, 1.0);
 }

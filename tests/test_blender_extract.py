@@ -294,6 +294,8 @@ def test_lights(ex):
     objs["Spot"].data.rsm_vsm.use_shadow_map_size = True
     objs["Spot"].data.rsm_vsm.shadow_map_size = 2048
     objs["Sun"].data.exposure = 1.0
+    objs["Sun"].data.angle = math.radians(2.0)
+    objs["Area"].scale = (2.0, 3.0, 1.0)  # its size in the world: 1 x 6 m
     area = objs["Area"].data
     area.normalize = False
     area.shape, area.size, area.size_y = 'RECTANGLE', 0.5, 2.0
@@ -310,6 +312,9 @@ def test_lights(ex):
     assert math.isclose(s.spot_size, 1.0, rel_tol=1e-6) and math.isclose(s.spot_blend, 0.3, rel_tol=1e-6)
     assert sun.type == 'SUN' and math.isclose(sun.power, 6.0)  # 3 W/m^2 x 2^1
     assert a.type == 'AREA' and math.isclose(a.power, 100.0 * 0.5 * 2.0)  # per m^2 when not normalized
+    # What sizes their soft shadows: the sun's angle, the area light's surface in the world.
+    assert math.isclose(sun.angle, math.radians(2.0), rel_tol=1e-6) and sun.radius == 0.0
+    assert math.isclose(a.area, 0.5 * 2.0 * 2.0 * 3.0, rel_tol=1e-6) and a.radius == 0.0
     np.testing.assert_allclose(p.position, (1, 2, 3), atol=1e-6)
     want_dir = -np.array(objs["Spot"].matrix_world)[:3, 2]
     np.testing.assert_allclose(s.direction, want_dir / np.linalg.norm(want_dir), atol=1e-6)

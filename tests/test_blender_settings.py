@@ -99,6 +99,7 @@ def test_version_update_upgrades_old_settings(addon):
     assert s.initialized and s.settings_version == props.SETTINGS_VERSION
     passes = bpy.context.view_layer.rsm_vsm
     assert not (passes.use_pass_direct or passes.use_pass_indirect or passes.use_pass_shadow)
+    assert s.soft_shadows
     s.settings_version = 0  # as a file from before versioning would have it
     vu.do_versions(None)
     assert s.settings_version == props.SETTINGS_VERSION
@@ -109,6 +110,11 @@ def test_version_update_upgrades_old_settings(addon):
     passes.use_pass_direct = False
     vu.do_versions(None)
     assert not passes.use_pass_direct
+    # Shadows up to version 2 were sharp whatever the lights' sizes: such files keep that.
+    s.soft_shadows = True
+    s.settings_version = 2
+    vu.do_versions(None)
+    assert not s.soft_shadows and s.settings_version == props.SETTINGS_VERSION
 
 
 def test_blender_panels_shown_for_our_engine(addon):

@@ -40,12 +40,13 @@ def test_shader_error_names_file_and_line(monkeypatch, tmp_path):
     shutil.copytree(gl.SHADER_DIR, tmp_path / "shaders")
     broken = tmp_path / "shaders" / "direct.frag"
     lines = broken.read_text().splitlines()
-    lines[30] = "    this is not glsl;"
+    line = lines.index("void main() {") + 2  # 1-based: the first line of main's body
+    lines[line - 1] = "    this is not glsl;"
     broken.write_text("\n".join(lines))
     monkeypatch.setattr(gl, "SHADER_DIR", tmp_path / "shaders")
     with pytest.raises(ShaderCompileError) as err:
         Renderer().render(cornell_box((8, 8)), fast_settings(resolution=(8, 8)))
-    assert "direct.frag:31" in str(err.value)
+    assert f"direct.frag:{line}" in str(err.value)
 
 
 def test_empty_scene_gives_the_world_colour(renderer):

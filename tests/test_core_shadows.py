@@ -71,3 +71,80 @@ def test_shadow_pass_is_visibility(renderer):
     ratio, passes = shadow_ratio(renderer, light)
     floor = passes["Depth"][..., 0] > 4.9
     assert passes["Shadow"][..., 0][floor] == pytest.approx(ratio[floor], abs=1e-4)
+
+
+# ------------------------------------------------------------ soft shadows (light size)
+# A half-plane blocker (x < 0) at height h over the floor, hidden from the camera so the
+# floor's shadow edge can be read along the image's middle row; the light's centre is over
+# the edge (x = 0). Light H = 4 m up; the top camera spans 4 m over 256 px.
+LIGHT_HEIGHT = 4.0
+EDGE_RES = 256
+
+
+def edge_profile(renderer, light, h, **kw):
+    from rsm_engine.render.demo_scene import quad
+    blocker = quad((-6, -6, h), (6, 0, 0), (0, 12, 0), "Blocker")
+    scene = plane_scene(light, extra=[(blocker, np.eye(4))])
+    scene.instances[1].visible_camera = False
+    settings = fast_settings(indirect_strength=0.0, resolution=(EDGE_RES, EDGE_RES),
+                             shadow_map_size=1024, blur_radius=1.0, passes=("Shadow",), **kw)
+    row = renderer.render(scene, settings).passes["Shadow"][EDGE_RES // 2, :, 0]
+    x = (np.arange(EDGE_RES) + 0.5) / EDGE_RES * 4.0 - 2.0
+    return x, row
+
+
+def disc_visible(u, width):
+    """Visible share of a disc light at floor offset u from the shadow edge's middle,
+    for a penumbra `width` wide: the disc cut by a line at 2u/width of its radius."""
+    s = np.clip(2.0 * np.asarray(u) / width, -1.0, 1.0)
+    return (np.pi - np.arccos(s) + s * np.sqrt(1.0 - s * s)) / np.pi
+
+
+def disc_penumbra(light_size, h, sun_light=False):
+    """Full penumbra width on the floor: D h / (H - h) for a disc D wide at height H, or
+    2 tan(angle / 2) h for the sun."""
+    return light_size * h if sun_light else light_size * h / (LIGHT_HEIGHT - h)
+
+
+def assert_disc_profile(x, row, width, tolerance=0.08):
+    """The measured edge matches the disc light's profile at 5 points across it."""
+    for f in (-0.5, -0.25, 0.0, 0.25, 0.5):
+        got = float(np.interp(f * width, x, row))
+        want = float(disc_visible(f * width, width))
+        assert got == pytest.approx(want, abs=tolerance), f"at {f:+} of the width: {got:.3f}"
+    assert np.all(np.diff(row) >= -0.02), "the edge is not monotonic"
+
+
+def soft_spot(radius):
+    return spot((0, 0, LIGHT_HEIGHT), size_deg=120, blend=0.0, radius=radius,
+                soft_falloff=False)
+
+
+@pytest.mark.parametrize("radius,h", [(0.25, 1.0), (0.5, 1.0), (0.5, 0.3), (0.25, 2.0)])
+def test_light_size_gives_a_disc_lights_penumbra(renderer, radius, h):
+    """Spot light radius r: the edge follows a disc light's (Cycles' sphere light) visible
+    share across a penumbra 2 r h / (H - h) wide; wider lights and higher blockers widen
+    it, low blockers keep it narrow (contact hardening)."""
+    x, row = edge_profile(renderer, soft_spot(radius), h)
+    assert_disc_profile(x, row, disc_penumbra(2 * radius, h))
+
+
+def test_point_light_size_through_the_cube_map(renderer):
+    light = point((0, 0, LIGHT_HEIGHT), radius=0.25, soft_falloff=False)
+    x, row = edge_profile(renderer, light, 1.0)
+    assert_disc_profile(x, row, disc_penumbra(0.5, 1.0), tolerance=0.1)
+
+
+def test_sun_angle_gives_its_penumbra(renderer):
+    angle = np.radians(5.0)
+    x, row = edge_profile(renderer, sun(angle=angle), 1.0)
+    assert_disc_profile(x, row, disc_penumbra(2 * np.tan(angle / 2), 1.0, sun_light=True))
+
+
+def test_hard_light_and_soft_shadows_off_keep_the_blurred_edge(renderer):
+    """Size 0, or soft shadows off, is the plain blurred VSM edge, exactly."""
+    hard = edge_profile(renderer, soft_spot(0.0), 1.0)[1]
+    off = edge_profile(renderer, soft_spot(0.5), 1.0, soft_shadows=False)[1]
+    np.testing.assert_array_equal(hard, off)
+    width_hard = np.ptp(np.interp([0.1, 0.9], hard, np.arange(EDGE_RES)))
+    assert width_hard < 3  # pixels: the 1-texel blur alone

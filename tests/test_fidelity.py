@@ -112,14 +112,15 @@ def test_reference_noise_below_one_percent():
 
 # ---------------------------------------------------------------- our engine vs Cycles
 # Regression guards: today's value at RES with default settings plus ~10%. With the
-# screen-space indirect occlusion (default on): rRMSE 0.0620 / 0.0585 / 0.0409 / 0.0302,
-# indirect-only 0.114 / 0.0857 / 0.133 / 0.286 (cornell, sun room, point room, shadow
-# shapes); without it they were 0.0747 / 0.0585 / 0.0594 / 0.0299 and 0.161 / 0.0857 /
-# 0.193 / 0.262. They are not goals; lowering them is the point of fidelity work.
-ONEBOUNCE_MAX = {"cornell_spot": 0.069, "sun_room": 0.065, "point_room": 0.045,
-                 "shadow_shapes": 0.034}
-INDIRECT_MAX = {"cornell_spot": 0.125, "sun_room": 0.095, "point_room": 0.146,
-                "shadow_shapes": 0.315}
+# screen-space indirect occlusion (default on) and soft shadows from the lights' sizes:
+# rRMSE 0.0622 / 0.0365 / 0.0406 / 0.0250 / 0.0333, indirect-only 0.116 / 0.0746 / 0.131 /
+# 0.271 / 0.120 (cornell, sun room, point room, shadow shapes, soft light). The sun room and
+# shadow shapes were 0.058 / 0.030 with sharp shadows (their sun is 0.5 degrees wide).
+# They are not goals; lowering them is the point of fidelity work.
+ONEBOUNCE_MAX = {"cornell_spot": 0.069, "sun_room": 0.041, "point_room": 0.045,
+                 "shadow_shapes": 0.028, "soft_light": 0.037}
+INDIRECT_MAX = {"cornell_spot": 0.125, "sun_room": 0.085, "point_room": 0.146,
+                "shadow_shapes": 0.30, "soft_light": 0.135}
 def render_ours(name, **settings):
     scenes.build(name, RES)
     sc = bpy.context.scene
@@ -138,6 +139,18 @@ def test_direct_only_matches_cycles_direct(addon, name):
     ours = render_ours(name, indirect_strength=0.0, blur_radius=0.5, antialiasing=4)
     err = M.rrmse(ours, R.reference(name, RES, "direct_box"))
     assert err <= 0.03, f"{name}: direct-only rRMSE {err:.4f} > 0.03"
+
+
+def test_soft_light_penumbrae_match_cycles(addon):
+    """A 0.4 m spot light: penumbrae from its size, sharp at contacts, as Cycles has them.
+    Sharp shadows (the size ignored) are nearly twice as far off."""
+    soft = render_ours("soft_light", indirect_strength=0.0, blur_radius=0.5, antialiasing=4)
+    sharp = render_ours("soft_light", indirect_strength=0.0, blur_radius=0.5, antialiasing=4,
+                        soft_shadows=False)
+    ref = R.reference("soft_light", RES, "direct_box")
+    err, err_sharp = M.rrmse(soft, ref), M.rrmse(sharp, ref)
+    assert err <= 0.035, f"soft light direct-only rRMSE {err:.4f}"
+    assert err_sharp >= 1.6 * err, f"sharp {err_sharp:.4f} against soft {err:.4f}"
 
 
 @pytest.mark.parametrize("name", list(scenes.SCENES))

@@ -210,10 +210,15 @@ def light_from_blender(obj, matrix) -> Light | None:
     power = float(light.energy) * 2.0 ** float(getattr(light, "exposure", 0.0))
     if light.type == 'AREA' and not getattr(light, "normalize", True):
         power *= area_light_area(light)
-    radius, soft = 0.0, True
+    radius, soft, angle, area = 0.0, True, 0.0, 0.0
     if light.type in ('POINT', 'SPOT'):
         radius = float(light.shadow_soft_size)
         soft = bool(getattr(light, "use_soft_falloff", True))
+    elif light.type == 'SUN':
+        angle = float(light.angle)
+    else:  # the light's own size, in world units (its object's scale)
+        scale = np.linalg.norm(np.asarray(matrix, np.float64)[:3, :2], axis=0)
+        area = area_light_area(light) * float(scale[0] * scale[1])
     ov = getattr(light, "rsm_vsm", None)
     return Light(
         type=light.type,
@@ -224,6 +229,8 @@ def light_from_blender(obj, matrix) -> Light | None:
         spot_blend=float(getattr(light, "spot_blend", 0.15)),
         cast_shadow=bool(light.use_shadow),
         radius=radius,
+        angle=angle,
+        area=area,
         soft_falloff=soft,
         shadow_map_size=int(ov.shadow_map_size) if ov and ov.use_shadow_map_size else 0,
         blur_radius=float(ov.blur_radius) if ov and ov.use_blur_radius else -1.0,
@@ -232,7 +239,8 @@ def light_from_blender(obj, matrix) -> Light | None:
 
 
 def _finite_light(light) -> bool:
-    values = (light.power, light.spot_size, light.spot_blend, light.radius, *light.color)
+    values = (light.power, light.spot_size, light.spot_blend, light.radius, light.angle,
+              light.area, *light.color)
     return bool(np.isfinite(light.matrix).all() and np.isfinite(values).all())
 
 

@@ -12,7 +12,8 @@ from ..render.scene import Settings
 ADDON_PACKAGE = __package__.rpartition(".rsm_engine.blender")[0]
 
 # Bumped whenever a setting is renamed or changes meaning; see version_update.py.
-SETTINGS_VERSION = 2  # 2: the Direct, Indirect and Shadow passes became optional
+SETTINGS_VERSION = 3  # 2: the Direct, Indirect and Shadow passes became optional;
+# 3: soft shadows from the lights' sizes
 
 _D = Settings()
 # Viewport variants of render settings (as Cycles' viewport samples): name -> Settings field.
@@ -90,6 +91,12 @@ def settings_annotations():
             name="Softness", default=_D.blur_radius, min=0.0, max=64.0, soft_max=16.0,
             description="Gaussian blur radius of the variance shadow map in texels: "
                         "larger values give softer shadow edges"),
+        "soft_shadows": BoolProperty(
+            name="Soft Shadows", default=_D.soft_shadows,
+            description="Widen shadow edges by each light's size, as Cycles does: the "
+                        "Radius of point and spot lights, the Size of area lights, the "
+                        "Angle of the sun. Shadows stay sharp where objects touch. Off: "
+                        "only the Softness blur"),
         "light_bleed_reduction": FloatProperty(
             name="Light Bleed Reduction", default=_D.light_bleed_reduction, min=0.0,
             max=0.99, subtype='FACTOR',

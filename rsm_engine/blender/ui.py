@@ -94,6 +94,7 @@ class RSMVSM_RENDER_PT_shadows(RSMVSMButtonsPanel, Panel):
         col = layout.column()
         col.prop(s, "shadow_map_size", text="Map Size")
         col.prop(s, "blur_radius")
+        col.prop(s, "soft_shadows")
         col = layout.column(align=True)
         col.prop(s, "light_bleed_reduction", text="Light Bleed Reduction")
         col.prop(s, "min_variance")

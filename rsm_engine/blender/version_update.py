@@ -20,6 +20,8 @@ def _upgrade(scene, version):
         for view_layer in scene.view_layers:
             v = view_layer.rsm_vsm
             v.use_pass_direct = v.use_pass_indirect = v.use_pass_shadow = True
+    if version < 3:  # shadows were sharp whatever the lights' sizes: keep their look
+        scene.rsm_vsm.soft_shadows = False
     return properties.SETTINGS_VERSION
 
 

@@ -55,6 +55,17 @@ def intensity_factor(light: Light) -> float:
     return light.power
 
 
+def light_size(light: Light) -> float:
+    """What widens the light's penumbrae, as direct.frag takes it: the diameter of its disc
+    in metres (point and spot: twice the radius; area: the disc of the same area), or for
+    the sun 2 tan(angle / 2), its disc's diameter per metre of distance."""
+    if light.type == "SUN":
+        return 2.0 * math.tan(min(max(light.angle, 0.0), math.radians(179.0)) * 0.5)
+    if light.type == "AREA":
+        return 2.0 * math.sqrt(max(light.area, 0.0) / math.pi)
+    return 2.0 * max(light.radius, 0.0)
+
+
 def spot_smooth(light: Light) -> tuple[float, float]:
     """(cos of the half angle, 1 / blend width in cosine) for Blender's smoothstep cone."""
     cos_half = math.cos(min(light.spot_size, math.pi) * 0.5)

@@ -23,7 +23,8 @@ import numpy as np
 from . import gl
 from .errors import RenderCancelled, RenderError
 from .geometry import GeometryCache
-from .light_views import LightView, intensity_factor, light_view, spot_smooth, uses_cube
+from .light_views import (LightView, intensity_factor, light_size, light_view, spot_smooth,
+                          uses_cube)
 from .sampling import set_shifts
 from .scene import LIGHT_TYPES, Scene, Settings
 
@@ -43,6 +44,9 @@ PASS_NAMES = ("Combined", "Direct", "Indirect", "Normal", *AUX_PASSES)  # Settin
 LIGHT_MAP_FORMATS = ((4, "f4"), (4, "f4"), (4, "f4"), (2, "f4"))
 RSM_NAMES = ("position", "normal", "flux")
 FAR_MAP_DIVISOR = 4  # the global samples' map is this many times coarser than the local's
+# A Gaussian blur of radius r (sigma r / 2) has the 10-90% rise of a disc light's penumbra
+# 1.86 r wide (2.56 sigma against 0.69 of the width): what direct.frag's soft shadows add to.
+BLUR_PENUMBRA = 1.86
 GRID_WIDE_PERIOD = 6  # the coarse grid's wider denoise window, 7x7 cells (denoise.frag) ...
 GRID_WIDE_SHARE = 0.05  # ... used where it lies within this share of the frame height
 
@@ -589,14 +593,30 @@ class _Frame:
         return tuple(levels)
 
     def blur(self, view, maps):
-        """Separable Gaussian over the moments; maps["moments"] becomes the blurred one."""
-        light = view.light
-        radius = light.blur_radius if light.blur_radius >= 0 else self.s.blur_radius
+        """Separable Gaussian over the moments; maps["moments"] becomes the blurred one,
+        mipmapped when the light's size softens its shadows (direct.frag)."""
+        radius = self.blur_radius(view.light)
+        # Level 0 only while blurring: the last frame's mip levels are stale.
+        maps["moments"].filter = (moderngl.LINEAR, moderngl.LINEAR)
         if view.cube:
             if radius >= 0.5:
                 self.blur_cube(self._moments_cube, view.size, radius)
         else:
             maps["moments"] = self.blur_2d(maps["moments"], view.size, radius)
+        if self.penumbra_size(view) > 0.0:
+            maps["moments"].build_mipmaps()
+            maps["moments"].filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+
+    def blur_radius(self, light) -> float:
+        return light.blur_radius if light.blur_radius >= 0 else self.s.blur_radius
+
+    def penumbra_size(self, view) -> float:
+        """The light size direct.frag widens penumbrae by: 0 for a hard light, one that
+        casts no shadow, or with soft shadows off."""
+        light = view.light
+        if not (self.s.soft_shadows and light.cast_shadow):
+            return 0.0
+        return light_size(light)
 
     @staticmethod
     def blur_kernel(radius):
@@ -636,10 +656,16 @@ class _Frame:
                 dest.copy_face(face, face_target, 0, 2)
 
     def direct_pass(self, view, maps):
+        size = self.penumbra_size(view)
+        # Soft shadows are a program of their own, so that hard lights do not pay for them.
         program = self.programs.get("fullscreen.vert", "direct.frag", **self.cube_define(view),
-                                    **self.outputs_define())
+                                    **self.outputs_define(), **({"SOFT": 1} if size else {}))
         _set(program, **self.light_uniforms(view), u_shadowed=view.light.cast_shadow,
-             u_light_view_proj=None if view.cube else view.view_proj())
+             u_light_view_proj=None if view.cube else view.view_proj(),
+             u_light_size=size,
+             u_texel=math.sqrt(view.texel_size * view.texel_height),
+             u_max_lod=float(math.log2(view.size)),
+             u_blur_width=BLUR_PENUMBRA * self.blur_radius(view.light))
         _bind(program, g_position=self.gbuffer.textures[0], g_normal=self.gbuffer.textures[1],
               g_albedo=self.gbuffer.textures[2], u_moments=maps["moments"])
         self.lit.fbo.use()

@@ -83,6 +83,8 @@ class Light:
     spot_blend: float = 0.15
     cast_shadow: bool = True  # Blender's use_shadow
     radius: float = 0.0  # Blender's shadow_soft_size (point, spot), metres
+    angle: float = 0.0  # sun: Blender's angle, the sun disc's angular diameter, radians
+    area: float = 0.0  # area light: its surface, m^2 (soft shadows as a disc of that area)
     soft_falloff: bool = True  # Blender's use_soft_falloff: intensity * d^2 / (d^2 + r^2)
     shadow_map_size: int = 0  # 0: use Settings.shadow_map_size
     blur_radius: float = -1.0  # < 0: use Settings.blur_radius
@@ -144,6 +146,7 @@ class Settings:
     bounce_map_size: int = 512  # RSM edge the local samples read (reduced from the light's
     # map, flux kept); the global samples read one 4x coarser (renderer.FAR_MAP_DIVISOR)
     blur_radius: float = 2.0  # VSM Gaussian blur radius in shadow-map texels
+    soft_shadows: bool = True  # penumbrae from each light's size (direct.frag), on the blur
     light_bleed_reduction: float = 0.2
     min_variance: float = 1e-6
     antialiasing: int = 1  # subpixels per axis (1-4), box-filtered; 2 = 4 samples a pixel

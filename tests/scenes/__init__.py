@@ -3,13 +3,14 @@
 Each builder takes the square resolution in pixels and leaves the built scene as
 `bpy.context.scene`. The reference cache hashes a builder's module source plus `_common`.
 """
-from . import cornell, point_room, shadow_shapes, sun_room
+from . import cornell, point_room, shadow_shapes, soft_light, sun_room
 
 SCENES = {
     "cornell_spot": cornell,
     "sun_room": sun_room,
     "point_room": point_room,
     "shadow_shapes": shadow_shapes,
+    "soft_light": soft_light,
 }
 
 

@@ -15,7 +15,8 @@ uniform float u_radius2;  // light radius squared when soft falloff is on, else 
 // Penumbrae from the light's size (percentage-closer soft shadows, Fernando 2005, with the
 // blocker search done on the moments as in Yang et al. 2010, "Variance soft shadow
 // mapping"): the moments are mipmapped, so a filter of any width is one trilinear fetch.
-uniform float u_light_size;  // 0: the blur alone; sun: 2 tan(angle / 2); else diameter, m
+// Compiled in with SOFT only, for lights with a size.
+uniform float u_light_size;  // sun: 2 tan(angle / 2); else the disc's diameter, m
 uniform float u_texel;       // sun: a texel's width in m; else at unit distance
 uniform float u_max_lod;     // the moments' coarsest mip level
 uniform float u_blur_width;  // the penumbra width, in texels, that the blur alone gives
@@ -42,7 +43,6 @@ float penumbra_texels(float dr, float db) {
 // The moments filtered over about `texels` around c: one trilinear fetch of the mip level
 // with texels of that width, which gives a disc light's profile across a straight edge
 // (test_core_shadows).
-
 vec2 moments_over(MAP_COORD c, float texels) {
     return textureLod(u_moments, c, clamp(log2(max(texels, 1.0)), 0.0, u_max_lod)).xy;
 }

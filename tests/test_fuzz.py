@@ -98,6 +98,7 @@ def core_lights(draw):
                  color=draw(rgb), power=draw(power),
                  spot_size=draw(st.floats(0.02, math.pi)), spot_blend=draw(unit),
                  cast_shadow=draw(st.booleans()), radius=draw(st.floats(0.0, 2.0)),
+                 angle=draw(st.floats(0.0, math.pi)), area=draw(st.floats(0.0, 20.0)),
                  soft_falloff=draw(st.booleans()), name=f"{kind.title()}")
 
 
@@ -146,7 +147,7 @@ def core_scenes(draw):
                  shadow_map_size=draw(st.sampled_from([16, 32, 64, 128])),
                  blur_radius=draw(st.floats(0.0, 4.0)), light_bleed_reduction=draw(unit),
                  antialiasing=draw(st.integers(1, 2)), film_transparent=draw(st.booleans()),
-                 debug_rsm=draw(st.booleans()))
+                 soft_shadows=draw(st.booleans()), debug_rsm=draw(st.booleans()))
     return scene, s
 
 

@@ -236,7 +236,15 @@ def test_material_node_tree_reading(ex):
                                  textured.node_tree.nodes["Principled BSDF"].inputs["Base Color"])
     cube.data.materials.append(textured)
     cube.data.materials.append(None)  # empty slot -> default grey
-    scene, _ = extract(ex)
+    glass = bpy.data.materials.new("Glassy")
+    out = glass.node_tree.nodes["Material Output"]
+    glass.node_tree.links.new(glass.node_tree.nodes.new("ShaderNodeBsdfGlass").outputs[0],
+                              out.inputs["Surface"])
+    cube.data.materials.append(glass)
+    scene, stats = extract(ex)
+    # What is read as a plain colour instead is named, per material, for the report.
+    assert stats.skipped == {ex.MATERIAL_NODES: {"Textured (Checker Texture into Base Color)",
+                                                 "Glassy (Glass BSDF surface)"}}
     mats = {m.name: m for m in scene.materials}
     np.testing.assert_allclose(mats["Glow"].base_color, (0.1, 0.2, 0.3), atol=1e-6)
     np.testing.assert_allclose(mats["Glow"].emission, (4.0, 2.0, 1.0), atol=1e-6)

@@ -196,7 +196,8 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
         summary = (f"{stats.instances} objects, {stats.triangles:,} triangles, "
                    f"{stats.lights} lights")
         self._stats(f"{summary} | synced in {t_extract:.2f}s")
-        for kind, names in stats.skipped.items():
+        skipped = {} if self.is_preview else stats.skipped  # not for every thumbnail
+        for kind, names in skipped.items():
             shown = ", ".join(sorted(names)[:3]) + (", ..." if len(names) > 3 else "")
             self.report({'WARNING'}, f"RSM + VSM does not render {kind}: {shown}")
         if stats.instances == 0 and not self.is_preview:

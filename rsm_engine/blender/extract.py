@@ -40,6 +40,9 @@ _UNSUPPORTED = {'CURVES': "hair curves", 'POINTCLOUD': "point clouds", 'VOLUME':
 NON_FINITE_FACES = "faces with NaN or infinite vertex coordinates"
 NON_FINITE_OBJECTS = "objects with a NaN or infinite transform"
 NON_FINITE_LIGHTS = "lights with a NaN or infinite transform, colour or power"
+# Material nodes read as plain values instead (material_gaps), reported the same way.
+MATERIAL_NODES = ("material nodes beyond plain colours and values (the Viewport Display "
+                  "colour or the socket's own value stands in)")
 
 
 # --------------------------------------------------------------------------- geometry
@@ -183,6 +186,34 @@ def material_from_blender(mat) -> Material:
                     emission_strength=strength)
 
 
+# The surface shaders material_from_blender reads, and the inputs it reads of each.
+_READ_INPUTS = {'BSDF_PRINCIPLED': ("Base Color", "Emission Color", "Emission",
+                                    "Emission Strength"),
+                'BSDF_DIFFUSE': ("Color",),
+                'EMISSION': ("Color", "Strength")}
+
+
+def material_gaps(mat) -> list:
+    """What material_from_blender cannot read of ``mat``: "<node> into <input>" where a
+    texture or another node drives an input it reads, "<shader> surface" for a surface
+    other than Principled BSDF, Diffuse BSDF and Emission."""
+    if mat is None or not _uses_nodes(mat):
+        return []
+    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
+    if node is None:
+        return []
+    names = _READ_INPUTS.get(node.type)
+    if names is None:
+        return [f"{node.bl_label} surface"]
+    gaps = []
+    for name in names:
+        sock = node.inputs.get(name)
+        src = _linked_node(sock) if sock is not None else None
+        if src is not None and src.type != 'RGB':
+            gaps.append(f"{src.bl_label} into {name}")
+    return gaps
+
+
 def world_from_blender(world) -> World:
     """Background node Color x Strength, else world.color; no world is black."""
     if world is None:
@@ -323,6 +354,10 @@ class _Builder:
         if idx is None:
             idx = self.material_index[key] = len(self.materials)
             self.materials.append(material_from_blender(mat))
+            gaps = material_gaps(mat)
+            if gaps:
+                self.stats.skipped.setdefault(MATERIAL_NODES, set()).add(
+                    f"{mat.name} ({', '.join(gaps)})")
         return idx
 
     def mesh_for(self, obj):

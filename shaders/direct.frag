@@ -145,7 +145,9 @@ void main() {
         irradiance = light_intensity(w) * max(-dot(n, w), 0.0) / (d2 + u_radius2);
     }
     vec3 radiance = texelFetch(g_albedo, px, 0).rgb / PI * irradiance;
-    out_direct = vec4(radiance * visibility(x), 1.0);
+    // Unlit (facing away, outside the cone): no shadow lookup, the soft one is not cheap.
+    bool lit = any(greaterThan(radiance, vec3(0.0)));
+    out_direct = vec4(lit ? radiance * visibility(x) : radiance, 1.0);
 #ifdef ALL_OUTPUTS
     out_unshadowed = vec4(radiance, 1.0);
 #endif

@@ -3,8 +3,8 @@
 
 in vec3 v_world;
 in vec3 v_normal;
+in vec2 v_uv;
 
-uniform vec3 u_albedo;
 uniform vec3 u_emission;
 uniform vec3 u_camera_pos;
 uniform vec3 u_camera_forward;
@@ -23,7 +23,7 @@ void main() {
     if (dot(n, view) < 0.0) n = -n;  // Blender shades both sides
     out_position = vec4(v_world, dot(v_world - u_camera_pos, u_camera_forward));
     out_normal = vec4(n, 1.0);
-    out_albedo = vec4(u_albedo, 1.0);
+    out_albedo = vec4(base_color(v_uv), 1.0);
 #ifdef EMISSION
     out_emission = vec4(u_emission, 1.0);
 #endif

@@ -5,8 +5,8 @@
 
 in vec3 v_world;
 in vec3 v_normal;
+in vec2 v_uv;
 
-uniform vec3 u_albedo;
 // 2D maps: light view space per texel; the solid angle (local lights) or area (sun) of a
 // texel comes from it. Cube faces are 2D maps with a 90 degree frustum.
 uniform mat4 u_light_view;
@@ -47,7 +47,7 @@ void main() {
         measure = u_texel_size * u_texel_size / (r2 * sqrt(r2));
         area = measure * dist2 / max(cos_p, 0.02);
     }
-    vec3 flux = u_albedo * light_intensity(w) * measure;
+    vec3 flux = base_color(v_uv) * light_intensity(w) * measure;
 
     float d = moment_depth(v_world);
     float dx = dFdx(d);

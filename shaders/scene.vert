@@ -1,6 +1,8 @@
-// Geometry for every raster pass (light views and camera): world position and normal out.
+// Geometry for every raster pass (light views and camera): world position, normal and
+// texture coordinates out.
 in vec3 in_position;
 in vec3 in_normal;
+in vec2 in_uv;
 // Per instance: object-to-world matrix columns, and the normal matrix columns.
 in vec4 i_m0;
 in vec4 i_m1;
@@ -14,11 +16,13 @@ uniform mat4 u_view_proj;
 
 out vec3 v_world;
 out vec3 v_normal;
+out vec2 v_uv;
 
 void main() {
     mat4 model = mat4(i_m0, i_m1, i_m2, i_m3);
     vec4 world = model * vec4(in_position, 1.0);
     v_world = world.xyz;
     v_normal = mat3(i_n0, i_n1, i_n2) * in_normal;
+    v_uv = in_uv;
     gl_Position = u_view_proj * world;
 }

@@ -1,8 +1,10 @@
 """Renderer core: plain scene description in, float32 passes out. Never imports bpy."""
 from .errors import GLUnavailableError, RenderCancelled, RenderError, ShaderCompileError
-from .scene import Camera, Instance, Light, Material, Mesh, Scene, Settings, World
+from .scene import (Camera, ImageTexture, Instance, Light, Material, Mesh, Scene, Settings,
+                    World)
 
 __all__ = [
-    "Camera", "Instance", "Light", "Material", "Mesh", "Scene", "Settings", "World",
+    "Camera", "ImageTexture", "Instance", "Light", "Material", "Mesh", "Scene", "Settings",
+    "World",
     "RenderError", "GLUnavailableError", "ShaderCompileError", "RenderCancelled",
 ]

@@ -1,8 +1,10 @@
-"""Scene geometry on the GPU: one vertex and index buffer per mesh, drawn instanced.
+"""Scene geometry on the GPU: one vertex and index buffer per mesh, drawn instanced, and
+the materials' images as mipmapped textures.
 
-Mesh buffers stay cached between frames for as long as the host hands in the same Mesh
-object (the Blender bridge keeps unchanged meshes across animation frames). Triangles are
-sorted by material slot once, so each slot is one ranged, instanced draw call.
+Mesh buffers and image textures stay cached between frames for as long as the host hands
+in the same Mesh or ImageTexture object (the Blender bridge keeps unchanged meshes across
+animation frames). Triangles are sorted by material slot once, so each slot is one ranged,
+instanced draw call.
 """
 from __future__ import annotations
 
@@ -57,16 +59,30 @@ def upload_mesh(ctx, mesh) -> GpuMesh | None:
     counts = np.diff(np.append(first, len(order)))
     normals = np.where(np.isfinite(mesh.normals), mesh.normals, 0.0)
     positions = np.where(finite[:, None], mesh.positions, 0.0)
+    uvs = (np.zeros((len(positions), 2)) if mesh.uvs is None
+           else np.where(np.isfinite(mesh.uvs), mesh.uvs, 0.0))
     referenced = np.zeros(len(positions), bool)
     referenced[indices.ravel()] = True
     used = positions[referenced]
     return GpuMesh(
-        vbo=ctx.buffer(np.hstack([positions, normals]).astype(np.float32).tobytes()),
+        vbo=ctx.buffer(np.hstack([positions, normals, uvs]).astype(np.float32).tobytes()),
         ibo=ctx.buffer(indices.tobytes()),
         ranges=[(int(s), int(f), int(c)) for s, f, c in zip(slots, first, counts)],
         lo=used.min(axis=0).astype(np.float64),
         hi=used.max(axis=0).astype(np.float64),
     )
+
+
+def upload_image(ctx, image) -> moderngl.Texture:
+    h, w, components = image.pixels.shape
+    tex = ctx.texture((w, h), components, image.pixels.tobytes(), dtype="f4")
+    tex.build_mipmaps()
+    if image.interpolation == "Closest":
+        tex.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
+    else:
+        tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    tex.repeat_x = tex.repeat_y = image.extension == "REPEAT"
+    return tex
 
 
 def instance_data(matrices: np.ndarray) -> np.ndarray:
@@ -84,6 +100,7 @@ class GeometryCache:
     def __init__(self, ctx):
         self.ctx = ctx
         self._meshes: dict = {}  # id(mesh) -> (mesh, GpuMesh | None)
+        self._images: dict = {}  # id(image) -> (ImageTexture, moderngl.Texture)
         self._frame: list = []  # per-frame buffers and vertex arrays
 
     def prepare(self, scene: Scene):
@@ -102,6 +119,7 @@ class GeometryCache:
             if gpu is not None:
                 gpu.release()
         self._meshes = live
+        self._prepare_images(scene)
 
         groups: dict = {}
         for inst in scene.instances:
@@ -126,12 +144,32 @@ class GeometryCache:
         bounds = (lo, hi) if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) else None
         return batches, bounds
 
+    def _prepare_images(self, scene):
+        live = {}
+        for material in scene.materials:
+            image = material.base_color_texture
+            if image is None or id(image) in live:
+                continue
+            entry = self._images.pop(id(image), None)
+            if entry is None or entry[0] is not image:
+                if entry is not None:
+                    entry[1].release()
+                entry = (image, upload_image(self.ctx, image))
+            live[id(image)] = entry
+        for _, tex in self._images.values():
+            tex.release()
+        self._images = live
+
+    def image(self, image) -> moderngl.Texture:
+        """The texture of an ImageTexture of the scene last prepared."""
+        return self._images[id(image)][1]
+
     def draw(self, program, batches, uniforms_for_material):
         """Draw each batch's slots with per-material uniforms set by the callback."""
         for batch in batches:
             vao = self.ctx.vertex_array(
                 program,
-                [(batch.mesh.vbo, "3f 3f", "in_position", "in_normal"),
+                [(batch.mesh.vbo, "3f 3f 2f", "in_position", "in_normal", "in_uv"),
                  (batch.instances, INSTANCE_FORMAT, *INSTANCE_ATTRIBUTES)],
                 index_buffer=batch.mesh.ibo, index_element_size=4, skip_errors=True,
             )
@@ -163,6 +201,9 @@ class GeometryCache:
             if gpu is not None:
                 gpu.release()
         self._meshes.clear()
+        for _, tex in self._images.values():
+            tex.release()
+        self._images.clear()
 
 
 def _material(scene, slots, slot) -> Material:

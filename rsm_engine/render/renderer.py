@@ -385,8 +385,8 @@ class _Frame:
              **self.camera)
 
         def material(m):
-            _set(program, u_albedo=np.asarray(m.base_color[:3], np.float64),
-                 u_emission=m.emission.astype(np.float64))
+            self.set_base_color(program, m)
+            _set(program, u_emission=m.emission.astype(np.float64))
 
         self.r.geometry.draw(program, self.visible, material)
         self.ctx.disable(moderngl.DEPTH_TEST)
@@ -516,6 +516,14 @@ class _Frame:
         size = max(size, 16)
         return max(size // 2, 16) if uses_cube(light) else size
 
+    def set_base_color(self, program, m):
+        """A material's base colour for surface.glsl: its image, or the plain colour."""
+        image = m.base_color_texture
+        _set(program, u_albedo=np.asarray(m.base_color[:3], np.float64),
+             u_textured=image is not None)
+        if image is not None:
+            _bind(program, u_base_texture=self.r.geometry.image(image))
+
     def light_maps(self, light):
         view = light_view(light, self.bounds, self.map_size(light))
         program = self.programs.get("scene.vert", "light_view.frag")
@@ -527,7 +535,7 @@ class _Frame:
         self.ctx.depth_func = "<"
 
         def material(m):
-            _set(program, u_albedo=np.asarray(m.base_color[:3], np.float64))
+            self.set_base_color(program, m)
 
         near, far = self.bounce_map_sizes(view)
         if not view.cube:

@@ -29,6 +29,7 @@ class Mesh:
     normals: np.ndarray  # (V, 3) float32
     indices: np.ndarray  # (T, 3) uint32
     material_indices: np.ndarray  # (T,) uint32, slot index into Instance.materials
+    uvs: np.ndarray | None = None  # (V, 2) float32 texture coordinates, for ImageTextures
 
     def __post_init__(self):
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float32).reshape(-1, 3)
@@ -41,6 +42,11 @@ class Mesh:
         if len(self.positions) != len(self.normals):
             raise ValueError(f"Mesh '{self.name}': {len(self.positions)} positions but "
                              f"{len(self.normals)} normals")
+        if self.uvs is not None:
+            self.uvs = np.ascontiguousarray(self.uvs, dtype=np.float32).reshape(-1, 2)
+            if len(self.uvs) != len(self.positions):
+                raise ValueError(f"Mesh '{self.name}': {len(self.positions)} positions but "
+                                 f"{len(self.uvs)} UVs")
         if len(self.material_indices) != len(self.indices):
             raise ValueError(f"Mesh '{self.name}': {len(self.indices)} triangles but "
                              f"{len(self.material_indices)} material indices")
@@ -49,11 +55,31 @@ class Mesh:
 
 
 @dataclass
+class ImageTexture:
+    """An image a material's base colour is read from at the mesh's UVs: linear RGB(A)
+    float32 (H, W, C), row 0 at the bottom (the order of Blender's Image.pixels)."""
+
+    name: str
+    pixels: np.ndarray
+    interpolation: str = "Linear"  # Blender's names: "Linear" or "Closest"
+    extension: str = "REPEAT"  # "REPEAT", or "EXTEND" (the edge texels continue)
+
+    def __post_init__(self):
+        px = np.asarray(self.pixels, dtype=np.float32)
+        if px.ndim != 3 or px.shape[2] not in (3, 4) or not px.size:
+            raise ValueError(f"Image '{self.name}': pixels must be (H, W, 3 or 4), "
+                             f"not {px.shape}")
+        self.pixels = np.ascontiguousarray(np.nan_to_num(px[..., :3], nan=0.0, posinf=0.0,
+                                                         neginf=0.0))
+
+
+@dataclass
 class Material:
     name: str = "Material"
-    base_color: tuple = (0.8, 0.8, 0.8)  # linear albedo
+    base_color: tuple = (0.8, 0.8, 0.8)  # linear albedo (with a texture: its mean)
     emission_color: tuple = (0.0, 0.0, 0.0)
     emission_strength: float = 0.0
+    base_color_texture: ImageTexture | None = None  # replaces base_color where drawn
 
     @property
     def emission(self) -> np.ndarray:

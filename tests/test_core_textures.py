@@ -1,0 +1,97 @@
+"""Image textures on the base colour: read at the mesh's UVs by the camera (G-buffer) and
+by the light (the RSM's flux, so the bounce takes the texture's colours)."""
+import math
+
+import numpy as np
+import pytest
+
+from rsm_engine.render import Camera, ImageTexture, Instance, Material, Mesh, Scene
+from rsm_engine.render.demo_scene import quad
+from rsm_engine.render.renderer import Renderer
+from rsm_engine.render.transforms import look_at, orthographic
+
+from core_helpers import fast_settings, sun, top_camera
+
+RED, GREEN, BLUE, WHITE = (0.8, 0, 0), (0, 0.8, 0), (0, 0, 0.8), (0.8, 0.8, 0.8)
+SUN_E = 3.0
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    r = Renderer()
+    yield r
+    r.release()
+
+
+def textured_quad(corner, edge_u, edge_v, name):
+    """quad() with UVs (0, 0) ... (1, 1) from its corner along edge_u and edge_v."""
+    q = quad(corner, edge_u, edge_v, name)
+    return Mesh(q.name, q.positions, q.normals, q.indices, q.material_indices,
+                uvs=[(0, 0), (1, 0), (1, 1), (0, 1)])
+
+
+def checker(interpolation="Closest"):
+    """2 x 2 texels, rows bottom-up: red, green / blue, white."""
+    return ImageTexture("Checker", np.array([[RED, GREEN], [BLUE, WHITE]], np.float32),
+                        interpolation=interpolation)
+
+
+def floor_scene(image, camera=None, extra=()):
+    floor = textured_quad((-2, -2, 0), (4, 0, 0), (0, 4, 0), "Floor")
+    meshes = [floor] + [m for m, _ in extra]
+    instances = [Instance(0, np.eye(4), (0,), name="Floor")]
+    for i, (mesh, kw) in enumerate(extra, start=1):
+        instances.append(Instance(i, np.eye(4), (1,), name=mesh.name, **kw))
+    materials = [Material("Textured", (0.5, 0.5, 0.5), base_color_texture=image),
+                 Material("White", WHITE)]
+    return Scene(camera=camera or top_camera(), meshes=meshes, instances=instances,
+                 materials=materials, lights=[sun(strength=SUN_E)])
+
+
+def quadrant_means(image):
+    h, w = image.shape[:2]
+    q = lambda ys, xs: image[ys, xs].reshape(-1, image.shape[2]).mean(axis=0)
+    lo_y, hi_y, lo_x, hi_x = slice(4, h // 2 - 4), slice(h // 2 + 4, h - 4), \
+        slice(4, w // 2 - 4), slice(w // 2 + 4, w - 4)
+    return {"bottom left": q(lo_y, lo_x), "bottom right": q(lo_y, hi_x),
+            "top left": q(hi_y, lo_x), "top right": q(hi_y, hi_x)}
+
+
+def test_camera_sees_the_texture_at_its_uvs(renderer):
+    """Sunlit floor, top view: each quarter has its texel's albedo / pi * E, exactly."""
+    out = renderer.render(floor_scene(checker()), fast_settings(indirect_strength=0.0))
+    means = quadrant_means(out.passes["Direct"][..., :3])
+    for where, albedo in {"bottom left": RED, "bottom right": GREEN, "top left": BLUE,
+                          "top right": WHITE}.items():
+        np.testing.assert_allclose(means[where], np.array(albedo) / math.pi * SUN_E,
+                                   atol=2e-3, err_msg=where)
+
+
+def test_linear_interpolation_blends_between_texel_centres(renderer):
+    out = renderer.render(floor_scene(checker("Linear")), fast_settings(indirect_strength=0.0))
+    direct = out.passes["Direct"][..., :3]
+    h, w = direct.shape[:2]
+    centre = direct[h // 2 - 1:h // 2 + 1, w // 2 - 1:w // 2 + 1].reshape(-1, 3).mean(axis=0)
+    mean_albedo = np.mean([RED, GREEN, BLUE, WHITE], axis=0)
+    np.testing.assert_allclose(centre, mean_albedo / math.pi * SUN_E, atol=0.01)
+
+
+def test_bounce_carries_the_texture_colours(renderer):
+    """A white ceiling 0.5 m over the floor (it casts no shadow), seen from below: over the
+    red and blue half of the texture the bounce is red and blue, and over the middle its
+    colour is the mean of what the floor reflects there."""
+    image = ImageTexture("Halves", np.array([[RED, BLUE]], np.float32), "Closest")
+    ceiling = quad((-2, -2, 0.5), (0, 4, 0), (4, 0, 0), "Ceiling")  # faces down
+    camera = Camera(look_at((0, 0, 0.25), (0, 0, 1), (0, 1, 0)),
+                    orthographic(-2, 2, -2, 2, 0.01, 10), 0.01, 10.0)
+    scene = floor_scene(image, camera, extra=[(ceiling, dict(cast_shadow=False))])
+    out = renderer.render(scene, fast_settings(samples=256, resolution=(64, 64)))
+    indirect = out.passes["Indirect"][..., :3]
+    assert out.passes["Direct"][..., :3].max() == 0.0  # the ceiling faces away from the sun
+    # Looking up, +x is on the image's left: x < 0 (red on the floor) is the right half.
+    over_red, over_blue = indirect[24:40, 44:56].mean(axis=(0, 1)), \
+        indirect[24:40, 8:20].mean(axis=(0, 1))
+    assert over_red[0] > 3 * over_red[2] and over_red[1] == 0.0
+    assert over_blue[2] > 3 * over_blue[0] and over_blue[1] == 0.0
+    middle = indirect[24:40, 31:33].mean(axis=(0, 1))
+    assert middle[0] == pytest.approx(middle[2], rel=0.1)

@@ -463,14 +463,14 @@ def test_one_sample_and_the_most_samples(startup, tmp_path):
     assert 0.2 < results[0] / results[1] < 5
 
 
-def test_textured_material_renders_its_viewport_colour_and_says_so(startup, tmp_path, capfd):
-    """An Image Texture on Base Color is not evaluated: the cube takes the material's
+def test_procedural_texture_renders_the_viewport_colour_and_says_so(startup, tmp_path, capfd):
+    """A procedural texture on Base Color is not evaluated: the cube takes the material's
     Viewport Display colour, and one warning names the material and the node."""
     scene = startup
     cube = bpy.data.objects["Cube"]
     mat = bpy.data.materials.new("Brick")
     mat.diffuse_color = (0.8, 0.2, 0.1, 1.0)
-    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
+    tex = mat.node_tree.nodes.new("ShaderNodeTexBrick")
     mat.node_tree.links.new(tex.outputs["Color"],
                             mat.node_tree.nodes["Principled BSDF"].inputs["Base Color"])
     cube.data.materials.clear()
@@ -481,7 +481,7 @@ def test_textured_material_renders_its_viewport_colour_and_says_so(startup, tmp_
     assert_physical(p)
     assert rep == [("Warning", "RSM + VSM does not render material nodes beyond plain "
                                "colours and values (the Viewport Display colour or the "
-                               "socket's own value stands in): Brick (Image Texture into "
+                               "socket's own value stands in): Brick (Brick Texture into "
                                "Base Color)")]
     direct = p["Direct"][..., :3].reshape(-1, 3)
     brick = (direct[:, 0] > 3 * direct[:, 1]) & (direct[:, 1] > 1.5 * direct[:, 2])

@@ -61,9 +61,9 @@ def counted(monkeypatch):
     calls = []
     real = ex.mesh_from_blender
 
-    def counting(me, name=""):
+    def counting(me, name="", uvs=None):
         calls.append(name or me.name)
-        return real(me, name=name)
+        return real(me, name=name, uvs=uvs)
 
     monkeypatch.setattr(ex, "mesh_from_blender", counting)
     return calls
@@ -229,6 +229,13 @@ def test_light_and_material_changes_are_patched(world, synced, counted):
     slot = instance(s, "Cube").materials[0]
     assert s.scene.materials[slot].base_color == pytest.approx((0.9, 0.1, 0.1))
     assert counted == []  # a new slot changes no geometry: the cube's mesh came back by content
+    # An image on the base colour: the cube's mesh needs its UVs now, so it walks again.
+    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
+    tex.image = bpy.data.images.new("Paint", 4, 4)
+    edit(lambda: mat.node_tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"]))
+    assert s.last_sync == 'full' and counted == ["Cube"]
+    assert s.scene.meshes[instance(s, "Cube").mesh].uvs is not None
+    assert s.scene.materials[instance(s, "Cube").materials[0]].base_color_texture is not None
 
 
 def test_moving_an_instanced_object_walks_again(world, synced):

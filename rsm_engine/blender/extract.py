@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from ..render.scene import Camera, Instance, Light, Material, Mesh, Scene, World
+from ..render.scene import Camera, ImageTexture, Instance, Light, Material, Mesh, Scene, World
 from . import scene_cache
 
 # Object types whose evaluated geometry we read through Object.to_mesh().
@@ -54,8 +54,9 @@ def _get(collection, attr, n, dtype, width=1):
     return out.reshape(-1, width) if width > 1 else out
 
 
-def mesh_from_blender(me, name="") -> Mesh | None:
-    """An evaluated bpy Mesh -> core Mesh, or None when it has no faces."""
+def mesh_from_blender(me, name="", uvs=None) -> Mesh | None:
+    """An evaluated bpy Mesh -> core Mesh, or None when it has no faces; ``uvs`` per face
+    corner (render_uvs) come along, on a vertex per corner."""
     tris = me.loop_triangles
     nt = len(tris)
     if nt == 0:
@@ -65,7 +66,11 @@ def mesh_from_blender(me, name="") -> Mesh | None:
     corner_vert = _get(me.loops, "vertex_index", len(me.loops), np.int32)
     co = _get(me.vertices, "co", len(me.vertices), np.float32, 3)
     domain = getattr(me, "normals_domain", 'CORNER')
-    if domain == 'POINT':
+    if domain == 'POINT' and uvs is not None:
+        # Smooth, but UV seams split vertices: one vertex per face corner.
+        normals = _get(me.vertex_normals, "vector", len(me.vertices), np.float32, 3)
+        positions, normals, indices = co[corner_vert], normals[corner_vert], corners
+    elif domain == 'POINT':
         # All smooth, no custom normals: share vertices.
         normals = _get(me.vertex_normals, "vector", len(me.vertices), np.float32, 3)
         positions, indices = co, corner_vert[corners]
@@ -73,20 +78,21 @@ def mesh_from_blender(me, name="") -> Mesh | None:
         # Flat faces, sharp edges or custom split normals: one vertex per face corner.
         normals = _get(me.corner_normals, "vector", len(me.loops), np.float32, 3)
         positions, indices = co[corner_vert], corners
-    positions, normals, indices = _repair_normals(positions, normals, indices)
+    positions, normals, indices, uvs = _repair_normals(positions, normals, indices, uvs)
     return Mesh(name=name or me.name, positions=positions, normals=normals,
-                indices=indices.astype(np.uint32), material_indices=mat_idx.astype(np.uint32))
+                indices=indices.astype(np.uint32), material_indices=mat_idx.astype(np.uint32),
+                uvs=uvs)
 
 
-def _repair_normals(positions, normals, indices):
+def _repair_normals(positions, normals, indices, uvs=None):
     """Triangles with a zero-length or non-finite normal at a corner get their own
-    geometric normal, on corners of their own. Blender leaves a smooth vertex's normal at zero
-    when its faces cancel (a double-sided sheet) and NaN next to a NaN vertex; either would
-    shade as NaN."""
+    geometric normal, on corners of their own (which keep their UVs). Blender leaves a smooth
+    vertex's normal at zero when its faces cancel (a double-sided sheet) and NaN next to a
+    NaN vertex; either would shade as NaN."""
     length2 = np.einsum("ij,ij->i", normals, normals)
     bad = ~(length2 > 1e-12)  # also catches NaN
     if not bad.any():
-        return positions, normals, indices
+        return positions, normals, indices, uvs
     fix = bad[indices].any(axis=1)
     p = positions[indices[fix]].astype(np.float64)  # (k, 3 corners, xyz)
     with np.errstate(invalid="ignore", over="ignore"):
@@ -96,11 +102,13 @@ def _repair_normals(positions, normals, indices):
         # need something finite.
         n = np.where(length > 0, n / np.where(length > 0, length, 1.0), (0.0, 0.0, 1.0))
     k = int(fix.sum())
+    if uvs is not None:
+        uvs = np.concatenate([uvs, uvs[indices[fix]].reshape(-1, 2)])
     indices = indices.copy()
     indices[fix] = len(positions) + np.arange(3 * k).reshape(k, 3)
     positions = np.concatenate([positions, p.reshape(-1, 3).astype(np.float32)])
     normals = np.concatenate([normals, np.repeat(n, 3, axis=0).astype(np.float32)])
-    return positions, normals, indices
+    return positions, normals, indices, uvs
 
 
 # --------------------------------------------------------------------------- shading nodes
@@ -164,26 +172,87 @@ def _uses_nodes(idblock):
     return _ALWAYS_NODES or getattr(idblock, "use_nodes", True)
 
 
+_BASE_COLOR_INPUT = {'BSDF_PRINCIPLED': "Base Color", 'BSDF_DIFFUSE': "Color"}
+
+
+def base_color_image(mat):
+    """The Image Texture node that gives ``mat`` its base colour, read at the render UV map
+    (nothing into its Vector input, flat projection), or None."""
+    if mat is None or not _uses_nodes(mat):
+        return None
+    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
+    name = _BASE_COLOR_INPUT.get(node.type) if node is not None else None
+    src = _linked_node(node.inputs.get(name)) if name else None
+    if src is None or src.type != 'TEX_IMAGE' or src.image is None:
+        return None
+    vector = src.inputs.get("Vector")
+    if (vector is not None and vector.is_linked) or src.projection != 'FLAT':
+        return None
+    return src
+
+
+def _srgb_to_linear(c):
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
+def image_from_blender(node) -> ImageTexture | None:
+    """An Image Texture node's image as linear float RGB, or None when it has no pixels (a
+    missing file). Byte images hold their colour space's values (decoded here from sRGB,
+    kept as they are for Non-Color and linear spaces); float images are linear already."""
+    img = node.image
+    w, h = (int(v) for v in img.size)
+    c = int(img.channels)
+    if w * h * c == 0:
+        return None
+    px = np.empty(w * h * c, np.float32)
+    img.pixels.foreach_get(px)
+    px = px.reshape(h, w, c)
+    rgb = px[..., :3] if c >= 3 else np.repeat(px[..., :1], 3, axis=2)
+    if not img.is_float and "sRGB" in img.colorspace_settings.name:
+        rgb = _srgb_to_linear(rgb)
+    return ImageTexture(name=img.name, pixels=rgb,
+                        interpolation="Closest" if node.interpolation == 'Closest' else "Linear",
+                        extension="REPEAT" if node.extension == 'REPEAT' else "EXTEND")
+
+
+def render_uvs(me):
+    """(corners, 2) float32 UVs of the render UV map when a material of ``me`` reads an
+    image (base_color_image), else None: other meshes keep shared smooth vertices."""
+    if not any(base_color_image(m) is not None for m in me.materials):
+        return None
+    layer = next((l for l in me.uv_layers if l.active_render), None) or me.uv_layers.active
+    if layer is None:
+        return None
+    return _get(layer.uv, "vector", len(me.loops), np.float32, 2)
+
+
 def material_from_blender(mat) -> Material:
-    """Principled BSDF / Diffuse / Emission read from the node tree, else diffuse_color."""
+    """Principled BSDF / Diffuse / Emission read from the node tree, else diffuse_color; an
+    Image Texture into the base colour comes along (base_color is then its mean)."""
     if mat is None:
         return DEFAULT_MATERIAL
     base = tuple(float(c) for c in mat.diffuse_color[:3])
     emission, strength = (0.0, 0.0, 0.0), 0.0
+    texture = None
+    image_node = base_color_image(mat)
+    if image_node is not None:
+        texture = image_from_blender(image_node)
+        if texture is not None:
+            base = tuple(float(v) for v in texture.pixels.reshape(-1, 3).mean(axis=0))
     node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL') if _uses_nodes(mat) else None
     if node is not None:
         if node.type == 'BSDF_PRINCIPLED':
-            base = _socket_color(node, ("Base Color",), base)
+            base = base if texture else _socket_color(node, ("Base Color",), base)
             emission = _socket_color(node, ("Emission Color", "Emission"), (0.0, 0.0, 0.0))
             strength = _socket_value(node, "Emission Strength", 1.0)
         elif node.type == 'BSDF_DIFFUSE':
-            base = _socket_color(node, ("Color",), base)
+            base = base if texture else _socket_color(node, ("Color",), base)
         elif node.type == 'EMISSION':
             base = (0.0, 0.0, 0.0)
             emission = _socket_color(node, ("Color",), (1.0, 1.0, 1.0))
             strength = _socket_value(node, "Strength", 1.0)
     return Material(name=mat.name, base_color=base, emission_color=emission,
-                    emission_strength=strength)
+                    emission_strength=strength, base_color_texture=texture)
 
 
 # The surface shaders material_from_blender reads, and the inputs it reads of each.
@@ -205,12 +274,18 @@ def material_gaps(mat) -> list:
     names = _READ_INPUTS.get(node.type)
     if names is None:
         return [f"{node.bl_label} surface"]
+    image = base_color_image(mat)
     gaps = []
     for name in names:
         sock = node.inputs.get(name)
         src = _linked_node(sock) if sock is not None else None
-        if src is not None and src.type != 'RGB':
-            gaps.append(f"{src.bl_label} into {name}")
+        if src is None or src.type == 'RGB':
+            continue
+        if src == image and name == _BASE_COLOR_INPUT.get(node.type):
+            if image.image.size[0] * image.image.size[1] == 0:
+                gaps.append(f"missing image '{image.image.name}'")
+            continue
+        gaps.append(f"{src.bl_label} into {name}")
     return gaps
 
 
@@ -370,16 +445,20 @@ class _Builder:
         if key in self.mesh_index:
             return self.mesh_index[key]
         if obj.type == 'MESH':
+            uvs = render_uvs(data)
             mesh = self.cache.mesh(data, data.name,
-                                   lambda: mesh_from_blender(data, name=data.name))
+                                   lambda: mesh_from_blender(data, name=data.name, uvs=uvs),
+                                   uvs=uvs)
         else:
             try:
                 me = obj.to_mesh()
             except RuntimeError:
                 me = None
             try:
+                uvs = None if me is None else render_uvs(me)
                 mesh = None if me is None else self.cache.mesh(
-                    me, obj.name, lambda: mesh_from_blender(me, name=obj.name), identity=False)
+                    me, obj.name, lambda: mesh_from_blender(me, name=obj.name, uvs=uvs),
+                    identity=False, uvs=uvs)
             finally:
                 obj.to_mesh_clear()
         idx = None

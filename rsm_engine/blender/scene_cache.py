@@ -160,19 +160,22 @@ class CachePass:
         self.extracted = self.identity_hits = self.content_hits = 0
         self.index = None  # set by extract_scene: what the viewport's incremental sync needs
 
-    def mesh(self, me, name, build, identity=True):
-        """The core Mesh for evaluated mesh ``me``: cached, or ``build()`` once."""
+    def mesh(self, me, name, build, identity=True, uvs=None):
+        """The core Mesh for evaluated mesh ``me``: cached, or ``build()`` once. ``uvs``, the
+        UVs it will carry (extract.render_uvs), are part of the key: a material that starts
+        reading an image changes the Mesh, not the evaluated mesh."""
         cache = self.cache
         ident = None
         if identity:
             uid = getattr(me, "session_uid", None)
-            ident = (me.as_pointer(), uid) if uid is not None else None
+            ident = (me.as_pointer(), uid, uvs is not None) if uid is not None else None
         key = self._previous.get(ident) if ident is not None else None
         found, mesh = cache.lookup(key)
         if found:
             self.identity_hits += 1
         else:
-            key = (name, fingerprint(me))
+            uv_key = None if uvs is None else hashlib.sha1(uvs.tobytes()).digest()
+            key = (name, fingerprint(me), uv_key)
             cache.fingerprints += 1
             found, mesh = cache.lookup(key)
             if found:

@@ -228,7 +228,11 @@ class ViewportSession:
                     return False
                 lights[index] = light
             elif kind == 'MATERIAL':
-                materials[index] = extract.material_from_blender(id_)
+                material = extract.material_from_blender(id_)
+                if (material.base_color_texture is None) != (
+                        materials[index].base_color_texture is None):
+                    return False  # its meshes gain or lose their UVs
+                materials[index] = material
             else:
                 world = extract.world_from_blender(depsgraph.scene_eval.world)
         self.scene = Scene(camera=None, meshes=s.meshes, instances=instances,

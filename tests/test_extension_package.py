@@ -275,17 +275,27 @@ def test_install_and_render_with_blender_binary(linux_zip, tmp_path):
 
     blend, png = tmp_path / "f.blend", tmp_path / "frame_0001.png"
     # Built by that Blender itself: a 5.0 .blend may not open in an older Blender.
+    # The cube wears Blender's colour grid through an Image Texture node (read by UV).
     run("-b", "--factory-startup", "--python-expr",
         "import bpy; r = bpy.context.scene.render; "
         "r.resolution_x, r.resolution_y, r.resolution_percentage = 64, 48, 100; "
+        "img = bpy.data.images.new('Grid', 256, 256); img.generated_type = 'COLOR_GRID'; "
+        "img.pack(); m = bpy.data.materials['Material']; m.use_nodes = True; "
+        "t = m.node_tree.nodes.new('ShaderNodeTexImage'); t.image = img; "
+        "m.node_tree.links.new(t.outputs['Color'], "
+        "m.node_tree.nodes['Principled BSDF'].inputs['Base Color']); "
         f"bpy.ops.wm.save_as_mainfile(filepath={str(blend)!r})")
     run("--command", "extension", "install-file", "-r", "user_default", "-e", str(linux_zip))
     # -E fails (exit 1) if the add-on did not load, instead of falling back to EEVEE.
     out = run("-b", str(blend), "-E", "RSM_VSM", "-o", str(tmp_path / "frame_####"), "-F", "PNG", "-f", "1")
     assert "Saved:" in out and png.is_file(), out[-3000:]
+    assert "does not render" not in out, out[-3000:]  # the texture was read
     stats = run("-b", "--factory-startup", "--python-expr",
                 f"import bpy; px = bpy.data.images.load({str(png)!r}).pixels[:]; "
                 "lum = [px[i] + px[i + 1] + px[i + 2] for i in range(0, len(px), 4)]; "
-                "print('LUM', min(lum), max(lum))")
-    lo, hi = map(float, next(ln for ln in stats.splitlines() if ln.startswith("LUM")).split()[1:])
+                "hue = [max(px[i:i + 3]) - min(px[i:i + 3]) for i in range(0, len(px), 4)]; "
+                "print('LUM', min(lum), max(lum), max(hue))")
+    lo, hi, chroma = map(float, next(ln for ln in stats.splitlines()
+                                     if ln.startswith("LUM")).split()[1:])
     assert hi - lo > 0.05, (lo, hi)
+    assert chroma > 0.3, chroma  # the colour grid, not a grey cube

@@ -215,10 +215,12 @@ def image_from_blender(node) -> ImageTexture | None:
                         extension="REPEAT" if node.extension == 'REPEAT' else "EXTEND")
 
 
-def render_uvs(me):
-    """(corners, 2) float32 UVs of the render UV map when a material of ``me`` reads an
-    image (base_color_image), else None: other meshes keep shared smooth vertices."""
-    if not any(base_color_image(m) is not None for m in me.materials):
+def render_uvs(me, obj=None):
+    """(corners, 2) float32 UVs of the render UV map when a material of ``me`` (or one
+    linked to ``obj``'s slots) reads an image (base_color_image), else None: other meshes
+    keep shared smooth vertices."""
+    materials = list(me.materials) + ([s.material for s in obj.material_slots] if obj else [])
+    if not any(base_color_image(m) is not None for m in materials):
         return None
     layer = next((l for l in me.uv_layers if l.active_render), None) or me.uv_layers.active
     if layer is None:
@@ -445,7 +447,7 @@ class _Builder:
         if key in self.mesh_index:
             return self.mesh_index[key]
         if obj.type == 'MESH':
-            uvs = render_uvs(data)
+            uvs = render_uvs(data, obj)
             mesh = self.cache.mesh(data, data.name,
                                    lambda: mesh_from_blender(data, name=data.name, uvs=uvs),
                                    uvs=uvs)
@@ -455,7 +457,7 @@ class _Builder:
             except RuntimeError:
                 me = None
             try:
-                uvs = None if me is None else render_uvs(me)
+                uvs = None if me is None else render_uvs(me, obj)
                 mesh = None if me is None else self.cache.mesh(
                     me, obj.name, lambda: mesh_from_blender(me, name=obj.name, uvs=uvs),
                     identity=False, uvs=uvs)

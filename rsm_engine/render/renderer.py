@@ -306,6 +306,10 @@ class _Frame:
         # else. Indirect, Shadow, Depth and the debug pass need the composite's other
         # outputs and the unshadowed light; so does the supersampling resolve.
         self.wanted = set(s.passes) or set(PASS_NAMES)
+        # Images are a program variant: untextured scenes skip the UVs' cost (a quarter of
+        # the G-buffer pass).
+        self.textures_define = ({"TEXTURES": 1} if any(
+            m.base_color_texture is not None for m in self.scene.materials) else {})
         self.all_outputs = self.aa > 1 or bool(self.wanted & ({"Indirect"} | set(AUX_PASSES)))
         self.lights = []
         for light in self.scene.lights:
@@ -375,7 +379,8 @@ class _Frame:
         self.gbuffer.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.depth_func = "<"
-        program = self.programs.get("scene.vert", "gbuffer.frag", **self.emission_define())
+        program = self.programs.get("scene.vert", "gbuffer.frag", **self.emission_define(),
+                                    **self.textures_define)
         view = np.asarray(cam.view_matrix, np.float64)
         cam_to_world = np.linalg.inv(view)
         self.camera = dict(u_camera_view_proj=np.asarray(cam.projection_matrix, np.float64) @ view,
@@ -526,7 +531,7 @@ class _Frame:
 
     def light_maps(self, light):
         view = light_view(light, self.bounds, self.map_size(light))
-        program = self.programs.get("scene.vert", "light_view.frag")
+        program = self.programs.get("scene.vert", "light_view.frag", **self.textures_define)
         _set(program, **self.light_uniforms(view), u_texel_size=view.texel_size,
              u_texel_height=view.texel_height)
         n = view.size

@@ -68,7 +68,9 @@ def test_image_texture_is_read_as_linear_pixels_at_uvs(addon, colorspace, decode
     material = next(m for m in scene.materials if m.name == "Painted")
     tex = material.base_color_texture
     assert tex is not None and tex.interpolation == "Closest" and tex.extension == "REPEAT"
-    np.testing.assert_allclose(tex.pixels, decode(TEXELS), atol=1e-5)
+    # 8-bit, as the image holds it; decoded (by the GPU) as its colour space says
+    assert tex.pixels.dtype == np.uint8 and tex.srgb == (colorspace == "sRGB")
+    np.testing.assert_allclose(tex.linear(), decode(TEXELS), atol=1e-5)
     np.testing.assert_allclose(material.base_color, decode(TEXELS).reshape(-1, 3).mean(0),
                                atol=1e-5)
     mesh = scene.meshes[0]
@@ -99,7 +101,8 @@ def test_textured_plane_matches_cycles(addon):
     for (ys, xs), texel in zip(q, TEXELS.reshape(-1, 3)):
         want = srgb_to_linear(texel) / math.pi * 3.0
         np.testing.assert_allclose(cycles[ys, xs].mean(axis=(0, 1)), want, rtol=0.03)
-        np.testing.assert_allclose(ours[ys, xs].mean(axis=(0, 1)), want, rtol=0.01)
+        # (llvmpipe's sRGB decode of dark 8-bit values is ~2% off: 2e-4 here)
+        np.testing.assert_allclose(ours[ys, xs].mean(axis=(0, 1)), want, rtol=0.01, atol=5e-4)
 
 
 def test_missing_image_file_is_reported_and_left_out(addon):
@@ -112,3 +115,22 @@ def test_missing_image_file_is_reported_and_left_out(addon):
     assert material.base_color_texture is None
     assert stats.skipped == {sys.modules[ADDON + ".rsm_engine.blender.extract"].MATERIAL_NODES:
                              {"Painted (missing image 'Checker')"}}
+
+
+def test_unchanged_images_are_read_once_and_edited_ones_again(addon):
+    """Across extractions (animation frames, viewport syncs) an unchanged image is the same
+    ImageTexture, so it is neither read nor uploaded again; an edited one is read again."""
+    sc = textured_plane()
+    img = bpy.data.images["Checker"]
+    img.pack()  # as a saved file has it: not dirty
+    assert not img.is_dirty
+    first = extract(sc)[0].materials
+    again = extract(sc)[0].materials
+    tex = next(m for m in first if m.name == "Painted").base_color_texture
+    assert next(m for m in again if m.name == "Painted").base_color_texture is tex
+    px = np.empty(len(img.pixels), np.float32)
+    img.pixels.foreach_get(px)
+    px[:3] = 0.0  # paint the bottom-left texel black
+    img.pixels.foreach_set(px)
+    edited = next(m for m in extract(sc)[0].materials if m.name == "Painted").base_color_texture
+    assert edited is not tex and edited.pixels[0, 0, :3].tolist() == [0, 0, 0]

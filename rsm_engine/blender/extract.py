@@ -6,6 +6,7 @@ evaluated mesh: instances of the same data share one ``Mesh``.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import bpy
@@ -191,15 +192,42 @@ def base_color_image(mat):
     return src
 
 
-def _srgb_to_linear(c):
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
+# Images read by earlier extractions: image pointer -> (key, ImageTexture). Reading one is
+# the slow part (a 4K image: ~1 s of Image.pixels), and the renderer keeps a texture for as
+# long as it gets the same ImageTexture object.
+_IMAGES: dict = {}
+
+
+def _image_key(img, node):
+    """What an image's pixels depend on, or None when that cannot be told (edited in
+    Blender since it was loaded, a movie or sequence): then it is read every time."""
+    if img.is_dirty or img.source not in ('FILE', 'GENERATED'):
+        return None
+    stamp = None
+    if img.packed_file is not None:
+        stamp = ("packed", img.packed_file.size)
+    elif img.source == 'FILE':
+        try:
+            stamp = os.stat(bpy.path.abspath(img.filepath, library=img.library)).st_mtime_ns
+        except OSError:
+            return None
+    else:
+        stamp = (img.generated_type, tuple(img.generated_color), img.generated_width,
+                 img.generated_height, img.use_generated_float)
+    return (img.name, tuple(img.size), img.channels, img.is_float,
+            img.colorspace_settings.name, img.filepath_raw, stamp, node.interpolation,
+            node.extension)
 
 
 def image_from_blender(node) -> ImageTexture | None:
-    """An Image Texture node's image as linear float RGB, or None when it has no pixels (a
-    missing file). Byte images hold their colour space's values (decoded here from sRGB,
-    kept as they are for Non-Color and linear spaces); float images are linear already."""
+    """An Image Texture node's image, or None when it has no pixels (a missing file). Byte
+    images stay 8-bit, sRGB-encoded unless their colour space is Non-Color or linear (the
+    GPU decodes them); float images are linear already."""
     img = node.image
+    key = _image_key(img, node)
+    cached = _IMAGES.get(img.as_pointer())
+    if key is not None and cached is not None and cached[0] == key:
+        return cached[1]
     w, h = (int(v) for v in img.size)
     c = int(img.channels)
     if w * h * c == 0:
@@ -207,12 +235,16 @@ def image_from_blender(node) -> ImageTexture | None:
     px = np.empty(w * h * c, np.float32)
     img.pixels.foreach_get(px)
     px = px.reshape(h, w, c)
-    rgb = px[..., :3] if c >= 3 else np.repeat(px[..., :1], 3, axis=2)
-    if not img.is_float and "sRGB" in img.colorspace_settings.name:
-        rgb = _srgb_to_linear(rgb)
-    return ImageTexture(name=img.name, pixels=rgb,
-                        interpolation="Closest" if node.interpolation == 'Closest' else "Linear",
-                        extension="REPEAT" if node.extension == 'REPEAT' else "EXTEND")
+    if c < 3:
+        px = np.repeat(px[..., :1], 3, axis=2)
+    if not img.is_float:
+        px = (px * 255.0 + 0.5).astype(np.uint8)  # what the byte buffer holds
+    texture = ImageTexture(
+        name=img.name, pixels=px, srgb="sRGB" in img.colorspace_settings.name,
+        interpolation="Closest" if node.interpolation == 'Closest' else "Linear",
+        extension="REPEAT" if node.extension == 'REPEAT' else "EXTEND")
+    _IMAGES[img.as_pointer()] = (key, texture)
+    return texture
 
 
 def render_uvs(me, obj=None):
@@ -239,8 +271,10 @@ def material_from_blender(mat) -> Material:
     image_node = base_color_image(mat)
     if image_node is not None:
         texture = image_from_blender(image_node)
-        if texture is not None:
-            base = tuple(float(v) for v in texture.pixels.reshape(-1, 3).mean(axis=0))
+        if texture is not None:  # its mean, from a few thousand texels
+            step = max(1, int(np.sqrt(texture.pixels.shape[0] * texture.pixels.shape[1]
+                                      / 4096)))
+            base = tuple(float(v) for v in texture.linear(step).reshape(-1, 3).mean(axis=0))
     node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL') if _uses_nodes(mat) else None
     if node is not None:
         if node.type == 'BSDF_PRINCIPLED':
@@ -590,4 +624,8 @@ def extract_scene(depsgraph, camera_obj, width, height, window=None, should_stop
     scene = Scene(camera=camera, meshes=b.scene_meshes, instances=instances,
                   materials=b.materials, lights=lights,
                   world=world_from_blender(scene_eval.world))
+    # The image cache keeps what this scene uses (another user reads the rest again).
+    used = {id(m.base_color_texture) for m in b.materials}
+    for pointer in [p for p, (_, tex) in _IMAGES.items() if id(tex) not in used]:
+        del _IMAGES[pointer]
     return scene, b.stats

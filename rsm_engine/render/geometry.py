@@ -73,9 +73,16 @@ def upload_mesh(ctx, mesh) -> GpuMesh | None:
     )
 
 
+_SRGB_FORMATS = {3: 0x8C41, 4: 0x8C43}  # GL_SRGB8, GL_SRGB8_ALPHA8
+
+
 def upload_image(ctx, image) -> moderngl.Texture:
     h, w, components = image.pixels.shape
-    tex = ctx.texture((w, h), components, image.pixels.tobytes(), dtype="f4")
+    if image.pixels.dtype == np.uint8:
+        fmt = {"internal_format": _SRGB_FORMATS[components]} if image.srgb else {}
+        tex = ctx.texture((w, h), components, image.pixels.tobytes(), dtype="f1", **fmt)
+    else:
+        tex = ctx.texture((w, h), components, image.pixels.tobytes(), dtype="f4")
     tex.build_mipmaps()
     if image.interpolation == "Closest":
         tex.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)

@@ -56,21 +56,37 @@ class Mesh:
 
 @dataclass
 class ImageTexture:
-    """An image a material's base colour is read from at the mesh's UVs: linear RGB(A)
-    float32 (H, W, C), row 0 at the bottom (the order of Blender's Image.pixels)."""
+    """An image a material's base colour is read from at the mesh's UVs: (H, W, 3 or 4),
+    row 0 at the bottom (the order of Blender's Image.pixels). float32 pixels are linear;
+    uint8 pixels are 8-bit values, sRGB-encoded when ``srgb`` (the GPU decodes them when
+    sampling, and builds the mipmaps in linear light). Alpha is not used."""
 
     name: str
     pixels: np.ndarray
     interpolation: str = "Linear"  # Blender's names: "Linear" or "Closest"
     extension: str = "REPEAT"  # "REPEAT", or "EXTEND" (the edge texels continue)
+    srgb: bool = False
 
     def __post_init__(self):
-        px = np.asarray(self.pixels, dtype=np.float32)
+        px = np.asarray(self.pixels)
         if px.ndim != 3 or px.shape[2] not in (3, 4) or not px.size:
             raise ValueError(f"Image '{self.name}': pixels must be (H, W, 3 or 4), "
                              f"not {px.shape}")
-        self.pixels = np.ascontiguousarray(np.nan_to_num(px[..., :3], nan=0.0, posinf=0.0,
-                                                         neginf=0.0))
+        if px.dtype != np.uint8:
+            px = np.nan_to_num(px[..., :3].astype(np.float32), nan=0.0, posinf=0.0,
+                               neginf=0.0)
+            self.srgb = False
+        self.pixels = np.ascontiguousarray(px)
+
+    def linear(self, step=1) -> np.ndarray:
+        """Linear float RGB of every ``step``-th texel in each direction."""
+        px = self.pixels[::step, ::step, :3]
+        if px.dtype != np.uint8:
+            return px
+        c = np.arange(256) / 255.0
+        table = (np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+                 if self.srgb else c).astype(np.float32)
+        return table[px]
 
 
 @dataclass

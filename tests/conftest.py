@@ -70,6 +70,16 @@ def disable_addon():
     addon_utils.disable(ADDON, default_set=True)
 
 
+@pytest.fixture(scope="module")
+def renderer():
+    """One renderer core (its own GL context) for a module's core tests."""
+    pytest.importorskip("moderngl")
+    from rsm_engine.render.renderer import Renderer
+    r = Renderer()
+    yield r
+    r.release()
+
+
 @pytest.fixture
 def addon():
     """The enabled add-on module (``bl_ext.rsm_dev.rsm_vsm``)."""

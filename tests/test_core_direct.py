@@ -4,19 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from rsm_engine.render.renderer import Renderer
 from rsm_engine.render.transforms import light_matrix, object_matrix
 
 from core_helpers import box, fast_settings, pixel_world, plane_scene, point, spot, sun
 
 ALBEDO = 0.8
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    r = Renderer()
-    yield r
-    r.release()
 
 
 def render(renderer, scene, **kw):

@@ -15,13 +15,6 @@ ALBEDO = 0.8
 SIZE = (96, 96)
 
 
-@pytest.fixture(scope="module")
-def renderer():
-    r = Renderer()
-    yield r
-    r.release()
-
-
 def floor_and_wall() -> Scene:
     """A 2 x 2 m floor patch lit by a narrow spot, and a perpendicular wall at x = 0 that
     gets no direct light at all, only the bounce from the floor."""

@@ -15,13 +15,6 @@ from rsm_engine.render.transforms import light_matrix, look_at, perspective
 from core_helpers import fast_settings, plane_scene, point, spot, sun, top_camera
 
 
-@pytest.fixture(scope="module")
-def renderer():
-    r = Renderer()
-    yield r
-    r.release()
-
-
 def all_finite(res):
     for name, img in res.passes.items():
         assert np.isfinite(img).all(), name

@@ -2,17 +2,9 @@
 import numpy as np
 import pytest
 
-from rsm_engine.render.renderer import Renderer
 from rsm_engine.render.transforms import object_matrix
 
 from core_helpers import box, fast_settings, plane_scene, point, spot, sun
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    r = Renderer()
-    yield r
-    r.release()
 
 
 def blocker_scene(light):

@@ -7,20 +7,12 @@ import pytest
 
 from rsm_engine.render import Camera, ImageTexture, Instance, Material, Mesh, Scene
 from rsm_engine.render.demo_scene import quad
-from rsm_engine.render.renderer import Renderer
 from rsm_engine.render.transforms import look_at, orthographic
 
 from core_helpers import fast_settings, sun, top_camera
 
 RED, GREEN, BLUE, WHITE = (0.8, 0, 0), (0, 0.8, 0), (0, 0, 0.8), (0.8, 0.8, 0.8)
 SUN_E = 3.0
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    r = Renderer()
-    yield r
-    r.release()
 
 
 def textured_quad(corner, edge_u, edge_v, name):

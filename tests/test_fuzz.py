@@ -151,15 +151,6 @@ def core_scenes(draw):
     return scene, s
 
 
-@pytest.fixture(scope="module")
-def renderer():
-    pytest.importorskip("moderngl")
-    from rsm_engine.render.renderer import Renderer
-    r = Renderer()
-    yield r
-    r.release()
-
-
 @FUZZ
 @given(case=core_scenes())
 def test_core_random_scenes(renderer, case):

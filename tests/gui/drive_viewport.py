@@ -14,6 +14,7 @@ before and after the move.
 import os
 import sys
 import time
+from types import SimpleNamespace
 
 import bpy
 from mathutils import Vector
@@ -70,24 +71,33 @@ def drive(h):
     if scene.render.engine != H.ENGINE:
         raise RuntimeError(f"the scene's engine is {scene.render.engine}")
     view3d = H.area('VIEW_3D')
-    reg = H.region(view3d)
-    space = view3d.spaces.active
-    probe = P.ViewportProbe()
-    frame = P.CameraFrame(view3d)
-    h.result["region"] = list(H.screen_box(reg))
+    v = SimpleNamespace(view3d=view3d, reg=H.region(view3d), space=view3d.spaces.active,
+                        probe=P.ViewportProbe(), frame=P.CameraFrame(view3d))
+    h.result["region"] = list(H.screen_box(v.reg))
     h.result["window"] = [H.window().width, H.window().height]
+    yield from fit_and_converge(h, v)
+    yield from f12_then_idle(h, v, scene)
+    yield from new_window(h, v)
+    yield from move_and_undo(h, v)
+    h.result["draws"] = [{k: val for k, val in d.items() if k != "t"} | {"t": d["t"] - h.t0}
+                         for d in v.probe.draws]
+    h.result["syncs"] = [dict(d, t=d["t"] - h.t0) for d in v.probe.syncs]
+    v.frame.remove()
 
-    # Through the camera, in Solid shading (cheap redraws) while the frame is fitted.
+
+def fit_and_converge(h, v):
+    """Through the camera, in Solid shading (cheap redraws) while the frame is fitted; then
+    Rendered shading, every frame until it converged, as the user sees it."""
+    reg, frame, probe, space = v.reg, v.frame, v.probe, v.space
     space.region_3d.view_perspective = 'CAMERA'
     left = (reg.width - FRAME_W) // 2
     bottom = (reg.height - FRAME_H) // 2
-    yield from P.fit_camera_frame(h, view3d, frame, FRAME_W, left, bottom)
+    yield from P.fit_camera_frame(h, v.view3d, frame, FRAME_W, left, bottom)
     h.result["frame_region"] = list(frame.rect)
     h.result["frame_screen"] = to_screen(frame.rect, reg)
     h.result["suzanne_before"] = to_screen(suzanne_box(frame), reg)
     h.result["suzanne_after"] = to_screen(suzanne_box(frame, MOVE), reg)
 
-    # Rendered shading: every frame until it converged, as the user sees it.
     t = time.monotonic()
     space.shading.type = 'RENDERED'
     yield from wait_converged(h, probe, t, "first")
@@ -106,7 +116,12 @@ def drive(h):
     h.shot("converged_clean")
     h.result["converged_draw"] = at(h, probe.last)
 
-    # F12 of the same camera at the frame's size, saved as the 8-bit sRGB PNG Blender writes.
+
+def f12_then_idle(h, v, scene):
+    """F12 of the same camera at the frame's size, saved as the 8-bit sRGB PNG Blender
+    writes. Nothing changed, so the next redraw shows the same converged frame, and no job
+    runs."""
+    probe, view3d = v.probe, v.view3d
     t = time.monotonic()
     bpy.ops.render.render()
     h.result["f12_s"] = time.monotonic() - t
@@ -114,7 +129,6 @@ def drive(h):
     h.convert(os.path.join(h.out, "f12.png"), ".ppm")  # for the test to read
     h.log(f"F12 {scene.render.resolution_x}x{scene.render.resolution_y} "
           f"in {h.result['f12_s']:.2f}s")
-    # Nothing changed, so the next redraw shows the same converged frame, and no job runs.
     t = time.monotonic()
     view3d.tag_redraw()
     yield H.Wait("a redraw after F12", lambda: probe.last.get("t", 0) >= t, 30)
@@ -124,12 +138,15 @@ def drive(h):
     h.result["after_f12_draw"] = at(h, probe.last)
     yield from wait_converged(h, probe, t, "after_f12", shots=False)
 
-    # A new window (Window > New Window: a copy of this screen, its own Rendered viewport)
-    # also calls view_update with no updates; this viewport keeps its frame. Then closed.
+
+def new_window(h, v):
+    """A new window (Window > New Window: a copy of this screen, its own Rendered viewport)
+    also calls view_update with no updates; this viewport keeps its frame. Then closed."""
+    probe, view3d = v.probe, v.view3d
     ours = probe.last["engine"]
     t = time.monotonic()
     windows = list(bpy.context.window_manager.windows)
-    with bpy.context.temp_override(window=H.window(), area=view3d, region=reg):
+    with bpy.context.temp_override(window=H.window(), area=view3d, region=v.reg):
         bpy.ops.wm.window_new()
     new = [w for w in bpy.context.window_manager.windows if w not in windows]
     h.result["new_window"] = bool(new)
@@ -145,7 +162,11 @@ def drive(h):
             bpy.ops.wm.window_close()
     yield 1.0
 
-    # Move Suzanne (an undo step): the viewport renders again; the image changes around her.
+
+def move_and_undo(h, v):
+    """Move Suzanne (an undo step): the viewport renders again and the image changes around
+    her. Undo: Suzanne is back, and so is the converged frame of before."""
+    probe = v.probe
     with bpy.context.temp_override(window=H.window()):
         bpy.ops.ed.undo_push(message="before the move")
     t = time.monotonic()
@@ -158,18 +179,12 @@ def drive(h):
     h.shot("moved_clean")
     h.result["moved_wall_s"] = probe.last["t"] - t
 
-    # Undo: Suzanne is back, and so is the converged frame of before.
     t = time.monotonic()
-    with bpy.context.temp_override(window=H.window(), area=view3d, region=reg):
+    with bpy.context.temp_override(window=H.window(), area=v.view3d, region=v.reg):
         bpy.ops.ed.undo()
     yield from wait_converged(h, probe, t, "undone")
     yield 0.3
     h.shot("undone_clean")
     h.result["undone_wall_s"] = probe.last["t"] - t
-    h.result["draws"] = [{k: v for k, v in d.items() if k != "t"} | {"t": d["t"] - h.t0}
-                         for d in probe.draws]
-    h.result["syncs"] = [dict(d, t=d["t"] - h.t0) for d in probe.syncs]
-    frame.remove()
-
 
 H.main(drive)

@@ -12,14 +12,17 @@ from ..render.scene import Settings
 ADDON_PACKAGE = __package__.rpartition(".rsm_engine.blender")[0]
 
 # Bumped whenever a setting is renamed or changes meaning; see version_update.py.
-SETTINGS_VERSION = 4  # 2: the Direct, Indirect and Shadow passes became optional;
-# 3: soft shadows from the lights' sizes; 4: indirect_resolution renamed indirect_downscale
+SETTINGS_VERSION = 5  # 2: the Direct, Indirect and Shadow passes became optional;
+# 3: soft shadows from the lights' sizes; 4: indirect_resolution renamed indirect_downscale;
+# 5: the film's anti-aliasing samples (8) and a 1-texel default shadow blur
 
 _DEFAULTS = Settings()
 # Viewport variants of render settings (as Cycles' viewport samples): name -> Settings field.
 VIEWPORT_SETTINGS = {"viewport_samples": "samples",
-                     "viewport_indirect_downscale": "indirect_downscale"}
-VIEWPORT_DEFAULTS = {"viewport_samples": 100, "viewport_indirect_downscale": 8}
+                     "viewport_indirect_downscale": "indirect_downscale",
+                     "viewport_film_samples": "film_samples"}
+VIEWPORT_DEFAULTS = {"viewport_samples": 100, "viewport_indirect_downscale": 8,
+                     "viewport_film_samples": _DEFAULTS.film_samples}
 
 
 def settings_annotations():
@@ -81,16 +84,27 @@ def _viewport_properties():
             default=VIEWPORT_DEFAULTS["viewport_indirect_downscale"], min=1, max=16,
             description="Indirect Downscale in the 3D viewport's Rendered shading; while "
                         "navigating, a grid twice as coarse is shown first"),
+        "viewport_film_samples": IntProperty(
+            name="Viewport Anti-Aliasing Samples",
+            default=VIEWPORT_DEFAULTS["viewport_film_samples"], min=1, max=16,
+            description="Anti-Aliasing Samples in the 3D viewport's Rendered shading"),
     }
 
 
 def _frame_and_shadow_properties():
     return {
+        "film_samples": IntProperty(
+            name="Anti-Aliasing Samples", default=_DEFAULTS.film_samples, min=1, max=16,
+            description="Samples per pixel where edges are (silhouettes, creases and shadow "
+                        "edges), filtered as Cycles does with the Filter Size of the Film "
+                        "panel; other pixels take one. 1: one sample at each pixel centre, "
+                        "unfiltered, the quickest"),
         "antialiasing": IntProperty(
-            name="Anti-Aliasing", default=_DEFAULTS.antialiasing, min=1, max=4,
-            description="Subpixels per axis, averaged into each pixel: 2 renders 4 samples a "
-                        "pixel for smooth edges at about 4 times the cost of the direct "
-                        "light"),
+            name="Supersampling", default=_DEFAULTS.antialiasing, min=1, max=4,
+            description="Render every pass, the indirect light included, at this many "
+                        "pixels per pixel along each axis, for detail finer than a pixel "
+                        "away from edges (textures, thin objects): 2 costs about 4 times as "
+                        "much"),
         "shadow_map_size": IntProperty(
             name="Shadow Map Size", default=_DEFAULTS.shadow_map_size, min=64, max=16384,
             soft_max=8192, subtype='PIXEL',
@@ -239,6 +253,7 @@ def to_settings(settings, render, width, height, preview=False, viewport=False) 
     core = Settings(
         resolution=(int(width), int(height)),
         film_transparent=bool(render.film_transparent),
+        filter_size=float(render.filter_size),
         debug_rsm=bool(settings.debug_rsm),
         debug_shadow_depth=bool(settings.debug_shadow_depth),
         **values,

@@ -102,14 +102,22 @@ class RSMVSM_RENDER_PT_shadows(RSMVSMButtonsPanel, Panel):
 
 class RSMVSM_RENDER_PT_film(RSMVSMButtonsPanel, Panel):
     bl_label = "Film"
-    bl_options = {'DEFAULT_CLOSED'}
 
     def draw(self, context):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
-        layout.prop(context.scene.rsm_vsm, "antialiasing")
-        layout.prop(context.scene.render, "film_transparent", text="Transparent")
+        settings, rd = context.scene.rsm_vsm, context.scene.render
+        # Anti-aliasing samples in pairs, as EEVEE lists its samples; Filter Size is
+        # Blender's own, as EEVEE's and Cycles' Film panels show it.
+        col = layout.column(align=True)
+        col.prop(settings, "film_samples", text="Anti-Aliasing Render")
+        col.prop(settings, "viewport_film_samples", text="Viewport")
+        sub = layout.column()
+        sub.active = settings.film_samples > 1 or settings.viewport_film_samples > 1
+        sub.prop(rd, "filter_size")
+        layout.prop(rd, "film_transparent", text="Transparent")
+        layout.prop(settings, "antialiasing")
 
 
 class RSMVSM_RENDER_PT_passes(RSMVSMButtonsPanel, Panel):

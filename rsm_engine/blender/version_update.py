@@ -29,7 +29,21 @@ def _upgrade(scene, version):
             if old in settings:
                 setattr(settings, new, settings[old])
                 del settings[old]
+    if version < 5:  # one sample at each pixel centre, and shadows blurred over 2 texels
+        _keep_unfiltered_film_and_blur(scene)
     return properties.SETTINGS_VERSION
+
+
+def _keep_unfiltered_film_and_blur(scene):
+    settings = scene.rsm_vsm
+    settings.film_samples = settings.viewport_film_samples = 1
+    if not settings.is_property_set("blur_radius"):
+        settings.blur_radius = 2.0
+    for ob in scene.objects:
+        light = ob.data if ob.type == 'LIGHT' else None
+        if light is not None and light.library is None \
+                and not light.rsm_vsm.is_property_set("blur_radius"):
+            light.rsm_vsm.blur_radius = 2.0
 
 
 @persistent

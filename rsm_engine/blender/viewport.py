@@ -97,9 +97,10 @@ def viewport_settings(scene, width, height) -> Settings:
 
 def low_cost(settings: Settings) -> Settings:
     """The first frame shown while navigating: a quarter of the samples (at most 32), an
-    indirect grid twice as coarse on screen, no supersampling, and from 256x256 up half the
-    resolution (as Cycles' viewport starts coarse), drawn stretched over the region: every
-    full-screen pass costs per pixel. Shadows keep their maps, so only sharpness and the
+    indirect grid twice as coarse on screen, no supersampling and one sample a pixel
+    (film_samples 1, unfiltered), and from 256x256 up half the resolution (as Cycles'
+    viewport starts coarse), drawn stretched over the region: every full-screen pass
+    costs per pixel. Shadows keep their maps, so only sharpness and the
     noise of the bounce change when the frame refines."""
     width, height = settings.resolution
     scale = 2 if width * height >= 256 * 256 else 1
@@ -107,7 +108,7 @@ def low_cost(settings: Settings) -> Settings:
         settings, resolution=(-(-width // scale), -(-height // scale)),
         samples=max(1, min(32, settings.samples // 4)),
         indirect_downscale=min(16, max(2, settings.indirect_downscale * 2 // scale)),
-        antialiasing=1)
+        antialiasing=1, film_samples=1)
 
 
 @dataclass

@@ -10,7 +10,8 @@ bpy = pytest.importorskip("bpy")
 from tests.devkit.blender import ADDON, reset_startup_scene  # noqa: E402
 
 SETTINGS = ("samples", "sample_radius", "indirect_strength", "indirect_downscale",
-            "shadow_map_size", "bounce_map_size", "blur_radius", "light_bleed_reduction", "min_variance")
+            "shadow_map_size", "bounce_map_size", "blur_radius", "light_bleed_reduction",
+            "min_variance", "film_samples")
 
 
 def mod(name):
@@ -61,6 +62,12 @@ def test_to_settings_maps_scene_and_caps_previews(addon):
         ((30, 20), 400, 2048, True, True)
     pv = to_settings(s, scene.render, 30, 20, preview=True)
     assert (pv.samples, pv.shadow_map_size, pv.debug_rsm, pv.indirect_downscale) == (32, 512, False, 4)
+    # The film's filter is Blender's own Film > Filter Size; its samples ours, per use.
+    scene.render.filter_size = 2.25
+    s.film_samples, s.viewport_film_samples = 5, 3
+    st = to_settings(s, scene.render, 30, 20)
+    vp = to_settings(s, scene.render, 30, 20, viewport=True)
+    assert (st.filter_size, st.film_samples, vp.film_samples) == (2.25, 5, 3)
 
 
 def test_new_scenes_take_preference_defaults(prefs):
@@ -121,6 +128,21 @@ def test_version_update_upgrades_old_settings(addon):
     vu.do_versions(None)
     assert (s.indirect_downscale, s.viewport_indirect_downscale) == (2, 6)
     assert "indirect_resolution" not in s and s.settings_version == props.SETTINGS_VERSION
+    # Up to version 4 a frame had one sample a pixel and shadows blurred over 2 texels by
+    # default: such files keep both (a blur they set stays theirs), and so do their lights.
+    light = bpy.data.lights.new("Sun", 'SUN')
+    bpy.context.scene.collection.objects.link(bpy.data.objects.new("Sun", light))
+    light.rsm_vsm.property_unset("blur_radius")
+    s.property_unset("blur_radius")
+    s.film_samples = s.viewport_film_samples = 8
+    s.settings_version = 4
+    vu.do_versions(None)
+    assert (s.film_samples, s.viewport_film_samples, s.blur_radius) == (1, 1, 2.0)
+    assert light.rsm_vsm.blur_radius == 2.0
+    s.blur_radius, s.settings_version = 3.5, 4
+    vu.do_versions(None)
+    assert s.blur_radius == 3.5 and s.settings_version == props.SETTINGS_VERSION
+    assert s.bl_rna.properties["blur_radius"].default == 1.0  # new scenes: 1 texel
 
 
 def test_blender_panels_shown_for_our_engine(addon):

@@ -233,6 +233,7 @@ def test_low_cost_frame_settings(world):
     assert (full.samples, full.indirect_downscale, full.antialiasing) == (100, 8, 2)
     low = vp.low_cost(full)
     assert (low.samples, low.indirect_downscale, low.antialiasing) == (25, 16, 1)
+    assert (full.film_samples, low.film_samples) == (8, 1)  # the first frame: centres only
     # A large viewport starts at half the resolution; the grid is as coarse on screen.
     big = vp.low_cost(vp.viewport_settings(world.scene, 960, 540))
     assert (big.resolution, big.samples, big.indirect_downscale) == ((480, 270), 25, 8)

@@ -1,5 +1,6 @@
 """The fidelity scenes, our engine (RSM_VSM) against cached Cycles references: direct light,
-soft penumbrae, one-bounce regression guards, and the sun room's bounce-lit ceiling.
+soft penumbrae, direct-only and one-bounce regression guards, and the sun room's bounce-lit
+ceiling.
 
 References are cached Cycles renders (see tests/devkit/reference.py); the first run renders
 them (about half a minute each on 2 cores), later runs read the EXR cache under
@@ -16,16 +17,22 @@ from tests.devkit import scenes  # noqa: E402
 RES = 128
 
 
-# Regression guards: today's value at RES with default settings plus ~10%. With the
-# screen-space indirect occlusion (default on) and soft shadows from the lights' sizes:
-# rRMSE 0.0622 / 0.0365 / 0.0406 / 0.0250 / 0.0333, indirect-only 0.116 / 0.0746 / 0.131 /
-# 0.271 / 0.120 (cornell, sun room, point room, shadow shapes, soft light). The sun room and
-# shadow shapes were 0.058 / 0.030 with sharp shadows (their sun is 0.5 degrees wide).
+# Regression guards: today's value at RES with default settings plus ~10%, against the
+# anti-aliased references (Blender's default film), which the default frame is made for
+# since issue 13: rRMSE one-bounce 0.0428 / 0.0182 / 0.0397 / 0.0113 / 0.0281, indirect-only
+# 0.103 / 0.070 / 0.128 / 0.218 / 0.116 (cornell, sun room, point room, shadow shapes, soft
+# light); direct-only on every scene 0.0170 / 0.0123 / 0.0047 / 0.0085 / 0.0278 and area
+# mesh 0.094, pole sun 0.0093, disk wall 0.234, textured sun 0.0183 (before the film, one
+# sample a pixel: 0.118 / 0.137 / 0.028 / 0.045 / 0.058 / 0.152 / 0.057 / 0.234 / 0.054).
+# The new scenes' bounce has no guard yet: its references take minutes each on 2 cores.
 # They are not goals; lowering them is the point of fidelity work.
-ONEBOUNCE_MAX = {"cornell_spot": 0.069, "sun_room": 0.041, "point_room": 0.045,
-                 "shadow_shapes": 0.028, "soft_light": 0.037}
-INDIRECT_MAX = {"cornell_spot": 0.125, "sun_room": 0.085, "point_room": 0.146,
-                "shadow_shapes": 0.30, "soft_light": 0.135}
+ONEBOUNCE_MAX = {"cornell_spot": 0.047, "sun_room": 0.020, "point_room": 0.044,
+                 "shadow_shapes": 0.0125, "soft_light": 0.031}
+INDIRECT_MAX = {"cornell_spot": 0.114, "sun_room": 0.077, "point_room": 0.141,
+                "shadow_shapes": 0.24, "soft_light": 0.128}
+DIRECT_MAX = {"cornell_spot": 0.019, "sun_room": 0.0135, "point_room": 0.0052,
+              "shadow_shapes": 0.0094, "soft_light": 0.031, "area_mesh": 0.104,
+              "pole_sun": 0.0102, "disk_wall": 0.257, "textured_sun": 0.020}
 
 
 def render_ours(name, **settings):
@@ -43,7 +50,8 @@ def render_ours(name, **settings):
 @pytest.mark.parametrize("name", ["cornell_spot", "point_room"])
 def test_direct_only_matches_cycles_direct(addon, name):
     """Units, spot cone and hard shadow placement: rRMSE <= 0.03 with a small blur."""
-    ours = render_ours(name, indirect_strength=0.0, blur_radius=0.5, antialiasing=4)
+    ours = render_ours(name, indirect_strength=0.0, blur_radius=0.5, antialiasing=4,
+                       film_samples=1)
     err = M.rrmse(ours, R.reference(name, RES, "direct_box"))
     assert err <= 0.03, f"{name}: direct-only rRMSE {err:.4f} > 0.03"
 
@@ -51,21 +59,28 @@ def test_direct_only_matches_cycles_direct(addon, name):
 def test_soft_light_penumbrae_match_cycles(addon):
     """A 0.4 m spot light: penumbrae from its size, sharp at contacts, as Cycles has them.
     Sharp shadows (the size ignored) are nearly twice as far off."""
-    soft = render_ours("soft_light", indirect_strength=0.0, blur_radius=0.5, antialiasing=4)
-    sharp = render_ours("soft_light", indirect_strength=0.0, blur_radius=0.5, antialiasing=4,
-                        soft_shadows=False)
+    box = dict(indirect_strength=0.0, blur_radius=0.5, antialiasing=4, film_samples=1)
+    soft = render_ours("soft_light", **box)
+    sharp = render_ours("soft_light", **box, soft_shadows=False)
     ref = R.reference("soft_light", RES, "direct_box")
     err, err_sharp = M.rrmse(soft, ref), M.rrmse(sharp, ref)
     assert err <= 0.035, f"soft light direct-only rRMSE {err:.4f}"
     assert err_sharp >= 1.6 * err, f"sharp {err_sharp:.4f} against soft {err:.4f}"
 
 
+@pytest.mark.parametrize("name", list(DIRECT_MAX))
+def test_direct_regression_guard(addon, name):
+    off = render_ours(name, indirect_strength=0.0)
+    err = M.rrmse(off, R.reference(name, RES, "direct_aa"))
+    assert err <= DIRECT_MAX[name], f"{name}: direct-only rRMSE {err:.4f}"
+
+
 @pytest.mark.parametrize("name", list(ONEBOUNCE_MAX))
 def test_onebounce_regression_guard(addon, name):
     on = render_ours(name)
     off = render_ours(name, indirect_strength=0.0)
-    ref_on = R.reference(name, RES, "onebounce")
-    ref_off = R.reference(name, RES, "direct")
+    ref_on = R.reference(name, RES, "onebounce_aa")
+    ref_off = R.reference(name, RES, "direct_aa")
     err = M.rrmse(on, ref_on)
     ind = M.indirect_rrmse(on, off, ref_on, ref_off)
     assert err <= ONEBOUNCE_MAX[name], f"{name}: one-bounce rRMSE {err:.4f}"

@@ -31,6 +31,8 @@ def _upgrade(scene, version):
                 del settings[old]
     if version < 5:  # one sample at each pixel centre, and shadows blurred over 2 texels
         _keep_unfiltered_film_and_blur(scene)
+    if version < 9:  # the viewport variants were the refined frame's; now the first frame's
+        _first_frame_from_refined(scene.rsm_vsm)
     return properties.SETTINGS_VERSION
 
 
@@ -44,6 +46,17 @@ def _keep_unfiltered_film_and_blur(scene):
         if light is not None and light.library is None \
                 and not light.rsm_vsm.is_property_set("blur_radius"):
             light.rsm_vsm.blur_radius = 2.0
+
+
+def _first_frame_from_refined(settings):
+    """The first frame these files showed: a quarter of the viewport samples (at most 32)
+    and the viewport downscale (2 to 16) at half the viewport's size. Unset values were the
+    old defaults, 100 and 8."""
+    def old(name, default):
+        return getattr(settings, name) if settings.is_property_set(name) else default
+    settings.viewport_samples = max(1, min(32, old("viewport_samples", 100) // 4))
+    settings.viewport_indirect_downscale = min(16, max(2, old("viewport_indirect_downscale",
+                                                              8)))
 
 
 @persistent

@@ -65,6 +65,7 @@ class Frame:
     lights: tuple  # the lights that add light: finite, with power
     indirect: bool  # the bounce is gathered
     film: Film | None  # samples and filter where edges are (film.py); None: centres only
+    sample_pass: tuple = (0, 1)  # (residue, modulus) of the samples gathered (Settings)
     warnings: list = field(default_factory=list, compare=False)
 
     @property
@@ -102,6 +103,10 @@ class Frame:
         return {"UNSHADOWED": 1, **({"FILM": 1} if self.film is not None else {})} \
             if self.unshadowed else {}
 
+    def sample_pass_define(self) -> dict:
+        # A whole frame keeps the program without the pass's test in its sample loops.
+        return {"SAMPLE_PASS": 1} if self.sample_pass[1] > 1 else {}
+
 
 def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_limit: int,
                warnings: list) -> Frame:
@@ -129,7 +134,8 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         all_outputs=bool(wanted & _all_outputs_passes(film)) or (aa > 1 and film is None),
         textured=any(m.base_color_texture is not None for m in scene.materials),
         emission=any(np.any(m.emission > 0) for m in scene.materials),
-        lights=(), indirect=settings.indirect_strength != 0.0, film=film, warnings=warnings)
+        lights=(), indirect=settings.indirect_strength != 0.0, film=film,
+        sample_pass=_check_sample_pass(settings), warnings=warnings)
     return replace(frame, lights=tuple(_lights_that_add_light(frame)))
 
 
@@ -137,6 +143,14 @@ def _all_outputs_passes(film) -> set:
     """The passes that need the composite's other outputs (composite.frag): with the
     film, the resolve filters Direct together with them."""
     return {"Indirect"} | set(AUX_PASSES) | ({"Direct"} if film is not None else set())
+
+
+def _check_sample_pass(settings) -> tuple:
+    residue, modulus = (int(v) for v in settings.sample_pass)
+    if not (1 <= modulus <= MAX_SAMPLES and 0 <= residue < modulus):
+        raise RenderError(f"Sample pass {residue} of {modulus} does not exist: the residue "
+                          f"must be at least 0 and below the modulus (1 to {MAX_SAMPLES})")
+    return residue, modulus
 
 
 def _check_resolution(settings, texture_limit) -> tuple:
@@ -152,10 +166,11 @@ def _check_resolution(settings, texture_limit) -> tuple:
             * (FRAME_BYTES_PER_PIXEL + extra))
     if need > MAX_FRAME_BYTES:
         raise RenderError(
-            f"Resolution {width}x{height} with anti-aliasing {settings.antialiasing} needs "
+            f"Resolution {width}x{height} with Supersampling {settings.antialiasing} and "
+            f"{settings.film_samples} Anti-Aliasing Samples needs "
             f"about {need / 2**30:.0f} GB of render targets (at most "
-            f"{MAX_FRAME_BYTES >> 30} GB); lower the resolution, its percentage or the "
-            f"anti-aliasing")
+            f"{MAX_FRAME_BYTES >> 30} GB); lower the resolution, its percentage, the "
+            f"Supersampling or the Anti-Aliasing Samples")
     return width, height
 
 

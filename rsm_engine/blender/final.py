@@ -76,10 +76,14 @@ def _render(engine, depsgraph):
         return
     window = extract.border_pixels(scene.render, width, height)
     size = (width, height) if window is None else (window[2] - window[0], window[3] - window[1])
-
-    core_scene, stats, seconds = _synchronize(engine, depsgraph, camera, width, height, window)
     settings = properties.to_settings(scene.rsm_vsm, scene.render, *size,
                                       preview=engine.is_preview)
+    rendered, crop = _film_margin(settings, window, width, height)
+    if rendered is not None:
+        settings.resolution = (rendered[2] - rendered[0], rendered[3] - rendered[1])
+
+    core_scene, stats, seconds = _synchronize(engine, depsgraph, camera, width, height,
+                                              rendered)
     settings.passes = tuple(p.name for p in list_passes(scene, view_layer))  # read only these
     summary = (f"{stats.instances} objects, {stats.triangles:,} triangles, "
                f"{stats.lights} lights")
@@ -91,10 +95,26 @@ def _render(engine, depsgraph):
         raise RenderCancelled("Writing the result")
     for message in result.warnings:
         engine.report({'WARNING'}, message)
-    _write_result(engine, view_layer.name, result.passes, size)
+    x, y = crop
+    passes = {name: data[y:y + size[1], x:x + size[0]] for name, data in result.passes.items()}
+    _write_result(engine, view_layer.name, passes, size)
     engine.update_progress(1.0)
     total = sum(result.timings.values()) if result.timings else 0.0
     show_stats(engine, f"{summary} | rendered in {total:.2f}s")
+
+
+def _film_margin(settings, window, width, height):
+    """(the window rendered, (x, y) of the border's corner in it): a border render with the
+    film renders a margin around the border and cuts it off, since the film's filter
+    reaches filter_size pixels past each pixel: the border's edge pixels then come out as in
+    the full frame (an edge pixel stands in for what lies beyond a frame)."""
+    margin = int(np.ceil(settings.filter_size)) if settings.film_samples > 1 else 0
+    if window is None or margin <= 0:
+        return window, (0, 0)
+    x0, y0, x1, y1 = window
+    wider = (max(0, x0 - margin), max(0, y0 - margin),
+             min(width, x1 + margin), min(height, y1 + margin))
+    return wider, (x0 - wider[0], y0 - wider[1])
 
 
 def _synchronize(engine, depsgraph, camera, width, height, window):

@@ -101,7 +101,8 @@ def resolve(device: Device, frame: Frame, composited: Composited) -> Target:
 def read_back(frame: Frame, composited: Composited, resolved) -> dict:
     """One float32 read per pass wanted, from the resolve where there is one (the film's,
     or supersampling's box): name -> (H, W, C), rows bottom-up. With the film, Depth and
-    Normal come from the pixel centres, as Cycles writes them from one sample. resolved:
+    Normal come from the pixel centres, as Cycles writes them from one sample (and the
+    debug IndirectRecomputed, a mask). resolved:
     supersampling's box resolve (a Target), the film's (film_resolve.RESOLVED's targets),
     or None."""
     out = composited.target
@@ -114,7 +115,9 @@ def read_back(frame: Frame, composited: Composited, resolved) -> dict:
                    "Indirect": (resolved, 2), "aux": (resolved, 3), "Normal": (resolved, 4)}
     else:  # film_resolve.RESOLVED's targets
         sources = {name: (target, 0) for name, target in zip(RESOLVED, resolved)}
-        sources.update(Normal=centres["Normal"], Depth=centres["aux"])
+        # IndirectRecomputed too: a debug mask of the pixels gathered in full, not light.
+        sources.update(Normal=centres["Normal"], Depth=centres["aux"],
+                       IndirectRecomputed=centres["aux"])
     wanted, passes = frame.wanted, {}
     for name in ("Combined", "Direct", "Indirect", "Normal"):
         if name in wanted:

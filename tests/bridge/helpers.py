@@ -65,6 +65,18 @@ def assert_physical(p):
         assert p["Depth"].min() > 0.0
 
 
+def inner(mask, px=2):
+    """The pixels of ``mask`` (H, W) whose neighbours up to ``px`` pixels away in x and y
+    are all in it: where the film's filter (Filter Size 1.5 px, and the extra samples of
+    edge pixels) sees only that surface."""
+    out = mask.copy()
+    for _ in range(px):
+        p = np.pad(out, 1)
+        out = out & p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:] \
+            & p[:-2, :-2] & p[:-2, 2:] & p[2:, :-2] & p[2:, 2:]
+    return out
+
+
 def small(scene, width=32, height=24, samples=16, shadow_map_size=128):
     setup_render(scene, width, height, samples=samples, shadow_map_size=shadow_map_size)
     scene.rsm_vsm.indirect_downscale = 2

@@ -14,7 +14,7 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from tests.bridge.helpers import (add_camera, add_light, add_mesh, assert_physical,  # noqa: E402
-                                  module, render_passes, reports, set_world, small)
+                                  inner, module, render_passes, reports, set_world, small)
 from tests.devkit.blender import reset_startup_scene  # noqa: E402
 
 
@@ -100,12 +100,14 @@ def test_no_lights_is_ambient_and_emission_only(startup, tmp_path, capfd):
     assert rep == []
     assert_physical(p)
     assert np.all(p["Direct"] == 0) and np.all(p["Indirect"] == 0)
+    # Away from the cube's outline (the film's filter mixes the two surfaces there).
     hit = p["Depth"][..., 0] < 1e9
-    cube = hit & (np.abs(p["Combined"][..., 0] - 2.05) < 1e-4)
-    floor = hit & ~cube
-    assert cube.sum() > 50 and floor.sum() > 50
+    glows = hit & (p["Combined"][..., 0] > 0.5)
+    cube, floor = inner(glows), inner(hit & ~glows)
+    assert cube.sum() > 15 and floor.sum() > 50
     np.testing.assert_allclose(p["Combined"][cube][:, :3], [[2.05, 1.05, 0.55]] * cube.sum(),
-                               atol=1e-5)
+                               atol=2e-4)  # the crease's extra samples: 1.1e-4 measured
+    # (they take the world's light from a neighbour pixel, as the film's composite does)
     np.testing.assert_allclose(p["Combined"][floor][:, :3], 0.08, atol=1e-5)  # 0.8 x 0.1
 
 
@@ -126,7 +128,7 @@ def test_all_shadows_off_is_the_unshadowed_render(startup, tmp_path):
     for p in (shadowed, off, no_caster):
         assert_physical(p)
     np.testing.assert_allclose(off["Direct"], no_caster["Direct"], rtol=1e-5, atol=1e-6)
-    np.testing.assert_array_equal(off["Shadow"], 1.0)
+    np.testing.assert_allclose(off["Shadow"], 1.0, atol=1e-6)  # the film's weights sum to 1
     floor = (off["Normal"][..., 2] > 0.99) & (off["Depth"][..., 0] < 1e9)
     dark = floor & (shadowed["Direct"].sum(-1) < 0.5 * off["Direct"].sum(-1))
     assert dark.sum() > 10  # the cube's shadows, gone with shadows off
@@ -250,7 +252,7 @@ def _light_inside_mesh(scene):
 
 
 def _camera_inside_wall(scene):
-    scene.camera.location = (0.9, 0.0, 0.0)  # inside the cube, looking out through it
+    scene.camera.location = (0.9, 0.0, 0.0)  # inside the cube, looking at its far wall
     scene.camera.rotation_euler = (math.pi / 2, 0, math.pi / 2)
 
 
@@ -288,9 +290,13 @@ def test_extreme_values_stay_finite(startup, tmp_path, capfd, change):
         lit = reference["Direct"] > 1e-3
         np.testing.assert_allclose(p["Direct"][lit], reference["Direct"][lit] * 1e6, rtol=1e-3)
     elif name == "_sun_horizon":  # grazing light: nothing on the floor, the cube side lit
-        assert direct[floor].max() < 1e-3 and direct.max() > 0.1
+        # (away from the cube's outline, where the film's filter mixes in the lit side)
+        assert direct[inner(floor)].max() < 1e-3 and direct.max() > 0.1
     elif name == "_light_inside_mesh":  # the closed cube holds all the light in
         assert direct[floor].max() < 0.02 * reference["Direct"].sum(-1)[floor].max()
+    elif name == "_camera_inside_wall":  # ... and out: from inside no light bleeds through
+        assert direct.max() < 1e-3 * reference["Direct"].sum(-1).max()
+        assert p["Combined"][..., :3].max() > 0.0  # the world's light, bounced
     elif name == "_clip_range":  # the same picture, depth for depth
         # (but at edges: a 24-bit depth buffer from 1e-5 m resolves ~0.6 m at 10 m)
         hit = reference["Depth"] < 1e9

@@ -8,6 +8,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from tests.bridge.helpers import inner  # noqa: E402
 from tests.devkit.blender import (ADDON, disable_addon, enable_addon, read_exr,  # noqa: E402
                       render_exr, reset_startup_scene, setup_render)
 
@@ -217,7 +218,13 @@ def test_film_transparent_alpha(startup, tmp_path):
     bpy.context.view_layer.use_pass_z = True
     d = render_exr(scene, tmp_path / "alpha.exr")
     alpha, hit = d["ViewLayer.Combined.A"], d["ViewLayer.Depth.Z"] < 1e9
-    assert np.all(alpha[~hit] == 0) and np.all(alpha[hit] > 0.99)
+    assert np.all(alpha[inner(~hit)] == 0) and np.all(alpha[inner(hit)] > 0.99)
+    # At the outline the film filters alpha as Cycles does: in between, never beyond.
+    edge = ~inner(hit, 1) & ~inner(~hit, 1)
+    assert 0.0 <= alpha.min() and alpha.max() <= 1.0
+    between = np.mean((alpha[edge] > 0.01) & (alpha[edge] < 0.99))
+    print(f"outline: {edge.sum()} px, {between:.2f} in between")
+    assert between > 0.3
 
 
 def test_no_camera_is_an_error_and_saves_nothing(startup, tmp_path):

@@ -3,6 +3,8 @@
     .venv/bin/python scripts/bench.py            # the full run (5-10 min on 2 shared cores)
     .venv/bin/python scripts/bench.py --quick    # 640x360 and 400 samples only
     .venv/bin/python scripts/bench.py --sizes 640x360 --samples 400 --eevee-sizes ""
+    .venv/bin/python scripts/bench.py --film-only --sizes 1920x1080 --samples 400 \
+        --error-res 0 --film-rounds 5       # the film's cost only (issue 13)
 
 One process, one run, one scene: the fidelity suite's Cornell box
 (tests/devkit/scenes/cornell.py, spot light, subdivided Suzanne), resized to each frame size
@@ -87,6 +89,8 @@ def parse_args(argv):
     p.add_argument("--film-rounds", type=int, default=3,
                    help="alternating rounds of the film's cost (1 sample against the "
                         "default) at the largest size; 0 skips it")
+    p.add_argument("--film-only", action="store_true",
+                   help="only the film's cost at the largest size (issue 13's target)")
     p.add_argument("--output", default=str(OUT / "BENCH.md"))
     a = p.parse_args(argv)
     if a.quick:
@@ -95,6 +99,8 @@ def parse_args(argv):
     a.sizes, a.eevee_sizes, a.cycles_sizes = (parse_sizes(s) for s in
                                               (a.sizes, a.eevee_sizes, a.cycles_sizes))
     a.samples = [int(s) for s in a.samples.split(",") if s.strip()]
+    if a.film_only and a.film_rounds < 1:
+        p.error("--film-only needs --film-rounds >= 1")
     if not a.sizes or not a.samples or a.repeat < 1:
         p.error("need at least one size, one sample count and --repeat >= 1")
     return a
@@ -427,19 +433,23 @@ def main(argv=None):
     t_start = time.perf_counter()
     b = start(a)
     header(b)
-    our_engine(b)
-    if a.film_rounds:
+    if a.film_only:
         film_cost(b)
-    scaling(b)
-    if a.eevee_sizes:
-        eevee(b)
-    if b.ref is not None:
-        cycles_equal_error(b)
-    if a.cycles_sizes:
-        cycles_one_sample(b)
-    targets(b)
-    if a.viewport_size:
-        viewport(b)
+        targets(b)
+    else:
+        our_engine(b)
+        if a.film_rounds:
+            film_cost(b)
+        scaling(b)
+        if a.eevee_sizes:
+            eevee(b)
+        if b.ref is not None:
+            cycles_equal_error(b)
+        if a.cycles_sizes:
+            cycles_one_sample(b)
+        targets(b)
+        if a.viewport_size:
+            viewport(b)
     b.rep.add(f"Peak RSS of the whole run: {rss_mb():.0f} MB. Wall time of the run: "
               f"{time.perf_counter() - t_start:.0f} s. Images in out/bench/.")
     b.rep.write(a.output)

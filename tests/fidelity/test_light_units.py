@@ -67,6 +67,7 @@ def render_cycles(scene, path):
 def render_ours(scene, path):
     setup_render(scene, SIZE, SIZE, samples=16, shadow_map_size=512)
     scene.rsm_vsm.indirect_strength = 0.0  # Cycles max_bounces=0: direct light only
+    scene.render.filter_size = 0.01  # Film > Filter Size: point-sampled, as Cycles is here
     return render_exr(scene, path, multilayer=False)
 
 

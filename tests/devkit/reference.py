@@ -61,7 +61,7 @@ AA_FILTER_WIDTH = 1.5  # px, Blender's default filter_size / Cycles' filter_widt
 # the noise at 256x256. disk_wall (a disk light 6 cm from a wall, sampled at grazing
 # angles) at 2048: two seeds of onebounce_aa differ by 0.0107, so each has about 0.0076;
 # 1024 left 0.0086 in direct_aa alone (~200 s for onebounce_aa on the loaded host).
-BASE_SAMPLES = {"point_room": 1024, "disk_wall": 2048}
+BASE_SAMPLES = {"point_room": 1024, "halo_room": 1024, "disk_wall": 2048}
 REFERENCE = dict(threshold=0.0015, min_samples=64, seed=1)
 
 
@@ -159,7 +159,7 @@ def read_exr(path) -> np.ndarray:
 
 
 def scene_hash(name: str, resolution: int, kind: str, settings: dict) -> str:
-    module = scenes.SCENES[name]
+    module = scenes.module(name)
     src = inspect.getsource(module) + inspect.getsource(_common)
     for source in getattr(module, "SOURCES", ()):  # what else a builder reads (cornell)
         src += inspect.getsource(source)

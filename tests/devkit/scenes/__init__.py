@@ -4,8 +4,8 @@ Each builder takes the square resolution in pixels and leaves the built scene as
 `bpy.context.scene`. The reference cache hashes a builder's module source plus `_common`
 and the modules it lists in ``SOURCES``.
 """
-from . import (area_mesh, cornell, disk_wall, point_room, pole_sun, shadow_shapes, soft_light,
-               sun_room, textured_sun)
+from . import (area_mesh, cornell, disk_wall, halo_room, point_room, pole_sun, shadow_shapes,
+               soft_light, sun_room, textured_sun)
 
 SCENES = {
     "cornell_spot": cornell,
@@ -19,9 +19,21 @@ SCENES = {
     "disk_wall": disk_wall,
     "textured_sun": textured_sun,
 }
+# Scenes for single studies, with references like the suite's but outside its loops.
+STUDY_SCENES = {
+    "halo_room": halo_room,
+}
+
+
+def module(name: str):
+    """The builder module of a suite or study scene."""
+    if name in SCENES:
+        return SCENES[name]
+    if name in STUDY_SCENES:
+        return STUDY_SCENES[name]
+    raise KeyError(f"unknown fidelity scene '{name}', choose one of "
+                   f"{sorted(SCENES) + sorted(STUDY_SCENES)}")
 
 
 def build(name: str, resolution: int = 128):
-    if name not in SCENES:
-        raise KeyError(f"unknown fidelity scene '{name}', choose one of {sorted(SCENES)}")
-    SCENES[name].build(resolution)
+    module(name).build(resolution)

@@ -11,6 +11,10 @@
 // an edge, a thin object or a curved patch (a tap fails) the narrow window keeps the bias
 // low. The share bounds the window in the picture, not in grid cells: at small frames a
 // grid cell is a large piece of the scene and the narrow window stays.
+//
+// With VISIBILITY (voxel occlusion) the gathers also hold their marched samples' light, all
+// and visible (indirect.frag); the window sums both over the same taps, and the result is
+// the window's irradiance times the visible share of all its pixels' marched samples.
 #include "same_surface.glsl"
 uniform sampler2D u_source;   // irradiance; alpha > 0 where a gather ran
 uniform sampler2D g_position;
@@ -19,6 +23,10 @@ uniform int u_scale;          // G-buffer pixels per source pixel
 uniform int u_period;
 uniform int u_wide_period;    // 0: no wider window
 uniform float u_wide_share;
+
+#ifdef VISIBILITY
+uniform sampler2D u_visibility;
+#endif
 
 #ifdef PIXEL_LIST
 // Run over the compact list of listed pixels (indirect.frag's): the target is the list.
@@ -33,10 +41,13 @@ vec3 x;
 vec3 n;
 float tolerance;
 
+vec2 marched;  // the tap's marched samples' light: all, visible
+
 // Source pixel q's irradiance and its distance to x, if it was gathered on x's surface.
 bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
     value = vec3(0.0);
     distance = 0.0;
+    marched = vec2(0.0);
     if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) return false;
     vec4 e = texelFetch(u_source, q, 0);
     if (e.a <= 0.0) return false;
@@ -46,6 +57,9 @@ bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
     if (!same_surface(nq, n, delta, tolerance, true)) return false;
     value = e.rgb;
     distance = length(delta);
+#ifdef VISIBILITY
+    marched = texelFetch(u_visibility, q, 0).xy;
+#endif
     return true;
 }
 
@@ -80,6 +94,7 @@ void main() {
     tolerance = 0.5 * float(u_scale) * pixel;
 
     vec3 sum = vec3(0.0);
+    vec2 seen = vec2(0.0);
     float total = 0.0;
     bool whole = true;  // every tap on x's surface
     vec3 e;
@@ -93,6 +108,7 @@ void main() {
             }
             float w = weight(i, j, h);
             sum += w * e;
+            seen += w * marched;
             total += w;
         }
     }
@@ -101,6 +117,7 @@ void main() {
     if (whole && wide > h) {
         float reach = u_wide_share * float(gsize.y) * pixel;
         vec3 wide_sum = vec3(0.0);
+        vec2 wide_seen = vec2(0.0);
         float wide_total = 0.0;
         for (int j = -wide; j <= wide && whole; ++j) {
             for (int i = -wide; i <= wide; ++i) {
@@ -110,13 +127,16 @@ void main() {
                 }
                 float w = weight(i, j, wide);
                 wide_sum += w * e;
+                wide_seen += w * marched;
                 wide_total += w;
             }
         }
         if (whole) {
             sum = wide_sum;
+            seen = wide_seen;
             total = wide_total;
         }
     }
-    out_irradiance = vec4(sum / total, centre.a);
+    float visible = seen.x > 0.0 ? seen.y / seen.x : 1.0;
+    out_irradiance = vec4(visible * sum / total, centre.a);
 }

@@ -34,6 +34,59 @@ uniform vec3 u_camera_forward;
 uniform float u_occlusion_thickness;
 uniform sampler2D u_occlusion_depth;  // view depth, downsampled (occlusion_depth.frag)
 
+#ifdef VOXELS
+// World-space occlusion through the voxel grid (voxels.py, voxel_trace.glsl). Marching
+// every sample costs several times the gather, so the gather's samples fall into groups of
+// u_group consecutive ones, and in each group one sample is kept with probability
+// proportional to the luminance of its contribution (a weighted reservoir of one, Chao
+// 1982). After the gather the segment to each group's kept texel is marched: the group's
+// visible light W v(kept) estimates its visible light without bias, and its whole light W
+// is known exactly. The pixel writes both, summed over its groups, and the denoise scales
+// the gathered sum by the visible share over its window (denoise.frag). Choosing by
+// contribution matters: marching every K-th sample weighted by its contribution left the
+// share dominated by a few near texels, and far noisier.
+#include "voxel_trace.glsl"
+#define MAX_GROUPS 32
+uniform int u_group;         // gather samples per group
+uniform float u_voxel_push;  // voxels the segment's ends are moved along their normals
+uniform float u_voxel_skip;  // voxels at either end the march does not test
+layout(location = 1) out vec4 out_visibility;  // marched luminance: (all, visible)
+vec3 kept_end[MAX_GROUPS];    // each group's kept texel, pushed off its surface
+float group_light[MAX_GROUPS];
+int groups = 0;               // groups closed
+int group_left;               // samples still to come in the open group
+float group_sum = 0.0;
+vec3 group_end = vec3(0.0);
+uint seed;
+
+void close_group() {
+    if (groups < MAX_GROUPS) {
+        kept_end[groups] = group_end;
+        group_light[groups] = group_sum;
+        ++groups;
+    }
+    group_sum = 0.0;
+    group_left = u_group;
+}
+
+// A sample with luminance y and texel end into the open group's reservoir: kept with
+// probability y / (the group's sum so far), from the pixel's stream of numbers (an LCG).
+void keep_for_march(float y, vec3 end) {
+    group_sum += y;
+    seed = seed * 1664525u + 1013904223u;
+    bool keep = float(seed >> 8) * (1.0 / 16777216.0) * group_sum < y;
+    group_end = keep ? end : group_end;
+}
+
+// Every sample, kept or not, counts towards its group (first in each loop's body).
+#define COUNT_FOR_MARCH() if (group_left == 0) close_group(); --group_left
+#else
+#define COUNT_FOR_MARCH()
+#endif
+#if !defined(VOXELS) && defined(VISIBILITY_OUTPUT)
+layout(location = 1) out vec4 out_visibility;
+#endif
+
 // Points of a segment map linearly to clip space and to view depth, so the ends are
 // transformed once (x's once per pixel, the texel's once per sample).
 float screen_visibility(vec4 clip_x, float depth_x, vec3 xp) {
@@ -92,21 +145,29 @@ uniform MAP rsm_global_flux;
 uniform mat4 u_light_view_proj;
 #endif
 
-out vec4 out_irradiance;
+layout(location = 0) out vec4 out_irradiance;
 
 // Each pixel's shift of the sample sets. A dense full-resolution gather interleaves 16
 // sets in 4x4 blocks, which the 5x5 window of denoise.frag weighs evenly. The coarse grid
 // and the listed pixels are sparser than the window balances, and a few repeating sets
 // leave errors that are smooth over many pixels (neighbours with the same set read the
 // same texels): each of their pixels takes its own shift, interleaved gradient noise
-// (Jimenez 2014), so that neighbours' errors are independent and average out.
+// (Jimenez 2014), so that neighbours' errors are independent and average out. Its two
+// components come from two independent linear forms of the pixel (x, y) and (y, x): from
+// one form (shifted by a constant) pixels along lines about 11.5:1 steep had nearly the
+// same shift in both, so the same sample set, and walls lit by the bounce showed vertical
+// stripes (structure 0.0135 -> 0.0074 on a point-lit wall at 320x240, docs/design.md).
 uniform bool u_pixel_shift;
 
 vec2 pixel_shift(ivec2 p) {
     if (!u_pixel_shift) return u_set_shift[(p.x & 3) + 4 * (p.y & 3)];
     const vec3 IGN = vec3(0.06711056, 0.00583715, 52.9829189);
     vec2 q = vec2(p);
+#ifdef ONE_FORM_SHIFT  // scripts/bench.py: the shift before issue 14, side by side
     return fract(IGN.z * fract(vec2(dot(q, IGN.xy), dot(q + 5.588238, IGN.xy))));
+#else
+    return fract(IGN.z * fract(vec2(dot(q, IGN.xy), dot(q.yx + 17.0, IGN.xy))));
+#endif
 }
 
 // The receiving point, for the sample loops below.
@@ -124,15 +185,48 @@ vec3 texel_light(vec4 xp, vec3 np, vec3 flux) {
     return flux * k;
 }
 
+vec3 sum = vec3(0.0);
+
+// A sample's contribution (its light over its density) added to the sum; with VOXELS
+// offered to its group's reservoir, with the texel xp (normal np).
+void add_sample(vec3 contribution, vec3 xp, vec3 np) {
+    sum += contribution;
+#ifdef VOXELS
+    keep_for_march(dot(contribution, vec3(0.2126, 0.7152, 0.0722)),
+                   xp + (u_voxel_push * u_voxel) * np);
+#endif
+}
+
+#ifdef VOXELS
+// The groups' light, all and visible: each group's kept segment marched.
+vec2 marched_light() {
+    close_group();
+    vec3 start = x + (u_voxel_push * u_voxel) * n;
+    vec2 light = vec2(0.0);
+    for (int g = 0; g < groups; ++g) {
+        float w = group_light[g];
+        if (w > 0.0) light += vec2(w, w * voxel_visibility(start, kept_end[g], u_voxel_skip));
+    }
+    return light;
+}
+#endif
+
 bool outside(vec2 uv) {
     return any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)));
+}
+
+void write_nothing() {
+    out_irradiance = vec4(0.0);
+#if defined(VOXELS) || defined(VISIBILITY_OUTPUT)
+    out_visibility = vec4(0.0);
+#endif
 }
 
 void main() {
 #ifdef PIXEL_LIST
     vec2 listed = texelFetch(u_pixel_list, ivec2(gl_FragCoord.xy), 0).xy;
     if (listed.x < 0.0) {
-        out_irradiance = vec4(0.0);
+        write_nothing();
         return;
     }
     ivec2 px = ivec2(listed);
@@ -143,7 +237,7 @@ void main() {
 #endif
     vec4 n4 = texelFetch(g_normal, px, 0);
     if (n4.w == 0.0) {
-        out_irradiance = vec4(0.0);
+        write_nothing();
         return;
     }
     x = texelFetch(g_position, px, 0).xyz;
@@ -151,6 +245,10 @@ void main() {
     clip_x = u_camera_view_proj * vec4(x, 1.0);
     depth_x = dot(x - u_camera_pos, u_camera_forward);
     vec2 shift = pixel_shift(pattern_px);
+#ifdef VOXELS
+    seed = uint(px.x) * 1973u + uint(px.y) * 9277u + 26699u;
+    group_left = u_group;
+#endif
     float texels = u_local_map_size * u_local_map_size;
 
 #ifdef CUBE
@@ -174,15 +272,26 @@ void main() {
     float n_global = float(u_samples - n_local);
     // Each sample counts f / (n_local p_local + n_global p_global); p_local per texel is
     // the polar density 1 / (2 pi r r_max) times the texel's area.
-    vec3 sum = vec3(0.0);
 
-    // Local samples: r = r_max * radius, so the polar density needs no square root.
+    // Local samples: r = r_max * radius, so the polar density needs no square root. The
+    // angle steps by 2 pi / phi each sample: its sine and cosine are turned by that step
+    // rather than computed anew (on llvmpipe sin and cos were a fifth of the gather).
     float inv_local = 1.0 / float(max(u_local_samples, 1));
+#ifdef LEGACY_TRIG  // scripts/bench.py: the gather before issue 14, side by side
     float turn = shift.y;
     for (int i = 0; i < n_local; ++i, turn = fract(turn + GOLDEN)) {
-        float radius = max(fract((float(i) + 0.5) * inv_local + shift.x), 1e-6);
         float angle = 2.0 * PI * turn;
-        vec2 offset = (r_max * radius) * vec2(sin(angle), cos(angle));
+        vec2 direction = vec2(sin(angle), cos(angle));
+#else
+    vec2 direction = vec2(sin(2.0 * PI * shift.y), cos(2.0 * PI * shift.y));
+    const vec2 TURN = vec2(-0.6754902940, -0.7373688783);  // (sin, cos) of 2 pi / phi
+    for (int i = 0; i < n_local; ++i,
+         direction = vec2(direction.x * TURN.y + direction.y * TURN.x,
+                          direction.y * TURN.y - direction.x * TURN.x)) {
+#endif
+        COUNT_FOR_MARCH();
+        float radius = max(fract((float(i) + 0.5) * inv_local + shift.x), 1e-6);
+        vec2 offset = (r_max * radius) * direction;
 #ifdef CUBE
         vec2 s = st0 + offset;
         vec3 d = s.x * ds + s.y * dt + d0;
@@ -191,8 +300,8 @@ void main() {
         // The texel's area on the home face's plane: texel_width^2 * max|d|^3 (|d0.d| = 1).
         float m = max(max(abs(s.x), abs(s.y)), 1.0);
         float p_local = texel_width * texel_width * m * m * m / (2.0 * PI * radius * r_max * r_max);
-        vec3 light = texel_light(texture(rsm_local_position, d), np.xyz,
-                                 texture(rsm_local_flux, d).rgb);
+        vec4 xp = texture(rsm_local_position, d);
+        vec3 light = texel_light(xp, np.xyz, texture(rsm_local_flux, d).rgb);
 #else
         vec2 uv = uv0 + offset;
         if (outside(uv)) continue;
@@ -200,16 +309,18 @@ void main() {
         vec4 np = texelFetch(rsm_local_normal, t, 0);
         if (np.w == 0.0) continue;
         float p_local = 1.0 / (texels * 2.0 * PI * radius * r_max * r_max);
-        vec3 light = texel_light(texelFetch(rsm_local_position, t, 0), np.xyz,
-                                 texelFetch(rsm_local_flux, t, 0).rgb);
+        vec4 xp = texelFetch(rsm_local_position, t, 0);
+        vec3 light = texel_light(xp, np.xyz, texelFetch(rsm_local_flux, t, 0).rgb);
 #endif
-        sum += light / (float(n_local) * p_local + n_global * p_global);
+        add_sample(light / (float(n_local) * p_local + n_global * p_global), xp.xyz,
+                   np.xyz);
     }
 
     // Global samples, uniform over the map: R2 points n_local + 1 ...
     vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
     float global_share = (u_global_map_size * u_global_map_size) / texels;  // per fine texel
     for (int i = n_local; i < u_samples; ++i) {
+        COUNT_FOR_MARCH();
         xi = fract(xi + R2);
 #ifdef CUBE
         int g = min(int(xi.x * 6.0), 5);
@@ -230,8 +341,8 @@ void main() {
                 p_local = texel_width * texel_width * m * m * m
                         / (2.0 * PI * max(r, 1e-12) * r_max);
         }
-        vec3 light = texel_light(texture(rsm_global_position, d), np.xyz,
-                                 texture(rsm_global_flux, d).rgb);
+        vec4 xp = texture(rsm_global_position, d);
+        vec3 light = texel_light(xp, np.xyz, texture(rsm_global_flux, d).rgb);
 #else
         ivec2 t = ivec2(xi * u_global_map_size);
         vec4 np = texelFetch(rsm_global_normal, t, 0);
@@ -239,10 +350,16 @@ void main() {
         float r = length(xi - uv0);
         float p_local = (n_local > 0 && r <= r_max)
             ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
-        vec3 light = texel_light(texelFetch(rsm_global_position, t, 0), np.xyz,
-                                 texelFetch(rsm_global_flux, t, 0).rgb);
+        vec4 xp = texelFetch(rsm_global_position, t, 0);
+        vec3 light = texel_light(xp, np.xyz, texelFetch(rsm_global_flux, t, 0).rgb);
 #endif
-        sum += global_share * light / (float(n_local) * p_local + n_global * p_global);
+        add_sample(global_share * light / (float(n_local) * p_local + n_global * p_global),
+                   xp.xyz, np.xyz);
     }
     out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi
+#ifdef VOXELS
+    out_visibility = vec4(marched_light() / PI, 0.0, 0.0);
+#elif defined(VISIBILITY_OUTPUT)
+    out_visibility = vec4(0.0);
+#endif
 }

@@ -1,6 +1,9 @@
 // Screen-space interpolation check (RSM paper, section 4, generalised): a full-resolution
 // pixel may take its indirect light from the 4 surrounding low-resolution samples when
-// at least 3 of them lie on the same surface (similar normal, close to its tangent plane).
+// all 4 lie on its surface (similar normal, close to its tangent plane). The paper takes 3
+// of 4; then pixels along a crease took the light of the 3 samples on their side and
+// showed the grid's cells as a staircase (issue 14): all 4 lists 2.3% of the pixels
+// instead of 1.2% at 1080p, and the listed ones are gathered in full.
 // Out: the normalised bilinear weights of the usable samples, or a mark asking for a full
 // gather (the renderer lists the marked pixels and gathers only those).
 #include "same_surface.glsl"
@@ -45,7 +48,11 @@ void main() {
             w[k] = 0.0;
         }
     }
+#ifdef THREE_VALID  // scripts/bench.py: the rule before issue 14, side by side
     if (valid < 3 || total <= 0.0) {
+#else
+    if (valid < 4 || total <= 0.0) {
+#endif
         out_mark = 1.0;
         return;
     }

@@ -11,18 +11,31 @@ import numpy as np
 
 from .errors import RenderError
 from .passes import PASSES
-from .scene import LIGHT_TYPES, Scene, Settings
+from .scene import LIGHT_TYPES, OCCLUSION_METHODS, Scene, Settings
 
 if TYPE_CHECKING:
     from .geometry import GeometryCache
     from .gl import Programs
     from .targets import Target, TargetPool
+    from .voxels import VoxelCache
 
 MAX_SAMPLES = 16384
 MAX_FRAME_BYTES = 8 << 30  # refuse frames whose targets would not fit rather than crash
 FRAME_BYTES_PER_PIXEL = 208  # G-buffer, light accumulators, interpolation, composite
 MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 MAX_GRID_SCALE = 16  # the coarsest indirect grid, in output pixels per cell
+# Small frames gather more per pixel: a frame takes at least MIN_FRAME_SAMPLES RSM samples
+# on its grid (up to MAX_SAMPLE_BOOST times the Samples setting), and marches at least
+# MIN_FRAME_MARCHES segments through the voxel grid (up to MAX_MARCH_GROUPS a pixel),
+# otherwise MARCH_EVERY-th as many as samples. Where a frame has few pixels, each pixel's
+# noise is a larger piece of the picture (the blotches on a bounce-lit ceiling at 320x240,
+# docs/design.md), and the frame is cheap. 1920x1080 at 1/4 takes 52M samples and 1.7M
+# marches with the defaults: only smaller frames are raised.
+MIN_FRAME_SAMPLES = 8_000_000
+MAX_SAMPLE_BOOST = 4
+MIN_FRAME_MARCHES = 1_700_000
+MARCH_EVERY = 32
+MAX_MARCH_GROUPS = 32  # indirect.frag's MAX_GROUPS
 # The composite's aux target: one channel per pass (composite.frag's out_aux).
 AUX_PASSES = {"Depth": 0, "Shadow": 1, "IndirectRecomputed": 2}
 # Debug views of the first shadow-casting light's maps, each asked for by its own setting
@@ -41,6 +54,7 @@ class Device:
     programs: Programs
     targets: TargetPool
     geometry: GeometryCache
+    voxels: VoxelCache  # the casters' voxel grid, kept while they stay where they are
 
 
 @dataclass(frozen=True)
@@ -52,8 +66,9 @@ class Frame:
     output_size: tuple  # (width, height) of the passes read back
     supersampling: int  # subpixels per axis: every target is this many times the size
     size: tuple  # (width, height) of the full-resolution targets
-    samples: int  # RSM samples per gathered pixel
+    samples: int  # RSM samples per gathered pixel (Samples, raised in small frames)
     local_samples: int  # how many of them sample near the pixel's projection in the map
+    march_groups: int  # with voxel occlusion: segments marched per gathered pixel
     grid_scale: int  # G-buffer pixels per cell of the indirect grid; 1: a dense gather
     shadow_map_limit: int  # the largest shadow map edge this device allows
     wanted: frozenset  # pass names to read back
@@ -62,6 +77,8 @@ class Frame:
     emission: bool  # some material emits: the G-buffer carries emission
     lights: tuple  # the lights that add light: finite, with power
     indirect: bool  # the bounce is gathered
+    occlusion: str  # how the bounce's paths are tested: "VOXELS", "SCREEN" or "" (not)
+    voxel_resolution: int  # voxels along the longest side of the grid
     warnings: list = field(default_factory=list, compare=False)
 
     @property
@@ -75,7 +92,7 @@ class Frame:
 
     def without_lights(self) -> Frame:
         """The frame of a scene with nothing to draw: no light, no bounce."""
-        return replace(self, lights=(), indirect=False)
+        return replace(self, lights=(), indirect=False, occlusion="")
 
     # Program variants (#define) that depend on the frame.
     def textures_define(self) -> dict:
@@ -88,6 +105,11 @@ class Frame:
     def outputs_define(self) -> dict:
         return {"ALL_OUTPUTS": 1} if self.all_outputs else {}
 
+    def gather_formats(self) -> list:
+        """The gathers' outputs: irradiance, and with voxel occlusion the marched samples'
+        light (all, visible), which the denoise turns into the visible share."""
+        return [(4, "f4"), (2, "f4")] if self.occlusion == "VOXELS" else [(4, "f4")]
+
 
 def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_limit: int,
                warnings: list) -> Frame:
@@ -97,23 +119,48 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
     # Supersampling: everything renders at a x the size, then a box resolve.
     aa = max(1, min(int(settings.antialiasing), 4, texture_limit // width,
                     texture_limit // height))
-    samples = int(min(max(settings.samples, 1), MAX_SAMPLES))
     # Only Combined wanted (the default passes, the viewport): the passes write nothing
     # else. Indirect, Shadow, Depth and the debug pass need the composite's other
     # outputs and the unshadowed light; so does the supersampling resolve.
     wanted = frozenset(settings.passes) or frozenset(PASS_NAMES)
+    indirect = settings.indirect_strength != 0.0
+    # The indirect grid is relative to output pixels, so supersampling keeps its cost.
+    grid_scale = int(min(max(settings.indirect_downscale, 1), MAX_GRID_SCALE)) * aa
+    cells = math.ceil(width * aa / grid_scale) * math.ceil(height * aa / grid_scale)
+    samples, groups = _sample_counts(settings.samples, cells)
     frame = Frame(
         scene=scene, settings=settings, output_size=(width, height), supersampling=aa,
         size=(width * aa, height * aa), samples=samples,
         local_samples=int(round(samples * min(max(settings.local_fraction, 0.0), 1.0))),
-        # The indirect grid is relative to output pixels, so supersampling keeps its cost.
-        grid_scale=int(min(max(settings.indirect_downscale, 1), MAX_GRID_SCALE)) * aa,
+        march_groups=groups, grid_scale=grid_scale,
         shadow_map_limit=min(texture_limit, shadow_map_limit), wanted=wanted,
         all_outputs=aa > 1 or bool(wanted & ({"Indirect"} | set(AUX_PASSES))),
         textured=any(m.base_color_texture is not None for m in scene.materials),
         emission=any(np.any(m.emission > 0) for m in scene.materials),
-        lights=(), indirect=settings.indirect_strength != 0.0, warnings=warnings)
+        lights=(), indirect=indirect,
+        occlusion=_occlusion(settings) if indirect else "",
+        voxel_resolution=int(min(max(settings.voxel_resolution, 32), 512)),
+        warnings=warnings)
     return replace(frame, lights=tuple(_lights_that_add_light(frame)))
+
+
+def _sample_counts(setting, cells) -> tuple:
+    """(samples, march groups) per gathered pixel of a frame whose grid has ``cells``."""
+    samples = int(min(max(setting, 1), MAX_SAMPLES))
+    samples = min(max(samples, min(MAX_SAMPLE_BOOST * samples,
+                                   math.ceil(MIN_FRAME_SAMPLES / cells))), MAX_SAMPLES)
+    groups = max(math.ceil(samples / MARCH_EVERY), math.ceil(MIN_FRAME_MARCHES / cells))
+    return samples, min(groups, MAX_MARCH_GROUPS, samples)
+
+
+def _occlusion(settings) -> str:
+    if not settings.indirect_occlusion:
+        return ""
+    method = str(settings.occlusion_method).upper()
+    if method not in OCCLUSION_METHODS:
+        raise RenderError(f"Indirect occlusion method {settings.occlusion_method!r} is unknown; "
+                          f"use one of {', '.join(OCCLUSION_METHODS)}")
+    return method
 
 
 def _check_resolution(settings, texture_limit) -> tuple:
@@ -168,8 +215,10 @@ class Accumulators:
     """The targets the passes add each light into, cleared once a frame."""
 
     direct: Target  # direct light; with all_outputs the unshadowed light too (attachment 1)
-    full: Target  # irradiance at full resolution: the dense gather, or the listed pixels
-    grid: Target | None  # irradiance on the coarse grid, when interpolating
+    # The gathers' irradiance; with voxel occlusion attachment 1 holds the marched samples'
+    # light (all, visible), which the denoise turns into the visible share.
+    full: Target  # at full resolution: the dense gather, or the listed pixels
+    grid: Target | None  # on the coarse grid, when interpolating
 
 
 def clear_accumulators(device: Device, frame: Frame) -> Accumulators:
@@ -177,12 +226,13 @@ def clear_accumulators(device: Device, frame: Frame) -> Accumulators:
     direct = (pool.target("direct_all", size, [(4, "f4"), (4, "f4")]) if frame.all_outputs
               else pool.target("direct", size, [(4, "f4")]))
     direct.fbo.clear()
-    full = pool.target("indirect_full", size, [(4, "f4")])
+    formats = frame.gather_formats()
+    full = pool.target("indirect_full", size, formats)
     full.fbo.clear()
     grid = None
     if frame.interpolate:
         w, h = size
         grid_size = (math.ceil(w / frame.grid_scale), math.ceil(h / frame.grid_scale))
-        grid = pool.target("indirect_grid", grid_size, [(4, "f4")])
+        grid = pool.target("indirect_grid", grid_size, formats)
         grid.fbo.clear()
     return Accumulators(direct, full, grid)

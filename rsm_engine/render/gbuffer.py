@@ -74,7 +74,7 @@ def render_gbuffer(device: Device, frame: Frame, geometry: Geometry) -> GBuffer:
     device.geometry.draw(program, geometry.visible, set_material)
     ctx.disable(moderngl.DEPTH_TEST)
     occlusion = (_occlusion_depth(device, frame, target.textures[0])
-                 if frame.settings.indirect_occlusion else None)
+                 if frame.occlusion == "SCREEN" else None)
     return GBuffer(target, uniforms, occlusion)
 
 

@@ -8,6 +8,8 @@ instanced draw call.
 """
 from __future__ import annotations
 
+import hashlib
+import itertools
 from dataclasses import dataclass
 
 import moderngl
@@ -18,6 +20,7 @@ from .scene import Material, Scene
 DEFAULT_MATERIAL = Material(name="Default")
 INSTANCE_FORMAT = "4f 4f 4f 4f 3f 3f 3f/i"
 INSTANCE_ATTRIBUTES = ("i_m0", "i_m1", "i_m2", "i_m3", "i_n0", "i_n1", "i_n2")
+_UPLOADS = itertools.count(1)  # GpuMesh.serial: a new number for every upload
 
 
 @dataclass
@@ -27,6 +30,7 @@ class GpuMesh:
     ranges: list  # (slot, first triangle, triangle count), sorted by slot
     lo: np.ndarray  # object-space bounds
     hi: np.ndarray
+    serial: int = 0  # unique per upload: what was drawn from it can be keyed on it
 
     def release(self):
         self.vbo.release()
@@ -43,6 +47,7 @@ class Batch:
     materials: list  # Material per range of mesh.ranges
     cast_shadow: bool
     visible_camera: bool
+    key: tuple = ()  # (mesh serial, digest of the instance matrices): equal while unmoved
 
 
 def upload_mesh(ctx, mesh) -> GpuMesh | None:
@@ -70,6 +75,7 @@ def upload_mesh(ctx, mesh) -> GpuMesh | None:
         ranges=[(int(s), int(f), int(c)) for s, f, c in zip(slots, first, counts)],
         lo=used.min(axis=0).astype(np.float64),
         hi=used.max(axis=0).astype(np.float64),
+        serial=next(_UPLOADS),
     )
 
 
@@ -144,10 +150,12 @@ class GeometryCache:
             world = np.einsum("nij,cj->nci", matrices, _corners(gpu.lo, gpu.hi))[..., :3]
             lo = np.minimum(lo, world.reshape(-1, 3).min(axis=0))
             hi = np.maximum(hi, world.reshape(-1, 3).max(axis=0))
-            buffer = self.ctx.buffer(instance_data(matrices).tobytes())
+            data = instance_data(matrices).tobytes()
+            buffer = self.ctx.buffer(data)
             self._frame.append(buffer)
             materials = [_material(scene, slots, slot) for slot, _, _ in gpu.ranges]
-            batches.append(Batch(gpu, buffer, len(matrices), materials, cast, visible))
+            key = (gpu.serial, hashlib.blake2b(data, digest_size=16).digest())
+            batches.append(Batch(gpu, buffer, len(matrices), materials, cast, visible, key))
         bounds = (lo, hi) if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) else None
         return batches, bounds
 

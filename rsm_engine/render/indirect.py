@@ -1,8 +1,9 @@
 """The bounce: which pixels may interpolate the coarse grid (interpolation_mask.frag) and
 the compact list of those that may not, the RSM gather per light (indirect.frag) on the
-grid and the list (or densely at full resolution), and the denoise that merges the
-interleaved sample sets (denoise.frag), with the list's values put back at their pixels
-(scatter.vert)."""
+grid and the list (or densely at full resolution), with its paths tested through the voxel
+grid (voxels.py) or the G-buffer's depth, and the denoise that merges the interleaved
+sample sets and the marched samples' visibility (denoise.frag), with the list's values put
+back at their pixels (scatter.vert)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -20,12 +21,22 @@ if TYPE_CHECKING:
     from .gbuffer import GBuffer
     from .light_maps import LightMaps
     from .targets import Target
+    from .voxels import VoxelGrid
 
 LIST_WIDTH = 1024  # texels per row of the compact pixel list
 LIST_ROWS_STEP = 8  # its height grows in steps of this many rows
 GRID_WIDE_PERIOD = 6  # the coarse grid's wider denoise window, 7x7 cells (denoise.frag) ...
 GRID_WIDE_SHARE = 0.05  # ... used where it lies within this share of the frame height
 SET_SHIFTS = set_shifts().astype(np.float32).tobytes()
+# Voxel occlusion (indirect.frag, voxel_trace.glsl): one segment marched per group of
+# samples (Frame.march_groups), its ends pushed VOXEL_PUSH voxels off their surfaces along
+# the normals and VOXEL_SKIP voxels at either end left untested (docs/design.md).
+VOXEL_PUSH = 1.0
+VOXEL_SKIP = 1.5
+LOOP_LIMIT = 65535  # llvmpipe's iterations per shader invocation, all loops together
+# Defines added to the mask's and the gather's programs: empty but where a script measures
+# the passes as they were before issue 14 (scripts/bench.py: THREE_VALID, ONE_FORM_SHIFT).
+STUDY_DEFINES: dict = {}
 
 
 @dataclass(frozen=True)
@@ -58,16 +69,17 @@ def interpolation_mask(device: Device, frame: Frame, gbuffer: GBuffer,
                        grid: Target) -> Interpolation:
     # The mark is 8 bits: a quarter of the bytes to write and read back.
     weights = device.targets.target("weights", frame.size, [(4, "f4"), (1, "f1")])
-    program = device.programs.get("fullscreen.vert", "interpolation_mask.frag")
+    program = device.programs.get("fullscreen.vert", "interpolation_mask.frag",
+                                  **STUDY_DEFINES)
     set_uniforms(program, u_scale=frame.grid_scale, u_grid_size=grid.size, **footprint(frame))
     # No clear: the mask pass writes every pixel.
     device.targets.draw_fullscreen(program, weights, g_position=gbuffer.position,
                                    g_normal=gbuffer.normal)
     marked = weights.read(1, 1, "f1")[..., 0] > 127
-    return Interpolation(weights, _pixel_list(device, marked))
+    return Interpolation(weights, _pixel_list(device, frame, marked))
 
 
-def _pixel_list(device, marked) -> PixelList | None:
+def _pixel_list(device, frame, marked) -> PixelList | None:
     rows, cols = np.nonzero(marked)
     count = len(rows)
     if not count:
@@ -87,7 +99,7 @@ def _pixel_list(device, marked) -> PixelList | None:
     pixels[slot_y, slot_x] = np.stack([cols, rows], axis=1)
     slots = device.targets.target("pixel_list", (list_w, list_h), [(2, "f4")])
     slots.textures[0].write(pixels.tobytes())
-    values = device.targets.target("list_values", (list_w, list_h), [(4, "f4")])
+    values = device.targets.target("list_values", (list_w, list_h), frame.gather_formats())
     values.fbo.clear()
     points = device.geometry.frame_buffer(
         np.stack([cols, rows, slot_x, slot_y], axis=1).astype(np.float32).tobytes())
@@ -96,40 +108,60 @@ def _pixel_list(device, marked) -> PixelList | None:
 
 # -- the gather ----------------------------------------------------------------------------
 def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
-           accumulators: Accumulators, interpolation: Interpolation | None):
+           accumulators: Accumulators, interpolation: Interpolation | None,
+           voxels: VoxelGrid | None = None):
     """One light's bounce added into the accumulators: densely at full resolution, or on
     the coarse grid and at the listed pixels."""
     uniforms = _gather_uniforms(frame, gbuffer, maps)
     textures = _gather_textures(gbuffer, maps)
-    define = cube_define(maps.view)
-    program = device.programs.get("fullscreen.vert", "indirect.frag", **define)
+    define = dict(cube_define(maps.view), **STUDY_DEFINES)
+    if voxels is not None:
+        define["VOXELS"] = 1
+        uniforms.update(voxels.uniforms(), **_march_uniforms(frame))
+        textures.update(voxels.textures())
     with additive(device.ctx):
-        if not frame.interpolate:
-            set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=False)
-            device.targets.draw_fullscreen(program, accumulators.full, **textures)
-            return
-        set_uniforms(program, **uniforms, u_scale=frame.grid_scale, u_pixel_shift=True)
-        device.targets.draw_fullscreen(program, accumulators.grid, **textures)
-        pixel_list = interpolation.pixel_list
-        if pixel_list is not None:
-            program = device.programs.get("fullscreen.vert", "indirect.frag", PIXEL_LIST=1,
-                                          **define)
-            set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=True)
-            device.targets.draw_fullscreen(program, pixel_list.values, **textures,
-                                           u_pixel_list=pixel_list.slots.textures[0])
+        _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation)
+
+
+def _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation):
+    """One program of the gather drawn densely, or on the grid and the listed pixels."""
+    program = device.programs.get("fullscreen.vert", "indirect.frag", **define)
+    if not frame.interpolate:
+        set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=False)
+        device.targets.draw_fullscreen(program, accumulators.full, **textures)
+        return
+    set_uniforms(program, **uniforms, u_scale=frame.grid_scale, u_pixel_shift=True)
+    device.targets.draw_fullscreen(program, accumulators.grid, **textures)
+    pixel_list = interpolation.pixel_list
+    if pixel_list is not None:
+        program = device.programs.get("fullscreen.vert", "indirect.frag", PIXEL_LIST=1,
+                                      **define)
+        set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=True)
+        device.targets.draw_fullscreen(program, pixel_list.values, **textures,
+                                       u_pixel_list=pixel_list.slots.textures[0])
 
 
 def _gather_uniforms(frame, gbuffer, maps) -> dict:
     settings, view = frame.settings, maps.view
     return dict(light_uniforms(view, settings), **gbuffer.camera, u_samples=frame.samples,
                 u_set_shift=SET_SHIFTS,
-                u_occlusion=bool(settings.indirect_occlusion),
+                u_occlusion=frame.occlusion == "SCREEN",
                 u_occlusion_thickness=float(max(settings.occlusion_thickness, 0.0)),
                 u_local_samples=frame.local_samples,
                 u_radius=float(min(max(settings.sample_radius, 1e-4), 1.0)),
                 u_local_map_size=float(maps.local_rsm.edge),
                 u_global_map_size=float(maps.global_rsm.edge),
                 u_light_view_proj=None if view.cube else view.view_proj())
+
+
+def _march_uniforms(frame) -> dict:
+    """The occlusion's groups (indirect.frag: one segment marched per group) and march."""
+    group = -(-frame.samples // frame.march_groups)
+    groups = -(-frame.samples // group)
+    # The marches share what llvmpipe's loop limit leaves the sample loop (voxel_trace.glsl).
+    steps = max(16, (LOOP_LIMIT - frame.samples - 1000) // groups)
+    return dict(u_group=group, u_voxel_push=VOXEL_PUSH, u_voxel_skip=VOXEL_SKIP,
+                u_voxel_steps=int(steps))
 
 
 def _gather_textures(gbuffer, maps) -> dict:
@@ -168,13 +200,16 @@ def denoise(device: Device, frame: Frame, gbuffer: GBuffer, source: Target, name
     size = pixel_list.values.size if pixel_list is not None else source.size
     out = device.targets.target(name, size, [(4, "f4")])
     defines = {"PIXEL_LIST": 1} if pixel_list is not None else {}
+    visibility = source.textures[1] if len(source.textures) > 1 else None
+    if visibility is not None:
+        defines["VISIBILITY"] = 1
     program = device.programs.get("fullscreen.vert", "denoise.frag", **defines)
     set_uniforms(program, u_scale=scale, u_period=period(scale),
                  u_wide_period=GRID_WIDE_PERIOD if scale > 1 else 0,
                  u_wide_share=GRID_WIDE_SHARE, **footprint(frame))
     device.targets.draw_fullscreen(
-        program, out, u_source=source.textures[0], g_position=gbuffer.position,
-        g_normal=gbuffer.normal,
+        program, out, u_source=source.textures[0], u_visibility=visibility,
+        g_position=gbuffer.position, g_normal=gbuffer.normal,
         u_pixel_list=pixel_list.slots.textures[0] if pixel_list is not None else None)
     return out
 
@@ -199,10 +234,14 @@ def _denoise_list(device, frame, gbuffer, pixel_list: PixelList, full: Target) -
 
 
 def _scatter(device, frame, pixel_list: PixelList, values: Target, into: Target):
-    """Put values laid out as the compact list back at their pixels in the frame."""
-    program = device.programs.get("scatter.vert", "scatter.frag")
+    """Put values laid out as the compact list back at their pixels in the frame (and the
+    marched samples' light where both have it)."""
+    both = len(values.textures) > 1 and len(into.textures) > 1
+    program = device.programs.get("scatter.vert", "scatter.frag",
+                                  **({"VISIBILITY": 1} if both else {}))
     set_uniforms(program, u_target_size=np.array(frame.size, float))
-    bind_textures(program, u_values=values.textures[0])
+    bind_textures(program, u_values=values.textures[0],
+                  u_visibility=values.textures[1] if both else None)
     into.fbo.use()
     vao = device.geometry.frame_vertex_array(
         program, [(pixel_list.points, "2f 2f", "in_pixel", "in_slot")])

@@ -3,7 +3,8 @@ reuses from frame to frame; and one frame's fixed order of passes, timed per sta
 progress and cancellation between stages.
 
 Per frame (docs/architecture.md shows which data each pass hands to the next):
-1. Geometry: upload what is new (geometry.py).
+1. Geometry: upload what is new (geometry.py); Voxels: the casters' voxel grid for the
+   bounce's occlusion, built again only when they moved (voxels.py).
 2. G-buffer: what the camera sees (gbuffer.py).
 3. Interpolation: the accumulators cleared; which pixels may take indirect light from the
    coarse grid, and the compact list of those that need a full gather (indirect.py).
@@ -17,7 +18,7 @@ from __future__ import annotations
 
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import moderngl
 
@@ -30,6 +31,7 @@ from .geometry import GeometryCache
 from .light_maps import blur_moments, light_map_arrays, render_light_maps
 from .scene import Scene, Settings
 from .targets import TargetPool
+from .voxels import VoxelCache, VoxelError
 
 __all__ = ["Renderer", "RenderResult", "MAX_SAMPLES", "MAX_SHADOW_MAP_SIZE", "PASS_NAMES"]
 
@@ -51,6 +53,7 @@ class Renderer:
         self.programs = None
         self.geometry = None
         self.targets = None
+        self.voxels = VoxelCache()
 
     # -- context -------------------------------------------------------------------------
     def _context(self):
@@ -80,6 +83,7 @@ class Renderer:
         if self.ctx is None:
             return
         self._context()  # our objects live in our context
+        self.voxels.release()
         self.geometry.release()
         self.targets.release()
         self.programs.release()
@@ -124,7 +128,7 @@ class _FrameRun:
 
     def __init__(self, renderer, scene, settings, result, progress, should_stop):
         self.device = Device(renderer.ctx, renderer.programs, renderer.targets,
-                             renderer.geometry)
+                             renderer.geometry, renderer.voxels)
         self.scene = scene
         self.settings = settings
         self.result = result
@@ -162,6 +166,7 @@ class _FrameRun:
     def run(self):
         device = self.device
         frame, geometry = self.prepare()
+        frame, voxels = self.voxels(frame, geometry)
         with self.stage("G-buffer", 0.1):
             gbuffer = render_gbuffer(device, frame, geometry)
         with self.stage("Interpolation", 0.12):
@@ -172,8 +177,8 @@ class _FrameRun:
         debug_light = (next((light for light in frame.lights if light.cast_shadow), None)
                        if self.debug_views() else None)
         for index, light in enumerate(frame.lights):
-            self.light_passes(frame, geometry, gbuffer, accumulators, interpolation, index,
-                              light is debug_light)
+            self.light_passes(frame, geometry, gbuffer, accumulators, interpolation, voxels,
+                              index, light is debug_light)
         for name in self.debug_views():
             if name not in self.result.passes:
                 self.result.passes[name] = composite.empty_view(frame, name)
@@ -189,13 +194,25 @@ class _FrameRun:
                         if frame.supersampling > 1 else None)
             self.result.passes.update(composite.read_back(frame, composited, resolved))
 
+    def voxels(self, frame: Frame, geometry) -> tuple:
+        """The frame and its voxel grid (None without voxel occlusion); where the driver
+        cannot build one, the frame falls back to screen-space occlusion, with a warning."""
+        if frame.occlusion != "VOXELS":
+            return frame, None
+        with self.stage("Voxels", 0.08):
+            try:
+                return frame, self.device.voxels.get(self.device, frame, geometry)
+            except VoxelError as exc:
+                frame.warn(f"Indirect occlusion uses Screen Space instead of Voxels: {exc}")
+                return replace(frame, occlusion="SCREEN"), None
+
     def debug_views(self) -> list:
         """The debug passes of the first shadow-casting light that the settings ask for."""
         return [name for name, setting in DEBUG_VIEWS.items()
                 if getattr(self.settings, setting)]
 
     def light_passes(self, frame: Frame, geometry, gbuffer, accumulators, interpolation,
-                     index, debug):
+                     voxels, index, debug):
         """One light's maps, direct light and bounce, added into the accumulators."""
         device, light, count = self.device, frame.lights[index], len(frame.lights)
         span = 0.8 / count
@@ -212,4 +229,5 @@ class _FrameRun:
             direct.render_direct(device, frame, gbuffer, maps, accumulators.direct)
         if frame.indirect:
             with self.stage(f"Indirect: {label}", base + span):
-                indirect.gather(device, frame, gbuffer, maps, accumulators, interpolation)
+                indirect.gather(device, frame, gbuffer, maps, accumulators, interpolation,
+                                voxels)

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 LIGHT_TYPES = ("POINT", "SUN", "SPOT", "AREA")
+OCCLUSION_METHODS = ("VOXELS", "SCREEN")  # Settings.occlusion_method
 
 
 @dataclass
@@ -182,8 +183,13 @@ class Settings:
     # rest spread over the whole map (see shaders/indirect.frag)
     indirect_strength: float = 1.0  # 1.0 = physically one diffuse bounce
     indirect_downscale: int = 4  # indirect light is gathered on a grid 1/N of the frame
-    indirect_occlusion: bool = True  # screen-space test of each sample's path (indirect.frag)
-    occlusion_thickness: float = 0.5  # metres behind a seen surface that still block
+    indirect_occlusion: bool = True  # each sample's path is tested for occlusion; off:
+    # the bounce passes through objects (the RSM paper's approximation)
+    occlusion_method: str = "VOXELS"  # OCCLUSION_METHODS: world space, through a voxel grid
+    # of the shadow casters, or screen space, behind what the camera sees (docs/design.md)
+    occlusion_thickness: float = 0.5  # SCREEN: metres behind a seen surface that still block
+    voxel_resolution: int = 256  # VOXELS: voxels along the longest side of the casters'
+    # bounding box (32-512); the voxel edge is that side / resolution
     shadow_map_size: int = 1024
     bounce_map_size: int = 512  # RSM edge the local samples read (reduced from the light's
     # map, flux kept); the global samples read one 4x coarser (light_maps.GLOBAL_MAP_DIVISOR)

@@ -1,0 +1,66 @@
+// World-space visibility through the binary voxel grid (voxels.py): a segment is blocked
+// when it crosses a set voxel (Thiedemann et al. 2011 march such a grid for one RSM bounce).
+// Per voxel the grid holds a 4-bit code (voxel_codes.frag), 8 voxels along z a texel
+// (x + n_x * (z >> 3), y): 0 a set voxel, 1 an empty one, c > 1 no set voxel within
+// r = 2^(c-2) voxels of it (a cube). The segment then leaves the cube of radius r around
+// the voxel in one step without crossing a set voxel: one lookup a step, large steps in
+// empty space and voxel by voxel beside surfaces.
+uniform usampler2D u_voxels;  // the codes (R32UI)
+uniform vec3 u_grid_lo;       // world corner
+uniform float u_voxel;        // world edge of a voxel
+uniform ivec3 u_grid_counts;  // voxels along x, y, z (multiples of 8)
+// llvmpipe ends loops after 65535 iterations in all, counted over every loop of one
+// invocation (the gather's sample loop and every march in it): past that the sample loop
+// itself stopped early. The gather hands each march its share of that budget; a segment
+// that needs more steps counts as open.
+uniform int u_voxel_steps;
+
+int voxel_code(ivec3 v) {
+    uint word = texelFetch(u_voxels, ivec2(v.x + u_grid_counts.x * (v.z >> 3), v.y), 0).r;
+    return int((word >> uint(4 * (v.z & 7))) & 15u);
+}
+
+// 1 when the segment a -> b (world) crosses no occluder, else 0. An occluder is a run of
+// set voxels with empty ones on both sides: the run the segment starts in (the receiver's
+// surface, or a surface beside it at a crease) and a run it ends in (the texel's surface,
+// or one beside it) are the ends' own, as the binary grid widens every surface by up to a
+// voxel and a point within a voxel of a crease lies in both surfaces' voxels. The caller
+// pushes both ends off their surfaces along the normals, so a segment leaves its own
+// surface's voxels quickly; `skip` voxels at either end are not tested.
+float voxel_visibility(vec3 a, vec3 b, float skip) {
+    vec3 p0 = (a - u_grid_lo) / u_voxel;
+    vec3 d = (b - a) / u_voxel;  // t in [0, 1]
+    float len = length(d);
+    if (len <= 2.0 * skip) return 1.0;
+    vec3 safe = mix(d, vec3(1e-9), lessThan(abs(d), vec3(1e-9)));
+    vec3 inv = 1.0 / safe;
+    vec3 n = vec3(u_grid_counts);
+    // Only the part inside the grid can be blocked.
+    vec3 t_lo = -p0 * inv;
+    vec3 t_hi = (n - p0) * inv;
+    vec3 t_near = min(t_lo, t_hi);
+    vec3 t_far = max(t_lo, t_hi);
+    float t = max(skip / len, max(t_near.x, max(t_near.y, t_near.z)));
+    float t_end = min(1.0 - skip / len, min(t_far.x, min(t_far.y, t_far.z)));
+    vec3 ahead = step(vec3(0.0), d);  // 1 where the exit face is the upper one
+    float eps = 1e-4 / len;
+    bool leaving = true;  // still in the set voxels around the start
+    bool in_run = false;  // in a run of set voxels that began after an empty one
+    for (int i = 0; i < u_voxel_steps && t < t_end; ++i) {
+        vec3 v = clamp(floor(p0 + t * d), vec3(0.0), n - 1.0);
+        int code = voxel_code(ivec3(v));
+        if (code == 0) {
+            in_run = !leaving;
+        } else if (in_run) {
+            return 0.0;  // empty voxels on both sides of the run: an occluder
+        } else {
+            leaving = false;
+        }
+        // Out of the empty cube of radius r around voxel v, or out of the voxel (never
+        // behind t: rounding, or a point just outside the grid clamped into it).
+        float r = code <= 1 ? 0.0 : float(1 << (code - 2));
+        vec3 exit = (v - r + (1.0 + 2.0 * r) * ahead - p0) * inv;
+        t = max(t, min(exit.x, min(exit.y, exit.z))) + eps;
+    }
+    return 1.0;  // a run still open at the end is the end's own
+}

@@ -44,7 +44,7 @@ def parse_variant(text):
     """'name: a=1, indirect.B=2' -> (name, Settings fields, {(module, constant): value})."""
     name, _, body = text.partition(":")
     settings, constants = {}, {}
-    for item in filter(None, (s.strip() for s in body.split(","))):
+    for item in filter(None, (s.strip() for s in _top_level_split(body))):
         key, _, value = item.partition("=")
         key, value = key.strip(), eval(value, {})  # a literal: numbers, True, strings
         if "." in key:
@@ -53,6 +53,24 @@ def parse_variant(text):
         else:
             settings[key] = value
     return name.strip(), settings, constants
+
+
+def _top_level_split(text):
+    """Split at commas outside brackets and quotes."""
+    parts, depth, quote, start = [], 0, None, 0
+    for i, c in enumerate(text):
+        if quote:
+            quote = None if c == quote else quote
+        elif c in "'\"":
+            quote = c
+        elif c in "([{":
+            depth += 1
+        elif c in ")]}":
+            depth -= 1
+        elif c == "," and depth == 0:
+            parts.append(text[start:i])
+            start = i + 1
+    return parts + [text[start:]]
 
 
 class Constants:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import bpy
-from bpy.props import BoolProperty, FloatProperty, IntProperty, PointerProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty
 
 from ..render.scene import Settings
 
@@ -12,14 +12,24 @@ from ..render.scene import Settings
 ADDON_PACKAGE = __package__.rpartition(".rsm_engine.blender")[0]
 
 # Bumped whenever a setting is renamed or changes meaning; see version_update.py.
-SETTINGS_VERSION = 4  # 2: the Direct, Indirect and Shadow passes became optional;
-# 3: soft shadows from the lights' sizes; 4: indirect_resolution renamed indirect_downscale
+SETTINGS_VERSION = 6  # 2: the Direct, Indirect and Shadow passes became optional;
+# 3: soft shadows from the lights' sizes; 4: indirect_resolution renamed indirect_downscale;
+# 6: the bounce's occlusion through a voxel grid (occlusion_method); 5 is issue 13's
 
 _DEFAULTS = Settings()
 # Viewport variants of render settings (as Cycles' viewport samples): name -> Settings field.
 VIEWPORT_SETTINGS = {"viewport_samples": "samples",
-                     "viewport_indirect_downscale": "indirect_downscale"}
-VIEWPORT_DEFAULTS = {"viewport_samples": 100, "viewport_indirect_downscale": 8}
+                     "viewport_indirect_downscale": "indirect_downscale",
+                     "viewport_voxel_resolution": "voxel_resolution"}
+VIEWPORT_DEFAULTS = {"viewport_samples": 100, "viewport_indirect_downscale": 8,
+                     "viewport_voxel_resolution": 128}
+OCCLUSION_METHODS = [  # Settings.occlusion_method, as EEVEE names its ray-tracing methods
+    ('VOXELS', "Voxels", "Test each path of bounced light against a voxel grid of the "
+                         "shadow-casting objects: objects off screen and behind others "
+                         "block too. The grid is rebuilt only when objects move"),
+    ('SCREEN', "Screen Space", "Test each path against the surfaces the camera sees: "
+                               "objects off screen or hidden behind others do not block"),
+]
 
 
 def settings_annotations():
@@ -47,14 +57,21 @@ def _indirect_properties():
                         "surfaces"),
         "indirect_occlusion": BoolProperty(
             name="Occlusion", default=_DEFAULTS.indirect_occlusion,
-            description="Stop bounced light whose path passes behind a surface the camera "
-                        "sees (screen space: objects off screen or hidden behind others "
-                        "do not block)"),
+            description="Stop bounced light whose path passes through an object. Off, "
+                        "bounced light passes through everything"),
+        "occlusion_method": EnumProperty(
+            name="Method", items=OCCLUSION_METHODS, default=_DEFAULTS.occlusion_method,
+            description="How the paths of bounced light are tested for occlusion"),
+        "voxel_resolution": IntProperty(
+            name="Voxel Resolution", default=_DEFAULTS.voxel_resolution, min=32, max=512,
+            description="Voxels along the longest side of the box around the shadow-casting "
+                        "objects. Finer grids keep thin gaps and contacts open and cost more "
+                        "memory (2 MB at 256 for a cube) and a little more time"),
         "occlusion_thickness": FloatProperty(
             name="Thickness", default=_DEFAULTS.occlusion_thickness, min=0.0, soft_max=10.0,
             subtype='DISTANCE', unit='LENGTH',
-            description="How deep behind a seen surface objects are assumed to be solid "
-                        "when testing bounced light for occlusion"),
+            description="Screen Space: how deep behind a seen surface objects are assumed "
+                        "to be solid when testing bounced light for occlusion"),
         "indirect_strength": FloatProperty(
             name="Indirect Strength", default=_DEFAULTS.indirect_strength, min=0.0, max=100.0,
             soft_max=4.0,
@@ -81,6 +98,10 @@ def _viewport_properties():
             default=VIEWPORT_DEFAULTS["viewport_indirect_downscale"], min=1, max=16,
             description="Indirect Downscale in the 3D viewport's Rendered shading; while "
                         "navigating, a grid twice as coarse is shown first"),
+        "viewport_voxel_resolution": IntProperty(
+            name="Viewport Voxel Resolution",
+            default=VIEWPORT_DEFAULTS["viewport_voxel_resolution"], min=32, max=512,
+            description="Voxel Resolution in the 3D viewport's Rendered shading"),
     }
 
 
@@ -246,11 +267,13 @@ def to_settings(settings, render, width, height, preview=False, viewport=False) 
     if viewport:
         for field, value in variants.items():
             setattr(core, field, value)
+        core.small_frame_samples = False  # the viewport's frames keep their own counts
     if preview:  # material/light thumbnails: small and fast, never the debug pass
         core.samples = min(core.samples, 32)
         core.shadow_map_size = min(core.shadow_map_size, 512)
         core.indirect_downscale = max(core.indirect_downscale, 4)
         core.debug_rsm = core.debug_shadow_depth = False
+        core.small_frame_samples = False
     return core
 
 

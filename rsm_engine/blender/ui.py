@@ -80,7 +80,13 @@ class RSMVSM_RENDER_PT_indirect(RSMVSMButtonsPanel, Panel):
         col.prop(settings, "indirect_occlusion", text="")
         sub = col.column()
         sub.active = settings.indirect_occlusion
-        sub.prop(settings, "occlusion_thickness")
+        sub.prop(settings, "occlusion_method")
+        if settings.occlusion_method == 'VOXELS':
+            res = sub.column(align=True)
+            res.prop(settings, "voxel_resolution", text="Resolution Render")
+            res.prop(settings, "viewport_voxel_resolution", text="Viewport")
+        else:
+            sub.prop(settings, "occlusion_thickness")
 
 
 class RSMVSM_RENDER_PT_shadows(RSMVSMButtonsPanel, Panel):

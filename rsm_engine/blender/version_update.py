@@ -29,6 +29,8 @@ def _upgrade(scene, version):
             if old in settings:
                 setattr(settings, new, settings[old])
                 del settings[old]
+    if version < 6:  # the bounce's occlusion was screen space only: keep it for these files
+        scene.rsm_vsm.occlusion_method = 'SCREEN'
     return properties.SETTINGS_VERSION
 
 

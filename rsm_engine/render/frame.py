@@ -33,7 +33,7 @@ MAX_GRID_SCALE = 16  # the coarsest indirect grid, in output pixels per cell
 # marches with the defaults: only smaller frames are raised.
 MIN_FRAME_SAMPLES = 8_000_000
 MAX_SAMPLE_BOOST = 4
-MIN_FRAME_MARCHES = 1_700_000
+MIN_FRAME_MARCHES = 1_600_000
 MARCH_EVERY = 32
 MAX_MARCH_GROUPS = 32  # indirect.frag's MAX_GROUPS
 # The composite's aux target: one channel per pass (composite.frag's out_aux).
@@ -127,7 +127,8 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
     # The indirect grid is relative to output pixels, so supersampling keeps its cost.
     grid_scale = int(min(max(settings.indirect_downscale, 1), MAX_GRID_SCALE)) * aa
     cells = math.ceil(width * aa / grid_scale) * math.ceil(height * aa / grid_scale)
-    samples, groups = _sample_counts(settings.samples, cells)
+    samples, groups = _sample_counts(settings.samples,
+                                     cells if settings.small_frame_samples else math.inf)
     frame = Frame(
         scene=scene, settings=settings, output_size=(width, height), supersampling=aa,
         size=(width * aa, height * aa), samples=samples,

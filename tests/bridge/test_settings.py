@@ -10,7 +10,8 @@ bpy = pytest.importorskip("bpy")
 from tests.devkit.blender import ADDON, reset_startup_scene  # noqa: E402
 
 SETTINGS = ("samples", "sample_radius", "indirect_strength", "indirect_downscale",
-            "shadow_map_size", "bounce_map_size", "blur_radius", "light_bleed_reduction", "min_variance")
+            "shadow_map_size", "bounce_map_size", "blur_radius", "light_bleed_reduction", "min_variance",
+            "voxel_resolution")
 
 
 def mod(name):
@@ -36,8 +37,13 @@ def test_preferences_belong_to_the_addon_module(addon):
 def test_settings_have_bounds_tooltips_and_core_defaults(addon):
     core = sys.modules[ADDON + ".rsm_engine.render.scene"].Settings()
     rna = bpy.types.Scene.bl_rna.properties["rsm_vsm"].fixed_type.properties
-    for name in SETTINGS + ("debug_rsm", "debug_shadow_depth", "debug_interpolation"):
+    for name in SETTINGS + ("debug_rsm", "debug_shadow_depth", "debug_interpolation",
+                            "occlusion_method", "viewport_voxel_resolution"):
         assert len(rna[name].description) > 20, name
+    # The occlusion method's items are the core's, its default the core's.
+    methods = sys.modules[ADDON + ".rsm_engine.render.scene"].OCCLUSION_METHODS
+    assert tuple(i.identifier for i in rna["occlusion_method"].enum_items) == methods
+    assert rna["occlusion_method"].default == core.occlusion_method
     for name in SETTINGS:
         assert rna[name].default == pytest.approx(getattr(core, name)), name
         assert rna[name].hard_min >= 0, name
@@ -121,6 +127,14 @@ def test_version_update_upgrades_old_settings(addon):
     vu.do_versions(None)
     assert (s.indirect_downscale, s.viewport_indirect_downscale) == (2, 6)
     assert "indirect_resolution" not in s and s.settings_version == props.SETTINGS_VERSION
+    # Up to version 5 the bounce's occlusion was screen space only: such files keep it.
+    assert s.occlusion_method == 'SCREEN'  # (set by the steps above, from version 0)
+    s.occlusion_method = 'VOXELS'
+    vu.do_versions(None)  # a current file keeps its method
+    assert s.occlusion_method == 'VOXELS'
+    s.settings_version = 5
+    vu.do_versions(None)
+    assert s.occlusion_method == 'SCREEN' and s.settings_version == props.SETTINGS_VERSION
 
 
 def test_blender_panels_shown_for_our_engine(addon):

@@ -73,6 +73,9 @@ def main(argv=None):
             np.savez_compressed(path, **channels)
             print(f"saved {name}: {', '.join(sorted(channels))}")
             continue
+        if not path.exists():  # a scene added to the suite since the frames were saved
+            print(f"NEW {name}: no saved frame to compare with")
+            continue
         saved = dict(np.load(path))
         if sorted(saved) != sorted(channels):
             print(f"DIFFERENT {name}: channels {sorted(saved)} -> {sorted(channels)}")

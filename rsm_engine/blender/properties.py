@@ -267,13 +267,13 @@ def to_settings(settings, render, width, height, preview=False, viewport=False) 
     if viewport:
         for field, value in variants.items():
             setattr(core, field, value)
-        core.small_frame_samples = False  # the viewport's frames keep their own counts
+        core.small_frame_boost = False  # the viewport's frames keep their own counts
     if preview:  # material/light thumbnails: small and fast, never the debug pass
         core.samples = min(core.samples, 32)
         core.shadow_map_size = min(core.shadow_map_size, 512)
         core.indirect_downscale = max(core.indirect_downscale, 4)
         core.debug_rsm = core.debug_shadow_depth = False
-        core.small_frame_samples = False
+        core.small_frame_boost = False
     return core
 
 

@@ -24,13 +24,16 @@ MAX_FRAME_BYTES = 8 << 30  # refuse frames whose targets would not fit rather th
 FRAME_BYTES_PER_PIXEL = 208  # G-buffer, light accumulators, interpolation, composite
 MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 MAX_GRID_SCALE = 16  # the coarsest indirect grid, in output pixels per cell
-# Small frames gather more per pixel: a frame takes at least MIN_FRAME_SAMPLES RSM samples
+# Small frames gather more per pixel (Settings.small_frame_boost): the indirect grid keeps
+# at least MIN_GRID_ROWS rows (128x128: every 2nd pixel rather than every 4th), a frame
+# takes at least MIN_FRAME_SAMPLES RSM samples
 # on its grid (up to MAX_SAMPLE_BOOST times the Samples setting), and marches at least
 # MIN_FRAME_MARCHES segments through the voxel grid (up to MAX_MARCH_GROUPS a pixel),
 # otherwise MARCH_EVERY-th as many as samples. Where a frame has few pixels, each pixel's
 # noise is a larger piece of the picture (the blotches on a bounce-lit ceiling at 320x240,
 # docs/design.md), and the frame is cheap. 1920x1080 at 1/4 takes 52M samples and 1.7M
 # marches with the defaults: only smaller frames are raised.
+MIN_GRID_ROWS = 60
 MIN_FRAME_SAMPLES = 8_000_000
 MAX_SAMPLE_BOOST = 4
 MIN_FRAME_MARCHES = 1_600_000
@@ -125,10 +128,13 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
     wanted = frozenset(settings.passes) or frozenset(PASS_NAMES)
     indirect = settings.indirect_strength != 0.0
     # The indirect grid is relative to output pixels, so supersampling keeps its cost.
-    grid_scale = int(min(max(settings.indirect_downscale, 1), MAX_GRID_SCALE)) * aa
+    downscale = int(min(max(settings.indirect_downscale, 1), MAX_GRID_SCALE))
+    if settings.small_frame_boost:
+        downscale = min(downscale, max(1, height // MIN_GRID_ROWS))
+    grid_scale = downscale * aa
     cells = math.ceil(width * aa / grid_scale) * math.ceil(height * aa / grid_scale)
     samples, groups = _sample_counts(settings.samples,
-                                     cells if settings.small_frame_samples else math.inf)
+                                     cells if settings.small_frame_boost else math.inf)
     frame = Frame(
         scene=scene, settings=settings, output_size=(width, height), supersampling=aa,
         size=(width * aa, height * aa), samples=samples,

@@ -190,8 +190,8 @@ class Settings:
     occlusion_thickness: float = 0.5  # SCREEN: metres behind a seen surface that still block
     voxel_resolution: int = 256  # VOXELS: voxels along the longest side of the casters'
     # bounding box (32-512); the voxel edge is that side / resolution
-    small_frame_samples: bool = True  # small frames gather more samples and march more
-    # segments per pixel, up to 4x (frame.MIN_FRAME_SAMPLES); off for interactive frames
+    small_frame_boost: bool = True  # small frames gather on a finer grid, with more samples
+    # and marched segments per pixel (frame.MIN_GRID_ROWS ...); off for interactive frames
     shadow_map_size: int = 1024
     bounce_map_size: int = 512  # RSM edge the local samples read (reduced from the light's
     # map, flux kept); the global samples read one 4x coarser (light_maps.GLOBAL_MAP_DIVISOR)

@@ -16,16 +16,19 @@ from tests.devkit import scenes  # noqa: E402
 RES = 128
 
 
-# Regression guards: today's value at RES with default settings plus ~10%. With the
-# screen-space indirect occlusion (default on) and soft shadows from the lights' sizes:
-# rRMSE 0.0622 / 0.0365 / 0.0406 / 0.0250 / 0.0333, indirect-only 0.116 / 0.0746 / 0.131 /
-# 0.271 / 0.120 (cornell, sun room, point room, shadow shapes, soft light). The sun room and
-# shadow shapes were 0.058 / 0.030 with sharp shadows (their sun is 0.5 degrees wide).
-# They are not goals; lowering them is the point of fidelity work.
+# Regression guards: today's value at RES with default settings plus ~10%. They are not
+# goals; lowering them is the point of fidelity work. Indirect-only against Cycles
+# (one-bounce - direct, point-sampled) with the bounce's occlusion through the voxel grid
+# and the structure fixes (issue 14; docs/design.md): cornell 0.083, sun room 0.049, point
+# room 0.041, shadow shapes 0.217, soft light 0.087, area mesh 0.161, pole sun 0.145, disk
+# wall 0.072, textured sun 0.209, halo room 0.032 (with the screen-space test before: 0.116
+# / 0.075 / 0.131 / 0.271 / 0.120 / 0.213 / 0.176 / 0.121 / 0.213 / 0.126). The open sun
+# scenes' references carry 0.04-0.05 of noise in their indirect part (two seeds).
 ONEBOUNCE_MAX = {"cornell_spot": 0.069, "sun_room": 0.041, "point_room": 0.045,
                  "shadow_shapes": 0.028, "soft_light": 0.037}
-INDIRECT_MAX = {"cornell_spot": 0.125, "sun_room": 0.085, "point_room": 0.146,
-                "shadow_shapes": 0.30, "soft_light": 0.135}
+INDIRECT_MAX = {"cornell_spot": 0.091, "sun_room": 0.054, "point_room": 0.045,
+                "shadow_shapes": 0.24, "soft_light": 0.095, "area_mesh": 0.177,
+                "pole_sun": 0.16, "disk_wall": 0.08, "textured_sun": 0.23, "halo_room": 0.036}
 
 
 def render_ours(name, **settings):
@@ -60,16 +63,17 @@ def test_soft_light_penumbrae_match_cycles(addon):
     assert err_sharp >= 1.6 * err, f"sharp {err_sharp:.4f} against soft {err:.4f}"
 
 
-@pytest.mark.parametrize("name", list(ONEBOUNCE_MAX))
+@pytest.mark.parametrize("name", list(INDIRECT_MAX))
 def test_onebounce_regression_guard(addon, name):
     on = render_ours(name)
     off = render_ours(name, indirect_strength=0.0)
     ref_on = R.reference(name, RES, "onebounce")
     ref_off = R.reference(name, RES, "direct")
-    err = M.rrmse(on, ref_on)
     ind = M.indirect_rrmse(on, off, ref_on, ref_off)
-    assert err <= ONEBOUNCE_MAX[name], f"{name}: one-bounce rRMSE {err:.4f}"
     assert ind <= INDIRECT_MAX[name], f"{name}: indirect-only rRMSE {ind:.4f}"
+    if name in ONEBOUNCE_MAX:
+        err = M.rrmse(on, ref_on)
+        assert err <= ONEBOUNCE_MAX[name], f"{name}: one-bounce rRMSE {err:.4f}"
 
 
 # 25% asked for; ours is 6% above Cycles today (1dbfce1), so the guard is 10%.

@@ -18,11 +18,11 @@ SCENES = {
     "pole_sun": pole_sun,
     "disk_wall": disk_wall,
     "textured_sun": textured_sun,
-}
-# Scenes for single studies, with references like the suite's but outside its loops.
-STUDY_SCENES = {
+    # issue 14: light through objects shows as halos around the boxes' bases
     "halo_room": halo_room,
 }
+# Scenes for single studies, with references like the suite's but outside its loops.
+STUDY_SCENES: dict = {}
 
 
 def module(name: str):

@@ -60,6 +60,9 @@ SCENE = "cornell_spot"
 
 def parse_args(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--indirect-size", default="1920x1080",
+                   help="the bounce's passes against before issue 14 (bench_indirect.py) at "
+                        "this size; '' skips")
     p.add_argument("--viewport-size", default="960x540",
                    help="interactive and refined viewport frames at this size; '' skips")
     p.add_argument("--quick", action="store_true",
@@ -402,6 +405,13 @@ def main(argv=None):
     if a.cycles_sizes:
         cycles_one_sample(b)
     targets(b)
+    if a.indirect_size:
+        from bench_indirect import bench_indirect
+        lines = []
+        bench_indirect(tuple(int(v) for v in a.indirect_size.split("x")), a.repeat,
+                       out=lines.append)
+        b.rep.add("## The bounce's passes against before issue 14 (core, scripts/"
+                  "bench_indirect.py)\n\n" + "\n".join(lines))
     if a.viewport_size:
         viewport(b)
     b.rep.add(f"Peak RSS of the whole run: {rss_mb():.0f} MB. Wall time of the run: "

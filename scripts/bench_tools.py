@@ -9,8 +9,8 @@ import time
 from pathlib import Path
 
 # The core's stages in frame order (RenderResult.timings; a stage that did not run is absent).
-STAGES = ("Geometry", "G-buffer", "Interpolation", "Light maps", "Blur", "Direct", "Indirect",
-          "Denoise", "Composite", "Readback")
+STAGES = ("Geometry", "Voxels", "G-buffer", "Interpolation", "Light maps", "Blur", "Direct",
+          "Indirect", "Denoise", "Composite", "Readback")
 
 
 def parse_sizes(text):

@@ -5,12 +5,14 @@
     .venv/bin/python scripts/compare.py --res 128 --no-eevee --spp 1,4 --oidn-only
 
 Every image is compared with the cached Cycles one-bounce reference (direct + one diffuse
-bounce, tests/devkit/reference.py) by rRMSE in linear light and, when the `flip-evaluator` package
-is importable, by mean LDR-FLIP on the sRGB picture (one exposure per scene, from the
-reference). By default (`--film aa`) the references and the low-sample Cycles renders use
-Blender's default pixel filter (Blackman-Harris 1.5 px): what a user sees; `--film point`
-uses the point-sampled references instead. Direct-only and indirect-only rRMSE are given
-for our engine and (with `--decompose-cycles`) for low-sample Cycles.
+bounce, tests/devkit/reference.py) by rRMSE in linear light and, when the `flip-evaluator`
+package is importable, by mean LDR-FLIP on the sRGB picture (one exposure per scene, from
+the reference), and the indirect-only picture (one-bounce minus direct-only) by mean LDR-FLIP
+at 4x that exposure, as the bounce's stripes and blotches are judged (issue 14). By default
+(`--film aa`) the references and the low-sample Cycles renders use Blender's default pixel
+filter (Blackman-Harris 1.5 px): what a user sees; `--film point` uses the point-sampled
+references instead. Direct-only and indirect-only rRMSE are given for our engine and (with
+`--decompose-cycles`) for low-sample Cycles.
 Writes out/compare/REPORT.md and one PNG strip per scene: ours | EEVEE | Cycles reference |
 ours - Cycles in false colour. Times are wall-clock seconds of bpy.ops.render.render (sync,
 render, writing the EXR) in this process, every engine rendered once before the timed
@@ -33,6 +35,7 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
 from rsm_engine.render.png import write_png  # noqa: E402  (rows bottom-up, as Blender's)
+from tests.devkit import bounce as B  # noqa: E402
 from tests.devkit import metrics as M  # noqa: E402
 from tests.devkit import reference as R  # noqa: E402
 from tests.devkit import scenes  # noqa: E402
@@ -185,12 +188,16 @@ def compare_scene(a, name, have_ours):
         err = M.rrmse(px, ref_on)
         flip = M.ldr_flip(px, ref_on, exposure) if a.have_flip else None
         direct = M.rrmse(off, ref_off) if off is not None else None
+        ind_flip = None
         if off is not None and ind is None:
             ind = M.indirect_rrmse(px, off, ref_on, ref_off)
+        if off is not None and a.have_flip:
+            ind_flip = B.indirect_flip(px - off, ref_on - ref_off, B.indirect_exposure(ref_on))[0]
         rows.append(dict(label=label, time=secs, first=first, err=err, ind=ind, flip=flip,
-                         direct=direct))
+                         direct=direct, ind_flip=ind_flip))
         more = f"  FLIP {flip:.4f}" if flip is not None else ""
         more += f"  direct {direct:.4f}  indirect {ind:.4f}" if off is not None else ""
+        more += f"  indirect FLIP 4x {ind_flip:.4f}" if ind_flip is not None else ""
         print(f"  {label:28s} {secs:7.2f} s  rRMSE {err:.4f}{more}", flush=True)
 
     if have_ours:
@@ -261,7 +268,8 @@ def write_report(a, names, results, breakdowns, md_imgs, have_ours, have_flip):
          + "; two seeds differ by rRMSE < 0.01 at 128x128, about twice that at 256x256 "
          "where the cap is a quarter). *Direct*: direct-only rRMSE against "
          f"`{kind_off}`; *indirect*: (one-bounce - direct-only) against Cycles'. "
-         + ("*FLIP*: mean LDR-FLIP of the sRGB pictures at the strip's exposure. "
+         + ("*FLIP*: mean LDR-FLIP of the sRGB pictures at the strip's exposure; *indirect "
+            "FLIP 4x*: of the indirect-only pictures at 4x that exposure. "
             if have_flip else "FLIP not measured (flip-evaluator is not installed). ")
          + "Time: seconds of one render call in this process; *first* is the first render of "
          "that engine (EEVEE shader compilation, our GL context and shaders; Mesa's on-disk "
@@ -269,13 +277,13 @@ def write_report(a, names, results, breakdowns, md_imgs, have_ours, have_flip):
     if not have_ours:
         L += ["**Our engine was not available in this run**: its rows are missing.", ""]
     L += ["| scene | configuration | time s | first s | rRMSE | FLIP | direct rRMSE | "
-          "indirect rRMSE |", "|---|---|---:|---:|---:|---:|---:|---:|"]
+          "indirect rRMSE | indirect FLIP 4x |", "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     cell = lambda v, f="{:.4f}": "" if v is None else f.format(v)  # noqa: E731
     for n in names:
         for r in results[n]:
             L.append(f"| {n} | {r['label']} | {r['time']:.2f} | {cell(r['first'], '{:.2f}')} | "
                      f"{r['err']:.4f} | {cell(r['flip'])} | {cell(r['direct'])} | "
-                     f"{cell(r['ind'])} |")
+                     f"{cell(r['ind'])} | {cell(r['ind_flip'])} |")
     L += ["", "## (time, error) points", "",
           "Each configuration as (seconds, rRMSE), scene by scene, sorted by time:", ""]
     for n in names:

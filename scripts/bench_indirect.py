@@ -1,0 +1,113 @@
+"""The bounce's passes side by side with the passes as they were before issue 14, in one run
+(scripts/bench.py calls it; also standalone, no Blender needed):
+
+    .venv/bin/python scripts/bench_indirect.py [--size 1920x1080] [--repeat 3]
+
+Scenes (numpy, rendered by the core): the demo Cornell box (spot), the halo room (a point
+light's cube map, boxes on the floor: tests/devkit/bounce_scenes.py), the sun room. "before"
+is the core with issue 14's changes switched back: screen-space occlusion, the shift from
+one linear form, 3 of 4 grid samples enough to interpolate, sin and cos per local sample
+(indirect.STUDY_DEFINES; rendering the demo box so is bit-identical to the commit before
+them) and no raised counts for small frames. Variants are rendered round-robin, each once
+to warm up (shader compiles, the voxel grid), so a change of the shared host's load hits
+all alike; the table shows each stage's fastest run in ms (the voxel grid is built in the
+warm-up frame and kept: its build is shown separately) and the bounce's stages
+(Interpolation + Indirect + Denoise) against before's.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from rsm_engine.render import Settings  # noqa: E402
+from rsm_engine.render import indirect  # noqa: E402
+from rsm_engine.render.demo_scene import cornell_box  # noqa: E402
+from rsm_engine.render.renderer import Renderer  # noqa: E402
+from tests.devkit import bounce_scenes  # noqa: E402
+
+BEFORE = dict(THREE_VALID=1, ONE_FORM_SHIFT=1, LEGACY_TRIG=1)
+BOUNCE_STAGES = ("Interpolation", "Indirect", "Denoise")
+SCENES = {"cornell": cornell_box, "halo_room": lambda size: bounce_scenes.halo_room(size)[0],
+          "sun_room": lambda size: bounce_scenes.sun_room(size)[0]}
+VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag defines)
+    "before": (dict(occlusion_method="SCREEN", small_frame_boost=False), BEFORE),
+    "now (voxels)": ({}, {}),
+    "now, screen space": (dict(occlusion_method="SCREEN"), {}),
+    "now, no occlusion": (dict(indirect_occlusion=False), {}),
+}
+
+
+def render(renderer, scene, size, settings, defines):
+    indirect.STUDY_DEFINES.clear()
+    indirect.STUDY_DEFINES.update(defines)
+    try:
+        return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
+                                               **settings))
+    finally:
+        indirect.STUDY_DEFINES.clear()
+
+
+def bench_scene(renderer, name, size, repeat):
+    """Fastest time per stage and variant, and the voxel grid's build (in the warm-up
+    frame: a new scene's casters)."""
+    scene = SCENES[name](size)
+    best, build = {v: {} for v in VARIANTS}, 0.0
+    for rep in range(repeat + 1):
+        for variant, (settings, defines) in VARIANTS.items():
+            timings = render(renderer, scene, size, settings, defines).timings
+            if rep == 0:
+                build = max(build, timings.get("Voxels", 0.0))
+                continue
+            for stage, seconds in timings.items():
+                best[variant][stage] = min(best[variant].get(stage, 1e9), seconds)
+    return best, build
+
+
+def table(name, size, best, build, memory):
+    head = ["variant", *BOUNCE_STAGES, "Voxels (kept)", "bounce ms", "bounce / before",
+            "frame ms"]
+    lines = [f"**{name}**, {size[0]}x{size[1]}: the voxel grid built in {build * 1000:.0f} ms "
+             f"in the first frame ({memory / 2**20:.1f} MB), kept in later ones", "",
+             "| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
+    base = sum(best["before"].get(s, 0.0) for s in BOUNCE_STAGES)
+    for variant, stages in best.items():
+        bounce = sum(stages.get(s, 0.0) for s in BOUNCE_STAGES)
+        cells = [f"{stages.get(s, 0.0) * 1000:.0f}" for s in BOUNCE_STAGES]
+        cells += [f"{stages.get('Voxels', 0.0) * 1000:.0f}", f"{bounce * 1000:.0f}",
+                  f"{bounce / base:.2f}", f"{sum(stages.values()) * 1000:.0f}"]
+        lines.append(f"| {variant} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def bench_indirect(size=(1920, 1080), repeat=3, names=tuple(SCENES), out=print):
+    renderer = Renderer()
+    info = renderer.gl_info()
+    out(f"GL: {info['renderer']}; fastest of {repeat} runs after a warm-up, round-robin.")
+    out("")
+    for name in names:
+        start = time.perf_counter()
+        best, build = bench_scene(renderer, name, size, repeat)
+        memory = renderer.voxels.grid.nbytes if renderer.voxels.grid is not None else 0
+        for line in table(name, size, best, build, memory):
+            out(line)
+        out("")
+        print(f"  {name}: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
+    renderer.release()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", default="1920x1080")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--scenes", default=",".join(SCENES))
+    a = ap.parse_args(argv)
+    size = tuple(int(v) for v in a.size.split("x"))
+    bench_indirect(size, a.repeat, a.scenes.split(","))
+
+
+if __name__ == "__main__":
+    main()

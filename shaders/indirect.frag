@@ -22,17 +22,7 @@
 uniform sampler2D g_position;
 uniform sampler2D g_normal;
 
-// Screen-space indirect occlusion (the RSM itself has none): a sample's light counts as
-// blocked when a point of the segment to its texel lies behind the surface the camera sees
-// there, by less than u_occlusion_thickness metres (EEVEE's "thickness" idea). Points off
-// screen, behind the camera or over the background count as open.
-#define OCCLUSION_TAPS 2
-uniform bool u_occlusion;
-uniform mat4 u_camera_view_proj;
-uniform vec3 u_camera_pos;
-uniform vec3 u_camera_forward;
-uniform float u_occlusion_thickness;
-uniform sampler2D u_occlusion_depth;  // view depth, downsampled (occlusion_depth.frag)
+#include "screen_occlusion.glsl"
 
 #ifdef VOXELS
 // World-space occlusion through the voxel grid (voxels.py, voxel_trace.glsl). Marching
@@ -87,25 +77,6 @@ void keep_for_march(float y, vec3 end) {
 layout(location = 1) out vec4 out_visibility;
 #endif
 
-// Points of a segment map linearly to clip space and to view depth, so the ends are
-// transformed once (x's once per pixel, the texel's once per sample).
-float screen_visibility(vec4 clip_x, float depth_x, vec3 xp) {
-    vec2 gsize = vec2(textureSize(u_occlusion_depth, 0));
-    vec4 clip_p = u_camera_view_proj * vec4(xp, 1.0);
-    float depth_p = dot(xp - u_camera_pos, u_camera_forward);
-    for (int k = 1; k <= OCCLUSION_TAPS; ++k) {
-        float t = float(k) / float(OCCLUSION_TAPS + 1);
-        vec4 clip = mix(clip_x, clip_p, t);
-        if (clip.w <= 0.0) continue;
-        vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
-        if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
-        float seen = texelFetch(u_occlusion_depth, ivec2(uv * gsize), 0).r;
-        if (seen >= 1e29) continue;  // background in the block
-        float behind = mix(depth_x, depth_p, t) - seen;
-        if (behind > 0.02 * seen && behind < u_occlusion_thickness) return 0.0;
-    }
-    return 1.0;
-}
 // The sample sets, computed here rather than read from a pattern texture (one fetch more
 // per sample): sample i of the local set is the golden-ratio lattice point
 // ((i + 0.5) / n_local, frac(i / phi)) as (radius / r_max, turns), sample i of the global
@@ -118,6 +89,19 @@ uniform int u_samples;
 uniform int u_local_samples;  // how many of u_samples use the local set
 uniform float u_radius;       // r_max as a fraction of the map (2D) or face (cube)
 uniform int u_scale;          // G-buffer pixels per target pixel
+// With SAMPLE_PASS, one pass of a progressive frame (Settings.sample_pass): only the samples
+// i with i % u_pass_modulus == u_pass_residue, counted in each set, scaled by the modulus.
+// The loops visit only those; the sequences still take every step in between (one add
+// each), so a pass's samples are bit for bit the whole frame's.
+#ifdef SAMPLE_PASS
+uniform int u_pass_residue;
+uniform int u_pass_modulus;
+#define PASS_FIRST u_pass_residue
+#define PASS_STEP u_pass_modulus
+#else
+#define PASS_FIRST 0
+#define PASS_STEP 1
+#endif
 #ifdef PIXEL_LIST
 uniform sampler2D u_pixel_list;  // G-buffer pixel per target pixel; x < 0: unused slot
 #endif
@@ -211,6 +195,27 @@ vec2 marched_light() {
 }
 #endif
 
+// The sequences' steps a pass skips (none in a whole frame: PASS_STEP is 1).
+float golden_steps(float turn, int steps) {
+    for (int k = 0; k < steps; ++k) turn = fract(turn + GOLDEN);
+    return turn;
+}
+
+vec2 r2_steps(vec2 xi, int steps) {
+    for (int k = 0; k < steps; ++k) xi = fract(xi + R2);
+    return xi;
+}
+
+// The local samples' direction (sin, cos of the angle) turned by 2 pi / phi per step.
+const vec2 TURN = vec2(-0.6754902940, -0.7373688783);  // (sin, cos) of 2 pi / phi
+
+vec2 turn_steps(vec2 direction, int steps) {
+    for (int k = 0; k < steps; ++k)
+        direction = vec2(direction.x * TURN.y + direction.y * TURN.x,
+                         direction.y * TURN.y - direction.x * TURN.x);
+    return direction;
+}
+
 bool outside(vec2 uv) {
     return any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)));
 }
@@ -279,15 +284,15 @@ void main() {
     float inv_local = 1.0 / float(max(u_local_samples, 1));
 #ifdef LEGACY_TRIG  // scripts/bench.py: the gather before issue 14, side by side
     float turn = shift.y;
-    for (int i = 0; i < n_local; ++i, turn = fract(turn + GOLDEN)) {
+    for (int k = 0; k < PASS_FIRST; ++k) turn = fract(turn + GOLDEN);
+    for (int i = PASS_FIRST; i < n_local; i += PASS_STEP, turn = golden_steps(turn, PASS_STEP)) {
         float angle = 2.0 * PI * turn;
         vec2 direction = vec2(sin(angle), cos(angle));
 #else
-    vec2 direction = vec2(sin(2.0 * PI * shift.y), cos(2.0 * PI * shift.y));
-    const vec2 TURN = vec2(-0.6754902940, -0.7373688783);  // (sin, cos) of 2 pi / phi
-    for (int i = 0; i < n_local; ++i,
-         direction = vec2(direction.x * TURN.y + direction.y * TURN.x,
-                          direction.y * TURN.y - direction.x * TURN.x)) {
+    vec2 direction = turn_steps(vec2(sin(2.0 * PI * shift.y), cos(2.0 * PI * shift.y)),
+                                PASS_FIRST);
+    for (int i = PASS_FIRST; i < n_local; i += PASS_STEP,
+         direction = turn_steps(direction, PASS_STEP)) {
 #endif
         COUNT_FOR_MARCH();
         float radius = max(fract((float(i) + 0.5) * inv_local + shift.x), 1e-6);
@@ -318,8 +323,10 @@ void main() {
 
     // Global samples, uniform over the map: R2 points n_local + 1 ...
     vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
+    for (int k = 0; k < PASS_FIRST; ++k) xi = fract(xi + R2);
     float global_share = (u_global_map_size * u_global_map_size) / texels;  // per fine texel
-    for (int i = n_local; i < u_samples; ++i) {
+    for (int i = n_local + PASS_FIRST; i < u_samples; i += PASS_STEP,
+                                                        xi = r2_steps(xi, PASS_STEP - 1)) {
         COUNT_FOR_MARCH();
         xi = fract(xi + R2);
 #ifdef CUBE
@@ -356,6 +363,9 @@ void main() {
         add_sample(global_share * light / (float(n_local) * p_local + n_global * p_global),
                    xp.xyz, np.xyz);
     }
+#ifdef SAMPLE_PASS
+    sum *= float(u_pass_modulus);
+#endif
     out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi
 #ifdef VOXELS
     out_visibility = vec4(marched_light() / PI, 0.0, 0.0);

@@ -82,6 +82,7 @@ class Frame:
     indirect: bool  # the bounce is gathered
     occlusion: str  # how the bounce's paths are tested: "VOXELS", "SCREEN" or "" (not)
     voxel_resolution: int  # voxels along the longest side of the grid
+    sample_pass: tuple = (0, 1)  # (residue, modulus) of the samples gathered (Settings)
     warnings: list = field(default_factory=list, compare=False)
 
     @property
@@ -112,6 +113,10 @@ class Frame:
         """The gathers' outputs: irradiance, and with voxel occlusion the marched samples'
         light (all, visible), which the denoise turns into the visible share."""
         return [(4, "f4"), (2, "f4")] if self.occlusion == "VOXELS" else [(4, "f4")]
+
+    def sample_pass_define(self) -> dict:
+        # A whole frame keeps the program without the pass's test in its sample loops.
+        return {"SAMPLE_PASS": 1} if self.sample_pass[1] > 1 else {}
 
 
 def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_limit: int,
@@ -147,7 +152,7 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         lights=(), indirect=indirect,
         occlusion=_occlusion(settings) if indirect else "",
         voxel_resolution=int(min(max(settings.voxel_resolution, 32), 512)),
-        warnings=warnings)
+        sample_pass=_check_sample_pass(settings), warnings=warnings)
     return replace(frame, lights=tuple(_lights_that_add_light(frame)))
 
 
@@ -168,6 +173,14 @@ def _occlusion(settings) -> str:
         raise RenderError(f"Indirect occlusion method {settings.occlusion_method!r} is unknown; "
                           f"use one of {', '.join(OCCLUSION_METHODS)}")
     return method
+
+
+def _check_sample_pass(settings) -> tuple:
+    residue, modulus = (int(v) for v in settings.sample_pass)
+    if not (1 <= modulus <= MAX_SAMPLES and 0 <= residue < modulus):
+        raise RenderError(f"Sample pass {residue} of {modulus} does not exist: the residue "
+                          f"must be at least 0 and below the modulus (1 to {MAX_SAMPLES})")
+    return residue, modulus
 
 
 def _check_resolution(settings, texture_limit) -> tuple:

@@ -114,7 +114,7 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
     the coarse grid and at the listed pixels."""
     uniforms = _gather_uniforms(frame, gbuffer, maps)
     textures = _gather_textures(gbuffer, maps)
-    define = dict(cube_define(maps.view), **STUDY_DEFINES)
+    define = dict(cube_define(maps.view), **frame.sample_pass_define(), **STUDY_DEFINES)
     if voxels is not None:
         define["VOXELS"] = 1
         uniforms.update(voxels.uniforms(), **_march_uniforms(frame))
@@ -143,7 +143,9 @@ def _gather_pass(device, frame, define, uniforms, textures, accumulators, interp
 
 def _gather_uniforms(frame, gbuffer, maps) -> dict:
     settings, view = frame.settings, maps.view
+    residue, modulus = frame.sample_pass
     return dict(light_uniforms(view, settings), **gbuffer.camera, u_samples=frame.samples,
+                u_pass_residue=residue, u_pass_modulus=modulus,
                 u_set_shift=SET_SHIFTS,
                 u_occlusion=frame.occlusion == "SCREEN",
                 u_occlusion_thickness=float(max(settings.occlusion_thickness, 0.0)),
@@ -157,9 +159,13 @@ def _gather_uniforms(frame, gbuffer, maps) -> dict:
 def _march_uniforms(frame) -> dict:
     """The occlusion's groups (indirect.frag: one segment marched per group) and march."""
     group = -(-frame.samples // frame.march_groups)
-    groups = -(-frame.samples // group)
-    # The marches share what llvmpipe's loop limit leaves the sample loop (voxel_trace.glsl).
-    steps = max(16, (LOOP_LIMIT - frame.samples - 1000) // groups)
+    modulus = frame.sample_pass[1]
+    visited = -(-frame.samples // modulus)  # the samples of one pass (all: modulus 1)
+    groups = -(-visited // group)
+    # The marches share what llvmpipe's loop limit leaves the sample loops (voxel_trace.glsl);
+    # a pass also steps its sequences over the samples it skips, one iteration each.
+    loops = frame.samples * (2 if modulus > 1 else 1)
+    steps = max(16, (LOOP_LIMIT - loops - 1000) // groups)
     return dict(u_group=group, u_voxel_push=VOXEL_PUSH, u_voxel_skip=VOXEL_SKIP,
                 u_voxel_steps=int(steps))
 

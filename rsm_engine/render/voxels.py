@@ -117,31 +117,45 @@ class VoxelGrid:
 
 
 class VoxelCache:
-    """The last grid built, kept while the casters, their places and the resolution are
-    the same (an unchanged frame of an animation, a viewport redraw)."""
+    """The last grids built, kept while the casters, their places and the resolution are
+    the same (an unchanged frame of an animation, a viewport redraw). Up to KEEP grids of
+    different resolutions are kept: the Rendered viewport's first frame after a change
+    takes its own (Viewport Voxel Resolution) and its refined frames the render's, so
+    navigating does not build both again for every change."""
+
+    KEEP = 2
 
     def __init__(self):
-        self.key = None
-        self.grid: VoxelGrid | None = None
+        self._grids: dict = {}  # key -> VoxelGrid, the last used last
         self.builds = 0  # grids built so far (tests, scripts/bench.py)
         self._gl: GlCalls | None = None
 
+    @property
+    def grid(self) -> VoxelGrid | None:
+        """The grid used last (scripts/bench_indirect.py reads its size)."""
+        return next(reversed(self._grids.values()), None)
+
     def get(self, device: Device, frame: Frame, geometry: Geometry) -> VoxelGrid:
         box = GridBox.around(geometry.bounds, frame.voxel_resolution)
-        key = (tuple(b.key for b in geometry.casters), tuple(box.lo), box.voxel, box.counts)
-        if self.grid is None or key != self.key:
-            self.release()
+        casters = tuple(b.key for b in geometry.casters)
+        key = (casters, tuple(box.lo), box.voxel, box.counts)
+        grid = self._grids.pop(key, None)
+        if grid is None:
+            for old in [k for k in self._grids if k[0] != casters]:  # the casters moved
+                self._grids.pop(old).release()
+            while len(self._grids) >= self.KEEP:
+                self._grids.pop(next(iter(self._grids))).release()
             if self._gl is None:
                 self._gl = GlCalls(device.ctx)
-            self.grid = build_grid(device, geometry.casters, box, self._gl)
-            self.key = key
+            grid = build_grid(device, geometry.casters, box, self._gl)
             self.builds += 1
-        return self.grid
+        self._grids[key] = grid
+        return grid
 
     def release(self):
-        if self.grid is not None:
-            self.grid.release()
-        self.grid, self.key = None, None
+        for grid in self._grids.values():
+            grid.release()
+        self._grids.clear()
 
 
 # -- the build -----------------------------------------------------------------------------

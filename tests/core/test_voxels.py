@@ -153,6 +153,11 @@ def test_the_grid_is_built_again_only_when_casters_move(renderer):
     renderer.render(scene, fast_settings(resolution=(32, 32), samples=16,
                                          occlusion_method="SCREEN"))
     assert renderer.voxels.builds == builds + 2  # not wanted: not built
+    renderer.render(scene, settings)  # the viewport's two resolutions are both kept
+    assert renderer.voxels.builds == builds + 2
+    renderer.render(scene, fast_settings(resolution=(32, 32), samples=16, voxel_resolution=96))
+    renderer.render(scene, settings)
+    assert renderer.voxels.builds == builds + 3  # the third one replaced the oldest
 
 
 PROBE = """

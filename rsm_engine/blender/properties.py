@@ -69,7 +69,7 @@ def _indirect_properties():
             name="Voxel Resolution", default=_DEFAULTS.voxel_resolution, min=32, max=512,
             description="Voxels along the longest side of the box around the shadow-casting "
                         "objects. Finer grids keep thin gaps and contacts open and cost more "
-                        "memory (2 MB at 256 for a cube) and a little more time"),
+                        "memory (8 MB at 256 for a cube) and a little more time"),
         "occlusion_thickness": FloatProperty(
             name="Thickness", default=_DEFAULTS.occlusion_thickness, min=0.0, soft_max=10.0,
             subtype='DISTANCE', unit='LENGTH',

@@ -171,9 +171,16 @@ def test_passes_in_multilayer_exr(startup, tmp_path):
     assert 0.05 < hit.mean() < 0.9
     np.testing.assert_allclose(np.linalg.norm(n[hit], axis=-1), 1.0, atol=1e-3)
     assert np.all(d["ViewLayer.Depth.Z"][~hit] == 1e10)
-    # Full gathers only on geometry, and only on a minority of it (edges, corners).
+    # Full gathers only on geometry. At 64x48 the indirect grid would have fewer than 60 rows,
+    # so the frame gathers every pixel (render.frame.MIN_GRID_ROWS); at 320x240 it is
+    # interpolated and the full gathers are a minority of the geometry (edges, corners).
     recomputed = d["ViewLayer.IndirectRecomputed.X"]
     assert set(np.unique(recomputed)) <= {0.0, 1.0}
+    assert recomputed[~hit].max() == 0.0 and recomputed[hit].min() == 1.0
+    scene.render.resolution_x, scene.render.resolution_y = 320, 240
+    big = render_exr(scene, tmp_path / "passes_320.exr")
+    scene.render.resolution_x, scene.render.resolution_y = 64, 48
+    recomputed, hit = big["ViewLayer.IndirectRecomputed.X"], big["ViewLayer.Depth.Z"] < 1e9
     assert recomputed[~hit].max() == 0.0 and 0.0 < recomputed[hit].mean() < 0.5
 
     # Toggles off, one at a time: each pass goes with its toggle; at the end only Combined.

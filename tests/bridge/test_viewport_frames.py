@@ -45,13 +45,18 @@ def test_region_view_gives_the_camera_image(world, mode):
     s.free()
 
 
-def test_at_rest_the_viewport_converges_to_the_f12_frame(world):
+# Exactly with Screen Space occlusion, whose gather is linear in its samples. Through the voxel
+# grid the visible share is a ratio of each pass's own marched samples: the mean of the passes
+# is F12's frame within its noise (docs/design.md, tests/core/test_sample_passes.py).
+@pytest.mark.parametrize("method", ['SCREEN', 'VOXELS'])
+def test_at_rest_the_viewport_converges_to_the_f12_frame(world, method):
     """A first frame, then passes of 1/4, 1/4 and 1/2 of the render samples (100 here) at
     the render downscale and anti-aliasing, each shown as the mean so far ("Sample 25/100",
     50/100, 100/100), which ends on F12's frame."""
     vp = mod("blender.viewport")
     s = new_session(world)
     world.scene.rsm_vsm.antialiasing = 2
+    world.scene.rsm_vsm.occlusion_method = method
     view = vp.view_from_region(*camera_region(world.cam), W, H, world.scene)
     redraws = []
     s._redraw = lambda: redraws.append(1)
@@ -65,10 +70,13 @@ def test_at_rest_the_viewport_converges_to_the_f12_frame(world):
                     vp.first_settings(world.scene, W, H)) == [shown[0], shown[-1]]
     assert not s.busy  # at rest: no new job
     f12 = combined(final_render(world, vp.final_settings(world.scene, W, H)))
-    np.testing.assert_allclose(shown[-1].pixels, f12, rtol=1e-5, atol=1e-6)
-    # On the way, each step is closer to it than the one before.
     errors = [np.abs(f.pixels - f12).mean() for f in shown]
-    assert errors[0] > errors[1] > errors[2] > errors[3] < 1e-6, errors
+    # On the way, each step is closer to it than the one before.
+    assert errors[0] > errors[1] > errors[2] > errors[3], errors
+    if method == 'SCREEN':
+        np.testing.assert_allclose(shown[-1].pixels, f12, rtol=1e-5, atol=1e-6)
+    else:  # measured: mean |difference| 5e-5 of the frame's mean (the first frame's 1e-2)
+        assert errors[3] <= 5e-4 * f12[..., :3].mean(), errors
     s.free()
 
 
@@ -83,6 +91,7 @@ def test_in_camera_view_the_camera_frame_converges_to_f12(world):
     view = vp.view_from_region(region, space, rw, rh, world.scene)
     assert view.rect == rect and view.target == rect
     s = new_session(world)
+    world.scene.rsm_vsm.occlusion_method = 'SCREEN'  # exactly F12 (see above)
     shown = settle(s, view, world)
     assert [f.quality for f in shown] == ["first", "pass", "pass", "pass", "surround"]
     assert shown[0].rect == (0, 0, rw, rh) and shown[3].rect == rect

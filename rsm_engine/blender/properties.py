@@ -14,7 +14,8 @@ ADDON_PACKAGE = __package__.rpartition(".rsm_engine.blender")[0]
 # Bumped whenever a setting is renamed or changes meaning; see version_update.py.
 SETTINGS_VERSION = 9  # 2: the Direct, Indirect and Shadow passes became optional;
 # 3: soft shadows from the lights' sizes; 4: indirect_resolution renamed indirect_downscale;
-# 6: the bounce's occlusion through a voxel grid (occlusion_method); 5 is issue 13's;
+# 5: the film's anti-aliasing samples (8) and a 1-texel default shadow blur;
+# 6: the bounce's occlusion through a voxel grid (occlusion_method);
 # 9: the viewport variants set the first frame after a change (the viewport refines to
 # the render settings at rest)
 
@@ -23,9 +24,10 @@ _DEFAULTS = Settings()
 # change (it then refines to the render settings): name -> Settings field.
 VIEWPORT_SETTINGS = {"viewport_samples": "samples",
                      "viewport_indirect_downscale": "indirect_downscale",
+                     "viewport_film_samples": "film_samples",
                      "viewport_voxel_resolution": "voxel_resolution"}
 VIEWPORT_DEFAULTS = {"viewport_samples": 25, "viewport_indirect_downscale": 8,
-                     "viewport_voxel_resolution": 128}
+                     "viewport_film_samples": 1, "viewport_voxel_resolution": 128}
 OCCLUSION_METHODS = [  # Settings.occlusion_method, as EEVEE names its ray-tracing methods
     ('VOXELS', "Voxels", "Test each path of bounced light against a voxel grid of the "
                          "shadow-casting objects: objects off screen and behind others "
@@ -104,6 +106,13 @@ def _viewport_properties():
                         "shading shows after a change, in that frame's pixels (half the "
                         "viewport's). At rest the viewport refines to the render Indirect "
                         "Downscale"),
+        "viewport_film_samples": IntProperty(
+            name="Viewport Anti-Aliasing Samples",
+            default=VIEWPORT_DEFAULTS["viewport_film_samples"], min=1, max=16,
+            description="Anti-Aliasing Samples of the first frame the 3D viewport's "
+                        "Rendered shading shows after a change; 1: one sample a pixel, "
+                        "unfiltered, the quickest. At rest the viewport refines to the "
+                        "render Anti-Aliasing Samples"),
         "viewport_voxel_resolution": IntProperty(
             name="Viewport Voxel Resolution",
             default=VIEWPORT_DEFAULTS["viewport_voxel_resolution"], min=32, max=512,
@@ -116,11 +125,18 @@ def _viewport_properties():
 
 def _frame_and_shadow_properties():
     return {
+        "film_samples": IntProperty(
+            name="Anti-Aliasing Samples", default=_DEFAULTS.film_samples, min=1, max=16,
+            description="Samples per pixel where edges are (silhouettes, creases and shadow "
+                        "edges), filtered as Cycles does with the Filter Size of the Film "
+                        "panel; other pixels take one. 1: one sample at each pixel centre, "
+                        "unfiltered, the quickest"),
         "antialiasing": IntProperty(
-            name="Anti-Aliasing", default=_DEFAULTS.antialiasing, min=1, max=4,
-            description="Subpixels per axis, averaged into each pixel: 2 renders 4 samples a "
-                        "pixel for smooth edges at about 4 times the cost of the direct "
-                        "light"),
+            name="Supersampling", default=_DEFAULTS.antialiasing, min=1, max=4,
+            description="Render every pass, the indirect light included, at this many "
+                        "pixels per pixel along each axis, for detail finer than a pixel "
+                        "away from edges (textures, thin objects): 2 costs about 4 times as "
+                        "much"),
         "shadow_map_size": IntProperty(
             name="Shadow Map Size", default=_DEFAULTS.shadow_map_size, min=64, max=16384,
             soft_max=8192, subtype='PIXEL',
@@ -269,6 +285,7 @@ def to_settings(settings, render, width, height, preview=False, viewport=False) 
     core = Settings(
         resolution=(int(width), int(height)),
         film_transparent=bool(render.film_transparent),
+        filter_size=float(render.filter_size),
         debug_rsm=bool(settings.debug_rsm),
         debug_shadow_depth=bool(settings.debug_shadow_depth),
         **values,

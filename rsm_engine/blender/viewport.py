@@ -119,8 +119,9 @@ def final_settings(scene, width, height) -> Settings:
 
 def first_settings(scene, width, height) -> Settings:
     """The first frame after a change (navigating, editing): the viewport variants of the
-    samples and the indirect downscale, no anti-aliasing; the session renders it at half
-    the region's size from 256x256 up."""
+    samples, the indirect downscale and the film's anti-aliasing samples (1 by default: one
+    unfiltered sample a pixel), no supersampling; the session renders it at half the
+    region's size from 256x256 up."""
     settings = properties.to_settings(scene.rsm_vsm, scene.render, width, height,
                                       viewport=True)
     settings.antialiasing = 1

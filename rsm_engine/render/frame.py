@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .errors import RenderError
+from .film import Film, plan_film
 from .passes import PASSES
 from .scene import LIGHT_TYPES, OCCLUSION_METHODS, Scene, Settings
 
@@ -22,12 +23,13 @@ if TYPE_CHECKING:
 MAX_SAMPLES = 16384
 MAX_FRAME_BYTES = 8 << 30  # refuse frames whose targets would not fit rather than crash
 FRAME_BYTES_PER_PIXEL = 208  # G-buffer, light accumulators, interpolation, composite
+FILM_BYTES_PER_SAMPLE = 20  # per pixel and extra film sample (gbuffer.SAMPLE_FORMATS)
 MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 MAX_GRID_SCALE = 16  # the coarsest indirect grid, in output pixels per cell
 # Small frames gather more per pixel (Settings.small_frame_boost): the indirect grid keeps
 # at least MIN_GRID_ROWS rows (128x128: every 2nd pixel rather than every 4th), a frame
-# takes at least MIN_FRAME_SAMPLES RSM samples
-# on its grid (up to MAX_SAMPLE_BOOST times the Samples setting), and marches at least
+# takes at least MIN_FRAME_SAMPLES RSM samples on its grid (up to MAX_SAMPLE_BOOST times
+# the Samples setting), and marches at least
 # MIN_FRAME_MARCHES segments through the voxel grid (up to MAX_MARCH_GROUPS a pixel),
 # otherwise MARCH_EVERY-th as many as samples. Where a frame has few pixels, each pixel's
 # noise is a larger piece of the picture (the blotches on a bounce-lit ceiling at 320x240,
@@ -82,6 +84,7 @@ class Frame:
     indirect: bool  # the bounce is gathered
     occlusion: str  # how the bounce's paths are tested: "VOXELS", "SCREEN" or "" (not)
     voxel_resolution: int  # voxels along the longest side of the grid
+    film: Film | None  # samples and filter where edges are (film.py); None: centres only
     sample_pass: tuple = (0, 1)  # (residue, modulus) of the samples gathered (Settings)
     warnings: list = field(default_factory=list, compare=False)
 
@@ -93,6 +96,12 @@ class Frame:
     def warn(self, message):
         if message not in self.warnings:
             self.warnings.append(message)
+
+    @property
+    def unshadowed(self) -> bool:
+        """The direct pass also adds up the light ignoring shadows: for the Shadow pass
+        and the film's shadow-edge test."""
+        return self.all_outputs or self.film is not None
 
     def without_lights(self) -> Frame:
         """The frame of a scene with nothing to draw: no light, no bounce."""
@@ -114,6 +123,11 @@ class Frame:
         light (all, visible), which the denoise turns into the visible share."""
         return [(4, "f4"), (2, "f4")] if self.occlusion == "VOXELS" else [(4, "f4")]
 
+    def direct_define(self) -> dict:
+        """direct.frag's outputs: Accumulators.direct's attachments."""
+        return {"UNSHADOWED": 1, **({"FILM": 1} if self.film is not None else {})} \
+            if self.unshadowed else {}
+
     def sample_pass_define(self) -> dict:
         # A whole frame keeps the program without the pass's test in its sample loops.
         return {"SAMPLE_PASS": 1} if self.sample_pass[1] > 1 else {}
@@ -124,12 +138,15 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
     """The Frame of these settings on a device whose textures are at most texture_limit
     texels wide; a RenderError where the device cannot render it."""
     width, height = _check_resolution(settings, texture_limit)
-    # Supersampling: everything renders at a x the size, then a box resolve.
+    # Supersampling: everything renders at a x the size, then the film's resolve (a box
+    # average without the film).
     aa = max(1, min(int(settings.antialiasing), 4, texture_limit // width,
                     texture_limit // height))
+    film = plan_film(settings.film_samples, settings.filter_size, aa,
+                     lambda message: message in warnings or warnings.append(message))
     # Only Combined wanted (the default passes, the viewport): the passes write nothing
     # else. Indirect, Shadow, Depth and the debug pass need the composite's other
-    # outputs and the unshadowed light; so does the supersampling resolve.
+    # outputs and the unshadowed light; so does the box resolve of supersampling.
     wanted = frozenset(settings.passes) or frozenset(PASS_NAMES)
     indirect = settings.indirect_strength != 0.0
     # The indirect grid is relative to output pixels, so supersampling keeps its cost.
@@ -146,10 +163,10 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         local_samples=int(round(samples * min(max(settings.local_fraction, 0.0), 1.0))),
         march_groups=groups, grid_scale=grid_scale,
         shadow_map_limit=min(texture_limit, shadow_map_limit), wanted=wanted,
-        all_outputs=aa > 1 or bool(wanted & ({"Indirect"} | set(AUX_PASSES))),
+        all_outputs=bool(wanted & _all_outputs_passes(film)) or (aa > 1 and film is None),
         textured=any(m.base_color_texture is not None for m in scene.materials),
         emission=any(np.any(m.emission > 0) for m in scene.materials),
-        lights=(), indirect=indirect,
+        lights=(), indirect=indirect, film=film,
         occlusion=_occlusion(settings) if indirect else "",
         voxel_resolution=int(min(max(settings.voxel_resolution, 32), 512)),
         sample_pass=_check_sample_pass(settings), warnings=warnings)
@@ -175,6 +192,12 @@ def _occlusion(settings) -> str:
     return method
 
 
+def _all_outputs_passes(film) -> set:
+    """The passes that need the composite's other outputs (composite.frag): with the
+    film, the resolve filters Direct together with them."""
+    return {"Indirect"} | set(AUX_PASSES) | ({"Direct"} if film is not None else set())
+
+
 def _check_sample_pass(settings) -> tuple:
     residue, modulus = (int(v) for v in settings.sample_pass)
     if not (1 <= modulus <= MAX_SAMPLES and 0 <= residue < modulus):
@@ -191,13 +214,16 @@ def _check_resolution(settings, texture_limit) -> tuple:
         raise RenderError(
             f"Resolution {width}x{height} exceeds this OpenGL device's maximum texture "
             f"size of {texture_limit} pixels; lower the resolution or its percentage")
-    need = width * height * max(1, int(settings.antialiasing)) ** 2 * FRAME_BYTES_PER_PIXEL
+    extra = max(0, min(int(settings.film_samples), 16) - 1) * FILM_BYTES_PER_SAMPLE
+    need = (width * height * max(1, int(settings.antialiasing)) ** 2
+            * (FRAME_BYTES_PER_PIXEL + extra))
     if need > MAX_FRAME_BYTES:
         raise RenderError(
-            f"Resolution {width}x{height} with anti-aliasing {settings.antialiasing} needs "
+            f"Resolution {width}x{height} with Supersampling {settings.antialiasing} and "
+            f"{settings.film_samples} Anti-Aliasing Samples needs "
             f"about {need / 2**30:.0f} GB of render targets (at most "
-            f"{MAX_FRAME_BYTES >> 30} GB); lower the resolution, its percentage or the "
-            f"anti-aliasing")
+            f"{MAX_FRAME_BYTES >> 30} GB); lower the resolution, its percentage, the "
+            f"Supersampling or the Anti-Aliasing Samples")
     return width, height
 
 
@@ -234,7 +260,8 @@ class Geometry:
 class Accumulators:
     """The targets the passes add each light into, cleared once a frame."""
 
-    direct: Target  # direct light; with all_outputs the unshadowed light too (attachment 1)
+    direct: Target  # direct light; with Frame.unshadowed the unshadowed light too (1),
+    # with the film the luminances of both (2)
     # The gathers' irradiance; with voxel occlusion attachment 1 holds the marched samples'
     # light (all, visible), which the denoise turns into the visible share.
     full: Target  # at full resolution: the dense gather, or the listed pixels
@@ -243,8 +270,12 @@ class Accumulators:
 
 def clear_accumulators(device: Device, frame: Frame) -> Accumulators:
     pool, size = device.targets, frame.size
-    direct = (pool.target("direct_all", size, [(4, "f4"), (4, "f4")]) if frame.all_outputs
-              else pool.target("direct", size, [(4, "f4")]))
+    if frame.film is not None:  # and the luminances of both, for the film's edge test
+        direct = pool.target("direct_film", size, [(4, "f4"), (4, "f4"), (2, "f4")])
+    elif frame.unshadowed:
+        direct = pool.target("direct_all", size, [(4, "f4"), (4, "f4")])
+    else:
+        direct = pool.target("direct", size, [(4, "f4")])
     direct.fbo.clear()
     formats = frame.gather_formats()
     full = pool.target("indirect_full", size, formats)

@@ -12,9 +12,10 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
+from . import pixel_list
 from .sampling import set_shifts
 from .targets import additive, bind_textures, set_uniforms
-from .uniforms import cube_define, light_uniforms
+from .uniforms import cube_define, footprint, light_uniforms
 
 if TYPE_CHECKING:
     from .frame import Accumulators, Device, Frame
@@ -23,8 +24,6 @@ if TYPE_CHECKING:
     from .targets import Target
     from .voxels import VoxelGrid
 
-LIST_WIDTH = 1024  # texels per row of the compact pixel list
-LIST_ROWS_STEP = 8  # its height grows in steps of this many rows
 GRID_WIDE_PERIOD = 6  # the coarse grid's wider denoise window, 7x7 cells (denoise.frag) ...
 GRID_WIDE_SHARE = 0.05  # ... used where it lies within this share of the frame height
 SET_SHIFTS = set_shifts().astype(np.float32).tobytes()
@@ -58,13 +57,6 @@ class Interpolation:
     pixel_list: PixelList | None  # the marked pixels, None where no pixel is
 
 
-def footprint(frame: Frame) -> dict:
-    """World size of a pixel at depth 1 (perspective) or the pixel size (ortho)."""
-    camera = frame.scene.camera
-    proj = np.asarray(camera.projection_matrix, np.float64)
-    return dict(u_footprint=2.0 / (proj[1, 1] * frame.size[1]), u_ortho=camera.is_ortho)
-
-
 def interpolation_mask(device: Device, frame: Frame, gbuffer: GBuffer,
                        grid: Target) -> Interpolation:
     # The mark is 8 bits: a quarter of the bytes to write and read back.
@@ -80,30 +72,12 @@ def interpolation_mask(device: Device, frame: Frame, gbuffer: GBuffer,
 
 
 def _pixel_list(device, frame, marked) -> PixelList | None:
-    rows, cols = np.nonzero(marked)
-    count = len(rows)
-    if not count:
+    listed = pixel_list.build(device, marked, "pixel_list")
+    if listed is None:
         return None
-    # Rows rounded up, so frames of an animation or a viewport reuse the targets.
-    list_w = LIST_WIDTH
-    list_h = -(-count // (list_w * LIST_ROWS_STEP)) * LIST_ROWS_STEP
-    # The rasteriser shades the list in 4x4 blocks of slots: each block takes 16 pixels
-    # of one 4x4 tile of the frame, so its reads of the maps stay coherent.
-    order = np.lexsort((cols % 4, rows % 4, cols // 4, rows // 4))
-    rows, cols = rows[order], cols[order]
-    k = np.arange(count)
-    block, within = k // 16, k % 16
-    slot_x = (block % (list_w // 4)) * 4 + within % 4
-    slot_y = (block // (list_w // 4)) * 4 + within // 4
-    pixels = np.full((list_h, list_w, 2), -1.0, np.float32)
-    pixels[slot_y, slot_x] = np.stack([cols, rows], axis=1)
-    slots = device.targets.target("pixel_list", (list_w, list_h), [(2, "f4")])
-    slots.textures[0].write(pixels.tobytes())
-    values = device.targets.target("list_values", (list_w, list_h), frame.gather_formats())
+    values = device.targets.target("list_values", listed.size, frame.gather_formats())
     values.fbo.clear()
-    points = device.geometry.frame_buffer(
-        np.stack([cols, rows, slot_x, slot_y], axis=1).astype(np.float32).tobytes())
-    return PixelList(count, slots, values, points)
+    return PixelList(listed.count, listed.slots, values, listed.points)
 
 
 # -- the gather ----------------------------------------------------------------------------

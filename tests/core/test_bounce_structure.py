@@ -59,5 +59,6 @@ def test_surfaces_get_no_direct_light(renderer):
         res = renderer.render(scene, Settings(resolution=(160, 120), passes=(
             "Direct", "Depth", "Normal"), indirect_strength=0.0))
         p = BS.world_positions(scene, res.passes["Depth"][..., 0], (160, 120))
-        mask = mask_fn(p, res.passes["Normal"])
+        # Two pixels in from the surface's outline: the film's filter reaches 1.5 px across it.
+        mask = B.erode(mask_fn(p, res.passes["Normal"]), 2)
         assert res.passes["Direct"][mask].max() == 0.0, name

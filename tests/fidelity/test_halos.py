@@ -3,17 +3,23 @@
 box's base against Cycles' (one-bounce minus direct). Light that passes through a box
 shows there. With the screen-space test of before they were 1.59 / 1.93 / 1.40 x Cycles'
 (boxes A / B / C): bounce light reached the floor through the boxes. Through the voxel
-grid (the default) they are within 10%."""
+grid (the default) they are within 10% (0.93 / 0.94 / 0.98).
+
+The room's indirect-only rRMSE against Cycles' is guarded here too (its references are
+point-sampled): 0.041 through the voxels (0.123 with the screen-space test, before the
+film), plus ~10%."""
 import pytest
 
 bpy = pytest.importorskip("bpy")
 
 from tests.devkit import bounce as B  # noqa: E402
 from tests.devkit import halos  # noqa: E402
+from tests.devkit import metrics as M  # noqa: E402
 from tests.devkit import reference as R  # noqa: E402
 
 RES = 128
 TOLERANCE = 0.10
+INDIRECT_MAX = 0.045
 
 
 @pytest.fixture(scope="module")
@@ -24,11 +30,15 @@ def halo_room():
     return ref, bands
 
 
-def band_ratios(halo_room, **settings):
+def bounce(**settings):
     from tests.fidelity.test_scenes_vs_cycles import render_ours
+    return render_ours("halo_room", **settings) - render_ours("halo_room", indirect_strength=0.0,
+                                                              **settings)
+
+
+def band_ratios(halo_room, **settings):
     ref, bands = halo_room
-    ind = render_ours("halo_room", **settings) - render_ours("halo_room", indirect_strength=0.0)
-    return B.halo_ratios(ind, ref, bands)
+    return B.halo_ratios(bounce(**settings), ref, bands)
 
 
 def test_halos_match_cycles(addon, halo_room):
@@ -40,3 +50,8 @@ def test_screen_space_occlusion_leaves_the_halos(addon, halo_room):
     """What the test measures: light through the boxes, which the camera cannot see."""
     ratios = band_ratios(halo_room, occlusion_method='SCREEN')
     assert min(ratios.values()) > 1.3, ratios
+
+
+def test_halo_room_indirect_regression_guard(addon, halo_room):
+    err = M.rrmse(bounce(), halo_room[0])
+    assert err <= INDIRECT_MAX, f"halo room: indirect-only rRMSE {err:.4f}"

@@ -19,16 +19,22 @@ RES = 128
 
 # Regression guards: today's value at RES with default settings plus ~10%, against the
 # anti-aliased references (Blender's default film), which the default frame is made for
-# since issue 13: rRMSE one-bounce 0.0428 / 0.0182 / 0.0397 / 0.0113 / 0.0281, indirect-only
-# 0.103 / 0.070 / 0.128 / 0.218 / 0.116 (cornell, sun room, point room, shadow shapes, soft
-# light); direct-only on every scene 0.0170 / 0.0123 / 0.0047 / 0.0085 / 0.0278 and area
-# mesh 0.094, pole sun 0.0093, disk wall 0.234, textured sun 0.0183 (before the film, one
-# sample a pixel: 0.118 / 0.137 / 0.028 / 0.045 / 0.058 / 0.152 / 0.057 / 0.234 / 0.054).
-# The new scenes' bounce has no guard yet: its references take minutes each on 2 cores.
+# since issue 13: rRMSE one-bounce 0.0428 / 0.0182 / 0.0397 / 0.0113 / 0.0281 (cornell, sun
+# room, point room, shadow shapes, soft light; with the screen-space test); direct-only on
+# every scene 0.0170 / 0.0123 / 0.0047 / 0.0085 / 0.0278 and area mesh 0.094, pole sun
+# 0.0093, disk wall 0.234, textured sun 0.0183 (before the film, one sample a pixel: 0.118 /
+# 0.137 / 0.028 / 0.045 / 0.058 / 0.152 / 0.057 / 0.234 / 0.054). Indirect-only with the
+# bounce's occlusion through the voxel grid and the structure fixes (issue 14,
+# docs/design.md): 0.0725 / 0.0462 / 0.0392 / 0.150 / 0.0802, area mesh 0.128, pole sun
+# 0.0733, disk wall 0.0637, textured sun 0.133 (with the screen-space test: 0.103 / 0.070 /
+# 0.128 / 0.218 / 0.116 for the first five). The halo room's: tests/fidelity/test_halos.py.
 # They are not goals; lowering them is the point of fidelity work.
 ONEBOUNCE_MAX = {"cornell_spot": 0.047, "sun_room": 0.020, "point_room": 0.044,
                  "shadow_shapes": 0.0125, "soft_light": 0.031}
-INDIRECT_MAX = {"cornell_spot": 0.114, "sun_room": 0.077, "point_room": 0.141,
+INDIRECT_MAX = {"cornell_spot": 0.080, "sun_room": 0.051, "point_room": 0.043,
+                "shadow_shapes": 0.165, "soft_light": 0.088, "area_mesh": 0.141,
+                "pole_sun": 0.081, "disk_wall": 0.070, "textured_sun": 0.146}
+DIRECT_MAX = {"cornell_spot": 0.114, "sun_room": 0.077, "point_room": 0.141,
                 "shadow_shapes": 0.24, "soft_light": 0.128}
 DIRECT_MAX = {"cornell_spot": 0.019, "sun_room": 0.0135, "point_room": 0.0052,
               "shadow_shapes": 0.0094, "soft_light": 0.031, "area_mesh": 0.104,

@@ -295,12 +295,13 @@ def to_settings(settings, render, width, height, preview=False, viewport=False) 
             setattr(core, field, value)
         core.small_frame_boost = False  # the viewport's frames keep their own counts
     if preview:  # material/light thumbnails: small and fast, never the debug pass
-        # Anti-aliased, on a finer grid: about 0.2 s more on llvmpipe at 160 px (0.1 s of
-        # GL with 32 samples, downscale 4 and no anti-aliasing), of a 2-8 s preview.
+        # Anti-aliased by the film (its extra samples only at edges, not supersampling
+        # every pass), on a finer indirect grid.
         core.samples = min(core.samples, 64)
         core.shadow_map_size = min(core.shadow_map_size, 512)
         core.indirect_downscale = 2
-        core.antialiasing = 2
+        core.antialiasing = 1
+        core.film_samples = max(core.film_samples, _DEFAULTS.film_samples)
         core.debug_rsm = core.debug_shadow_depth = False
         core.small_frame_boost = False
     return core

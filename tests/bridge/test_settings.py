@@ -67,7 +67,7 @@ def test_to_settings_maps_scene_and_caps_previews(addon):
         ((30, 20), 400, 2048, True, True)
     pv = to_settings(s, scene.render, 30, 20, preview=True)
     assert (pv.samples, pv.shadow_map_size, pv.debug_rsm, pv.indirect_downscale,
-            pv.antialiasing) == (64, 512, False, 2, 2)
+            pv.antialiasing, pv.film_samples) == (64, 512, False, 2, 1, 8)
     # The film's filter is Blender's own Film > Filter Size; its samples ours, per use.
     scene.render.filter_size = 2.25
     s.film_samples, s.viewport_film_samples = 5, 3

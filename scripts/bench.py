@@ -62,6 +62,9 @@ SCENE = "cornell_spot"
 
 def parse_args(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--indirect-size", default="1920x1080",
+                   help="the bounce's passes against before issue 14 (bench_indirect.py) at "
+                        "this size; '' skips")
     p.add_argument("--viewport-size", default="960x540",
                    help="the viewport's frames until it converges at this size; '' skips")
     p.add_argument("--quick", action="store_true",
@@ -427,6 +430,16 @@ def viewport(b: Bench):
               + "\n".join(line if line[:1] in "|#" else f"- {line}" for line in lines))
 
 
+def indirect_cost(b, a):
+    """The bounce's passes against before issue 14, side by side (bench_indirect.py)."""
+    from bench_indirect import bench_indirect
+    lines = []
+    bench_indirect(tuple(int(v) for v in a.indirect_size.split("x")), a.repeat,
+                   out=lines.append)
+    b.rep.add("## The bounce's passes against before issue 14 (core, scripts/"
+              "bench_indirect.py)\n\n" + "\n".join(lines))
+
+
 def main(argv=None):
     a = parse_args(sys.argv[1:] if argv is None else argv)
     OUT.mkdir(parents=True, exist_ok=True)
@@ -448,6 +461,8 @@ def main(argv=None):
         if a.cycles_sizes:
             cycles_one_sample(b)
         targets(b)
+        if a.indirect_size:
+            indirect_cost(b, a)
         if a.viewport_size:
             viewport(b)
     b.rep.add(f"Peak RSS of the whole run: {rss_mb():.0f} MB. Wall time of the run: "

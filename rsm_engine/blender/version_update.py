@@ -31,6 +31,8 @@ def _upgrade(scene, version):
                 del settings[old]
     if version < 5:  # one sample at each pixel centre, and shadows blurred over 2 texels
         _keep_unfiltered_film_and_blur(scene)
+    if version < 6:  # the bounce's occlusion was screen space only: keep it for these files
+        scene.rsm_vsm.occlusion_method = 'SCREEN'
     if version < 9:  # the viewport variants were the refined frame's; now the first frame's
         _first_frame_from_refined(scene.rsm_vsm)
     return properties.SETTINGS_VERSION

@@ -32,7 +32,7 @@ class GBuffer:
 
     target: Target  # position + view depth, normal (w 0: background), albedo[, emission]
     camera: dict  # the camera's u_camera_* uniforms, which the gather's occlusion test reads
-    occlusion_depth: Target | None  # the coarse view depth, with indirect occlusion on
+    occlusion_depth: Target | None  # the coarse view depth, with Screen Space occlusion
 
     @property
     def position(self):
@@ -109,7 +109,7 @@ def render_gbuffer(device: Device, frame: Frame, geometry: Geometry) -> GBuffer:
     program = _program(device, frame, uniforms)
     _draw(device, geometry, program, target.fbo)
     occlusion = (_occlusion_depth(device, frame, target.textures[0])
-                 if frame.settings.indirect_occlusion else None)
+                 if frame.occlusion == "SCREEN" else None)
     return GBuffer(target, uniforms, occlusion)
 
 

@@ -81,8 +81,11 @@ def gl_bytes(renderer) -> int:
             total += sum(tex(t) for t in target.textures)
             if target.depth is not None:
                 total += target.size[0] * target.size[1] * 4
-        else:  # a cube map and its staging buffer
+        elif hasattr(target, "staging"):  # a cube map and its staging buffer
             total += tex(target.texture, 6) + target.staging.size
+        else:  # lookup tables (brdf_tables.BrdfTextures)
+            total += sum(t.width * t.height * getattr(t, "depth", 1) * t.components * 4
+                         for t in target.by_sampler.values())
     for _, gpu in renderer.geometry._meshes.values():
         if gpu is not None:
             total += gpu.vbo.size + gpu.ibo.size

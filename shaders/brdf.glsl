@@ -3,6 +3,11 @@
 // v: unit direction to the viewer, l: to the light, n: the shading normal. An eval is the
 // BSDF times cos(n, l): a point light of intensity I at distance d gives eval * I / d^2.
 // Needs PI (lights.glsl) and the tables of shaders/brdf_tables.npz bound as below.
+#ifndef BRDF_GLSL
+#define BRDF_GLSL
+#ifndef PI
+#define PI 3.14159265358979
+#endif
 
 uniform sampler2D u_ggx_e;     // 32 x 32: x roughness, y cos(n, v); the lobe's albedo E
 uniform sampler2D u_ggx_eavg;  // 32 x 1: E's cosine-weighted mean per roughness
@@ -294,3 +299,4 @@ Closures glossy_closures(vec3 color, float roughness, float mu, bool multiscatte
     c.metal_w = multiscatter_on ? color * multiscatter(c.alpha, mu, color, energy_scale) : color;
     return c;
 }
+#endif

@@ -1,13 +1,16 @@
 // Final passes: Combined = emission + ambient * albedo + direct + indirect, plus Indirect,
-// Shadow (light visibility) and Depth.
-uniform sampler2D g_position;
-uniform sampler2D g_normal;
-uniform sampler2D g_albedo;
+// Shadow (light visibility) and Depth, and with LIGHT_PASSES the numerators and colours of
+// Cycles' Diffuse and Glossy Direct passes. With SPECULAR the world's uniform light is
+// reflected by the lobes' albedo too.
+#include "surface_sample.glsl"
 #ifdef EMISSION
 uniform sampler2D g_emission;
 #endif
 uniform sampler2D u_direct;
 uniform sampler2D u_unshadowed;
+#ifdef SPECULAR
+uniform sampler2D u_glossy;  // the glossy part of u_direct
+#endif
 uniform sampler2D u_grid_irradiance;  // the coarse grid's gather
 uniform sampler2D u_weights;          // interpolation weights, zero where gathered in full
 uniform sampler2D u_full_irradiance;  // full-resolution gather of the marked pixels
@@ -23,6 +26,12 @@ layout(location = 0) out vec4 out_combined;
 layout(location = 1) out vec4 out_indirect;
 layout(location = 2) out vec4 out_aux;  // depth (first: read alone), shadow, recomputed
 #endif
+#ifdef LIGHT_PASSES  // with ALL_OUTPUTS; divided by their colours after the readback
+layout(location = 3) out vec4 out_diffuse_light;  // the world's light included, as Cycles
+layout(location = 4) out vec4 out_glossy_light;
+layout(location = 5) out vec4 out_diffuse_color;
+layout(location = 6) out vec4 out_glossy_color;
+#endif
 
 const float BACKGROUND_DEPTH = 1e10;  // what Cycles writes for the background
 
@@ -36,6 +45,10 @@ void main() {
 #ifdef ALL_OUTPUTS
         out_indirect = vec4(0.0, 0.0, 0.0, 1.0);
         out_aux = vec4(BACKGROUND_DEPTH, 1.0, 0.0, 0.0);
+#endif
+#ifdef LIGHT_PASSES
+        out_diffuse_light = out_glossy_light = vec4(0.0, 0.0, 0.0, 1.0);
+        out_diffuse_color = out_glossy_color = vec4(0.0, 0.0, 0.0, 1.0);
 #endif
         return;
     }
@@ -64,7 +77,25 @@ void main() {
 #else
     vec3 emission = vec3(0.0);
 #endif
-    out_combined = vec4(emission + u_world * albedo + direct + indirect, 1.0);
+#ifdef SPECULAR
+    SurfaceSample s;
+    read_surface_sample(px, s);
+    float mu = clamp(dot(s.normal, view_direction(s.position)), 0.0, 1.0);
+    vec3 glossy_albedo = lobes_albedo(s.lobes, mu);
+    vec3 ambient = u_world * (albedo + glossy_albedo);
+    vec3 glossy = texelFetch(u_glossy, px, 0).rgb;
+#else
+    vec3 ambient = u_world * albedo;
+    vec3 glossy_albedo = vec3(0.0);
+    vec3 glossy = vec3(0.0);
+#endif
+    out_combined = vec4(emission + ambient + direct + indirect, 1.0);
+#ifdef LIGHT_PASSES
+    out_diffuse_light = vec4(direct - glossy + u_world * albedo, 1.0);
+    out_glossy_light = vec4(glossy + u_world * glossy_albedo, 1.0);
+    out_diffuse_color = vec4(albedo, 1.0);
+    out_glossy_color = vec4(glossy_albedo, 1.0);
+#endif
 #ifdef ALL_OUTPUTS
     out_indirect = vec4(indirect, 1.0);
     out_aux = vec4(texelFetch(g_position, px, 0).w, shadow, recomputed, 0.0);

@@ -1,9 +1,10 @@
-// Direct light of one light on the G-buffer, added to the frame (additive blending).
+// Direct light of one light on the G-buffer, added to the frame (additive blending): the
+// unshadowed light of the whole emitter on each surface sample (shade(): the diffuse closure
+// and, with SPECULAR, its GGX lobes), times the VSM shadow term (visibility()).
 #include "lights.glsl"
+#include "area_lights.glsl"
+#include "surface_sample.glsl"
 
-uniform sampler2D g_position;
-uniform sampler2D g_normal;
-uniform sampler2D g_albedo;
 #ifdef CUBE
 uniform samplerCube u_moments;
 #else
@@ -21,9 +22,32 @@ uniform float u_texel;       // sun: a texel's width in m; else at unit distance
 uniform float u_max_lod;     // the moments' coarsest mip level
 uniform float u_blur_width;  // the penumbra width, in texels, that the blur alone gives
 
-layout(location = 0) out vec4 out_direct;      // shadowed radiance
+// The emitter (docs/light_units.md): lights of size 0 are points (the sun a direction);
+// area lights with a size a polygon; point and spot lights with a radius a sphere (Soft
+// Falloff off) or a disc facing the receiver (on, Cycles' default); the sun with an angle
+// its disc. A face that sees part of the emitter past its horizon gets that part.
+#define EMITTER_POINT 0
+#define EMITTER_POLYGON 1
+#define EMITTER_SPHERE 2
+#define EMITTER_FACING_DISC 3
+#define EMITTER_SUN_DISC 4
+uniform int u_emitter;
+uniform vec3 u_emitter_radiance;  // the emitting surface's radiance times the light's colour
+uniform vec3 u_emitter_u;         // polygon: half axes in world space (the light's X and Y)
+uniform vec3 u_emitter_v;
+uniform int u_emitter_sides;      // polygon: 4 for rectangles, more for a disk's polygon
+uniform float u_emitter_radius;   // sphere and disc: radius in m; sun: tan(angle / 2)
+
+layout(location = 0) out vec4 out_direct;      // shadowed radiance (diffuse + glossy)
 #ifdef ALL_OUTPUTS
 layout(location = 1) out vec4 out_unshadowed;  // radiance ignoring shadows (Shadow pass)
+#endif
+#ifdef SPECULAR  // the last attachment: the glossy part of out_direct
+#ifdef ALL_OUTPUTS
+layout(location = 2) out vec4 out_glossy;
+#else
+layout(location = 1) out vec4 out_glossy;
+#endif
 #endif
 
 #ifdef CUBE
@@ -123,32 +147,118 @@ float visibility(vec3 x) {
 #endif
 }
 
-void main() {
-    ivec2 px = ivec2(gl_FragCoord.xy);
-    vec4 n4 = texelFetch(g_normal, px, 0);
-    if (n4.w == 0.0) {
-        out_direct = vec4(0.0);
-#ifdef ALL_OUTPUTS
-        out_unshadowed = vec4(0.0);
+#ifdef SPECULAR
+// The emitter's polygon for the LTC, relative to the receiver: a rectangle's corners, or an
+// octagon of the ellipse's area (centre c, half axes u and v).
+int emitter_polygon(vec3 c, vec3 u, vec3 v, int sides, out vec3 p[LTC_MAX_VERTICES]) {
+    int k = sides == 4 ? 4 : 8;
+    for (int i = 0; i < LTC_MAX_VERTICES; ++i)
+        p[i] = i < k ? emitter_vertex(c, u, v, k, i) : vec3(0.0);
+    return k;
+}
+
+// A disc of radius r whose centre lies at distance dist along the unit direction l,
+// facing the receiver, as an LTC polygon.
+int facing_disc_polygon(vec3 l, float dist, float r, out vec3 p[LTC_MAX_VERTICES]) {
+    vec3 u = normalize(cross(l, abs(l.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+    return emitter_polygon(l * dist, u * r, cross(l, u) * r, 8, p);
+}
+#endif
+
+// The unshadowed radiance this light sends from the surface sample s towards v (unit, to
+// the viewer), as its diffuse and glossy parts (glossy: 0 without SPECULAR).
+void shade(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
+    vec3 x = s.position;
+    vec3 n = s.normal;
+    glossy = vec3(0.0);
+    if (u_emitter == EMITTER_POLYGON) {
+        float projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
+                                               u_emitter_v, u_emitter_sides);
+        diffuse = s.diffuse / PI * u_emitter_radiance * projected;
+#ifdef SPECULAR
+        vec3 c = u_light_pos - x;
+        if (dot(c, u_light_dir) < 0.0) {  // in front of the emitting side
+            vec3 p[LTC_MAX_VERTICES];
+            int k = emitter_polygon(c, u_emitter_u, u_emitter_v, u_emitter_sides, p);
+            glossy = u_emitter_radiance * lobes_polygon(s.lobes, n, v, p, k);
+        }
 #endif
         return;
     }
-    vec3 x = texelFetch(g_position, px, 0).xyz;
-    vec3 n = n4.xyz;
-    vec3 irradiance;
+    vec3 l;           // unit direction to the light's centre
+    vec3 incident;    // what a point there gives at normal incidence, W/m^2
+    vec3 irradiance;  // ... at this surface
+    float dist = 1.0;
+    float sin2 = 0.0;  // the emitter's cone seen from x: sin^2 of its half angle; 0: a point
+    float r = u_emitter_radius;
     if (u_light_type == LIGHT_SUN) {
+        l = -u_light_dir;
+        incident = u_light_intensity;
         irradiance = u_light_intensity * max(-dot(n, u_light_dir), 0.0);
+        if (u_emitter == EMITTER_SUN_DISC) sin2 = r * r / (1.0 + r * r);
     } else {
         vec3 to_x = x - u_light_pos;
         float d2 = max(dot(to_x, to_x), 1e-12);
         vec3 w = to_x * inversesqrt(d2);
+        l = -w;
+        dist = sqrt(d2);
+        incident = light_intensity(w) / (d2 + u_radius2);
         irradiance = light_intensity(w) * max(-dot(n, w), 0.0) / (d2 + u_radius2);
+        if (u_emitter == EMITTER_SPHERE) sin2 = d2 > r * r ? r * r / d2 : 1.0;
+        else if (u_emitter == EMITTER_FACING_DISC) sin2 = r * r / (d2 + r * r);
     }
-    vec3 radiance = texelFetch(g_albedo, px, 0).rgb / PI * irradiance;
+    vec3 radiance = u_emitter_radiance;  // of the emitter's surface, in this direction
+    if (u_light_type == LIGHT_SPOT) radiance *= spot_mask(dot(-l, u_light_dir));
+    float cos_l = dot(n, l);
+    // Above the horizon the cone's light is a point's (the formula above, exactly); where
+    // it straddles the horizon, the part above it.
+    if (sin2 > 0.0 && cos_l * cos_l <= sin2) {
+        float projected = u_emitter == EMITTER_SPHERE ? sphere_projected(n, l, dist, r)
+                          : cone_projected_solid_angle(cos_l, sin2);
+        irradiance = radiance * projected;
+    }
+    diffuse = s.diffuse / PI * irradiance;
+#ifdef SPECULAR
+    if (sin2 <= 0.0 || sin2 >= 1.0) {
+        glossy = incident * lobes_eval(s.lobes, n, v, l);
+    } else {  // the disc that subtends the cone, at the light
+        float rho = u_light_type == LIGHT_SUN ? r
+                    : u_emitter == EMITTER_SPHERE ? r * dist / sqrt(dist * dist - r * r) : r;
+        vec3 p[LTC_MAX_VERTICES];
+        int k = facing_disc_polygon(l, dist, rho, p);
+        glossy = radiance * lobes_polygon(s.lobes, n, v, p, k);
+    }
+#endif
+}
+
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    SurfaceSample s;
+    if (!read_surface_sample(px, s)) {
+        out_direct = vec4(0.0);
+#ifdef ALL_OUTPUTS
+        out_unshadowed = vec4(0.0);
+#endif
+#ifdef SPECULAR
+        out_glossy = vec4(0.0);
+#endif
+        return;
+    }
+    vec3 diffuse, glossy;
+    shade(s, view_direction(s.position), diffuse, glossy);
+#ifdef SPECULAR
+    vec3 radiance = diffuse + glossy;
+#else
+    vec3 radiance = diffuse;
+#endif
     // Unlit (facing away, outside the cone): no shadow lookup, the soft one is not cheap.
     bool lit = any(greaterThan(radiance, vec3(0.0)));
-    out_direct = vec4(lit ? radiance * visibility(x) : radiance, 1.0);
+    float shadow = lit ? visibility(s.position) : 1.0;
+    out_direct = vec4(radiance * shadow, 1.0);
 #ifdef ALL_OUTPUTS
     out_unshadowed = vec4(radiance, 1.0);
+#endif
+#ifdef SPECULAR
+    out_glossy = vec4(glossy * shadow, 1.0);
 #endif
 }

@@ -1,20 +1,35 @@
-// Camera G-buffer: world position + view depth, normal facing the viewer, albedo, emission.
+// Camera G-buffer: world position + view depth, normal facing the viewer, the diffuse
+// weight, with SPECULAR the GGX lobes set up for this view (surface_sample.glsl), emission.
+#define GBUFFER_WRITE
 #include "surface.glsl"
+#include "surface_sample.glsl"
 
 in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
 
 uniform vec3 u_emission;
-uniform vec3 u_camera_pos;
-uniform vec3 u_camera_forward;
-uniform bool u_ortho;
 
 layout(location = 0) out vec4 out_position;  // xyz world, w = planar view depth
 layout(location = 1) out vec4 out_normal;    // xyz world, w = 1 on geometry
 layout(location = 2) out vec4 out_albedo;
-#ifdef EMISSION  // only when a material emits: one target fewer to write and read
+#ifdef SPECULAR
+layout(location = 3) out vec4 out_lobes0;
+layout(location = 4) out vec4 out_lobes1;
+layout(location = 5) out vec4 out_lobes2;
+#ifdef LOBES_EXTRA
+layout(location = 6) out vec4 out_lobes3;
+#endif
+#endif
+// Emission only when a material emits: one target fewer to write and read. It is the last.
+#ifdef EMISSION
+#if defined(SPECULAR) && defined(LOBES_EXTRA)
+layout(location = 7) out vec4 out_emission;
+#elif defined(SPECULAR)
+layout(location = 6) out vec4 out_emission;
+#else
 layout(location = 3) out vec4 out_emission;
+#endif
 #endif
 
 void main() {
@@ -23,7 +38,23 @@ void main() {
     if (dot(n, view) < 0.0) n = -n;  // Blender shades both sides
     out_position = vec4(v_world, dot(v_world - u_camera_pos, u_camera_forward));
     out_normal = vec4(n, 1.0);
+#ifdef SPECULAR
+    // The closures depend on the view, not on the light: set up once here for every light.
+    Closures c = material_closures(v_uv, clamp(dot(n, normalize(view)), 0.0, 1.0));
+    vec4 p3;
+    float coat_eta;
+    pack_lobes(lobes_from_closures(c), out_lobes0, out_lobes1, out_lobes2, p3, coat_eta);
+#ifdef LOBES_EXTRA
+    out_lobes3 = p3;
+#endif
+#ifdef COAT
+    out_albedo = vec4(c.diffuse, coat_eta);
+#else
+    out_albedo = vec4(c.diffuse, 1.0);
+#endif
+#else
     out_albedo = vec4(base_color(v_uv), 1.0);
+#endif
 #ifdef EMISSION
     out_emission = vec4(u_emission, 1.0);
 #endif

@@ -47,7 +47,15 @@ void main() {
         measure = u_texel_size * u_texel_size / (r2 * sqrt(r2));
         area = measure * dist2 / max(cos_p, 0.02);
     }
-    vec3 flux = base_color(v_uv) * light_intensity(w) * measure;
+#ifdef SPECULAR
+    // The bounce is diffuse: the diffuse closure's weight, whose view dependence is not
+    // known here, taken at cos(n, v) = 0.5, within 1% of its cosine-weighted mean
+    // (docs/materials.md); metal reflects nothing into it.
+    vec3 albedo = material_closures(v_uv, 0.5).diffuse;
+#else
+    vec3 albedo = base_color(v_uv);
+#endif
+    vec3 flux = albedo * light_intensity(w) * measure;
 
     float d = moment_depth(v_world);
     float dx = dFdx(d);

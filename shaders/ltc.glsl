@@ -3,6 +3,8 @@
 // The numpy reference is tests/devkit/ltc.py; the tables come from scripts/fit_ltc.py
 // (shaders/brdf_tables.npz), indexed by (roughness, sqrt(1 - cos(n, v))), grid point i at
 // i / (n - 1). Needs PI (lights.glsl) and table_cell (brdf.glsl).
+#ifndef LTC_GLSL
+#define LTC_GLSL
 
 uniform sampler2D u_ltc;      // RGBA: M^-1 entries a, b, c, d: [[a, 0, b], [0, 1, 0], [c, 0, d]]
 uniform sampler2D u_ltc_amp;  // RGBA: the lobe's albedo E, Fresnel moments s5, s6, fit error
@@ -173,3 +175,4 @@ float ltc_lobe_corrected(float roughness, vec3 n, vec3 v, vec3 p[LTC_MAX_VERTICE
                                                  : value * true_sum / approx_sum;
     return mix(value, target, share);
 }
+#endif

@@ -1,5 +1,7 @@
-// The material's base colour: its image at the surface's UVs where it has one (TEXTURES:
-// some material of the scene has one).
+// A material's inputs at a surface point, one function per input, so that an image can later
+// feed any of them: the base colour (its image at the surface's UVs where it has one;
+// TEXTURES: some material of the scene has one) and, with SPECULAR, the Principled BSDF's
+// other inputs and the closures Cycles builds of them (brdf.glsl).
 uniform vec3 u_albedo;
 #ifdef TEXTURES
 uniform bool u_textured;
@@ -23,3 +25,43 @@ vec3 surface_normal(vec3 n, vec3 world) {
     float face_len = length(face);
     return face_len > 0.0 ? face / face_len : vec3(0.0, 0.0, 1.0);
 }
+
+#ifdef SPECULAR
+#include "brdf.glsl"
+
+// Principled BSDF socket values (scene.Material), or a Glossy BSDF of u_glossy_color mixed
+// with a diffuse of the base colour, when u_glossy_weight > 0.
+uniform float u_roughness;
+uniform float u_metallic;
+uniform float u_ior;
+uniform float u_specular_ior_level;
+uniform vec3 u_specular_tint;
+uniform float u_coat_weight;
+uniform float u_coat_roughness;
+uniform float u_coat_ior;
+uniform vec3 u_coat_tint;
+uniform bool u_multiscatter;
+uniform vec3 u_glossy_color;
+uniform float u_glossy_weight;
+
+float material_roughness(vec2 uv) { return u_roughness; }
+float material_metallic(vec2 uv) { return u_metallic; }
+float material_specular_ior_level(vec2 uv) { return u_specular_ior_level; }
+float material_coat_weight(vec2 uv) { return u_coat_weight; }
+
+// What Cycles builds of the material at uv seen at cos(n, v) = mu.
+Closures material_closures(vec2 uv, float mu) {
+    if (u_glossy_weight > 0.0) {  // a Mix Shader's shares: no layering between them
+        Closures c = glossy_closures(u_glossy_color, material_roughness(uv), mu,
+                                     u_multiscatter);
+        c.metal_w *= u_glossy_weight;
+        c.diffuse = base_color(uv);
+        return c;
+    }
+    Principled m = Principled(base_color(uv), material_metallic(uv), material_roughness(uv),
+                              u_ior, material_specular_ior_level(uv), u_specular_tint,
+                              material_coat_weight(uv), u_coat_roughness, u_coat_ior,
+                              u_coat_tint, u_multiscatter);
+    return principled_closures(m, mu);
+}
+#endif

@@ -8,7 +8,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .frame import AUX_PASSES
+from .brdf_tables import brdf_textures
+from .frame import AUX_PASSES, LIGHT_PASSES
 from .light_maps import read_texture
 from .passes import PASS_BY_NAME
 from .targets import set_uniforms
@@ -25,17 +26,23 @@ if TYPE_CHECKING:
 class Composited:
     """The frame's passes on the GPU, at the render size."""
 
-    target: Target  # Combined; with all_outputs also Indirect (1) and the aux channels (2)
+    target: Target  # Combined; with all_outputs also Indirect (1) and the aux channels (2);
+    # with light_passes the light passes' numerators and colours (3 to 6, LIGHT_ATTACHMENTS)
     direct: Target  # the direct accumulator: Direct (0)
     gbuffer: GBuffer  # Normal
+
+
+LIGHT_ATTACHMENTS = 3  # the first of the composite's light-pass outputs
 
 
 def composite(device: Device, frame: Frame, gbuffer: GBuffer, accumulators: Accumulators,
               interpolation: Interpolation | None) -> Composited:
     program = device.programs.get("fullscreen.vert", "composite.frag", **frame.outputs_define(),
-                                  **frame.emission_define())
-    out = device.targets.target("composite_all" if frame.all_outputs else "composite",
-                                frame.size, [(4, "f4")] * (3 if frame.all_outputs else 1))
+                                  **frame.emission_define(), **frame.material_define(),
+                                  **({"LIGHT_PASSES": 1} if frame.light_passes else {}))
+    count = 7 if frame.light_passes else 3 if frame.all_outputs else 1
+    out = device.targets.target("composite" if count == 1 else f"composite_{count}",
+                                frame.size, [(4, "f4")] * count)
     settings, full = frame.settings, accumulators.full.textures[0]
     # Without interpolation the full-resolution target stands in for the unread samplers.
     grid = accumulators.grid.textures[0] if frame.interpolate else full
@@ -44,13 +51,16 @@ def composite(device: Device, frame: Frame, gbuffer: GBuffer, accumulators: Accu
                  u_world=np.asarray(frame.scene.world.color[:3], np.float64),
                  u_indirect_strength=(float(settings.indirect_strength) if frame.indirect
                                       else 0.0),
-                 u_film_transparent=bool(settings.film_transparent))
+                 u_film_transparent=bool(settings.film_transparent), **gbuffer.camera)
     direct = accumulators.direct
+    # Unread samplers get a texture anyway: the unshadowed light (attachment 1) when there.
+    specular = dict(u_glossy=direct.textures[-1], **brdf_textures(device)) \
+        if frame.specular else {}
+    textures = {**gbuffer.textures(), "g_emission": gbuffer.emission}
     device.targets.draw_fullscreen(
-        program, out, g_position=gbuffer.position, g_normal=gbuffer.normal,
-        g_albedo=gbuffer.albedo, g_emission=gbuffer.emission, u_direct=direct.textures[0],
-        u_unshadowed=direct.textures[-1], u_grid_irradiance=grid, u_weights=weights,
-        u_full_irradiance=full)
+        program, out, **textures, u_direct=direct.textures[0],
+        u_unshadowed=direct.textures[min(1, len(direct.textures) - 1)],
+        u_grid_irradiance=grid, u_weights=weights, u_full_irradiance=full, **specular)
     return Composited(out, direct, gbuffer)
 
 
@@ -68,7 +78,19 @@ def resolve(device: Device, frame: Frame, composited: Composited) -> Target:
     return resolved
 
 
-def read_back(frame: Frame, composited: Composited, resolved: Target | None) -> dict:
+def resolve_light_passes(device: Device, frame: Frame, composited: Composited) -> Target:
+    """The light passes' numerators and colours box-averaged to the output size."""
+    program = device.programs.get("fullscreen.vert", "resolve_light.frag")
+    resolved = device.targets.target("resolved_light", frame.output_size, [(4, "f4")] * 4)
+    set_uniforms(program, u_factor=frame.supersampling)
+    names = ("u_diffuse_light", "u_glossy_light", "u_diffuse_color", "u_glossy_color")
+    out = composited.target.textures[LIGHT_ATTACHMENTS:]
+    device.targets.draw_fullscreen(program, resolved, **dict(zip(names, out)))
+    return resolved
+
+
+def read_back(frame: Frame, composited: Composited, resolved: Target | None,
+              resolved_light: Target | None = None) -> dict:
     """One float32 read per pass wanted, from the resolve when supersampling: name ->
     (H, W, C), rows bottom-up."""
     if resolved is not None:
@@ -92,7 +114,25 @@ def read_back(frame: Frame, composited: Composited, resolved: Target | None) -> 
             if name in wanted:
                 single = aux.shape[2] == 1
                 passes[name] = aux if single else aux[..., channel:channel + 1].copy()
+    if frame.light_passes:
+        source, first = ((resolved_light, 0) if resolved_light is not None
+                         else (composited.target, LIGHT_ATTACHMENTS))
+        passes.update(_light_passes(frame, [source.read(first + i, 3) for i in range(4)]))
     return passes
+
+
+def _light_passes(frame: Frame, planes) -> dict:
+    """Cycles' light passes from their numerators and colours: the light divided by the
+    colour, 0 where the colour is (as Cycles divides its passes)."""
+    diffuse_light, glossy_light, diffuse_color, glossy_color = planes
+    values = {"Diffuse Color": diffuse_color, "Glossy Color": glossy_color}
+    for name, light, color in (("Diffuse Direct", diffuse_light, diffuse_color),
+                               ("Glossy Direct", glossy_light, glossy_color)):
+        if name in frame.wanted:
+            out = np.zeros_like(light)
+            np.divide(light, color, out=out, where=color > 0.0)
+            values[name] = out
+    return {name: value for name, value in values.items() if name in frame.wanted}
 
 
 # -- debug views ---------------------------------------------------------------------------

@@ -20,7 +20,8 @@ if TYPE_CHECKING:
 
 MAX_SAMPLES = 16384
 MAX_FRAME_BYTES = 8 << 30  # refuse frames whose targets would not fit rather than crash
-FRAME_BYTES_PER_PIXEL = 208  # G-buffer, light accumulators, interpolation, composite
+FRAME_BYTES_PER_PIXEL = 256  # G-buffer (with specular lobes), light accumulators,
+# interpolation, composite
 MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 MAX_GRID_SCALE = 16  # the coarsest indirect grid, in output pixels per cell
 # The composite's aux target: one channel per pass (composite.frag's out_aux).
@@ -30,6 +31,8 @@ AUX_PASSES = {"Depth": 0, "Shadow": 1, "IndirectRecomputed": 2}
 DEBUG_VIEWS = {"RSM": "debug_rsm", "ShadowDepth": "debug_shadow_depth"}
 # What Settings.passes may name.
 PASS_NAMES = tuple(p.name for p in PASSES if p.name not in DEBUG_VIEWS)
+# Cycles' light passes: the light divided by its closures' colour, and that colour.
+LIGHT_PASSES = ("Diffuse Direct", "Diffuse Color", "Glossy Direct", "Glossy Color")
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,10 @@ class Frame:
     all_outputs: bool  # the composite writes more than Combined (composite.frag)
     textured: bool  # some material has an image: the program variant that reads UVs
     emission: bool  # some material emits: the G-buffer carries emission
+    specular: bool  # some material has a GGX lobe: the G-buffer carries lobes (SPECULAR)
+    metal_tint: bool  # ... a metal with Specular Tint (METAL_TINT)
+    coat: bool  # ... a coat (COAT)
+    light_passes: bool  # Diffuse/Glossy Direct/Color wanted: the composite writes them
     lights: tuple  # the lights that add light: finite, with power
     indirect: bool  # the bounce is gathered
     warnings: list = field(default_factory=list, compare=False)
@@ -88,6 +95,14 @@ class Frame:
     def outputs_define(self) -> dict:
         return {"ALL_OUTPUTS": 1} if self.all_outputs else {}
 
+    def material_define(self) -> dict:
+        """The specular lobes' variants; a scene without any (every Lambertian scene)
+        compiles them out."""
+        if not self.specular:
+            return {}
+        return {"SPECULAR": 1, **({"METAL_TINT": 1} if self.metal_tint else {}),
+                **({"COAT": 1} if self.coat else {})}
+
 
 def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_limit: int,
                warnings: list) -> Frame:
@@ -102,6 +117,8 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
     # else. Indirect, Shadow, Depth and the debug pass need the composite's other
     # outputs and the unshadowed light; so does the supersampling resolve.
     wanted = frozenset(settings.passes) or frozenset(PASS_NAMES)
+    light_passes = bool(wanted & set(LIGHT_PASSES))
+    specular = any(m.has_specular for m in scene.materials)
     frame = Frame(
         scene=scene, settings=settings, output_size=(width, height), supersampling=aa,
         size=(width * aa, height * aa), samples=samples,
@@ -109,9 +126,13 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         # The indirect grid is relative to output pixels, so supersampling keeps its cost.
         grid_scale=int(min(max(settings.indirect_downscale, 1), MAX_GRID_SCALE)) * aa,
         shadow_map_limit=min(texture_limit, shadow_map_limit), wanted=wanted,
-        all_outputs=aa > 1 or bool(wanted & ({"Indirect"} | set(AUX_PASSES))),
+        all_outputs=aa > 1 or light_passes or bool(wanted & ({"Indirect"} | set(AUX_PASSES))),
         textured=any(m.base_color_texture is not None for m in scene.materials),
         emission=any(np.any(m.emission > 0) for m in scene.materials),
+        specular=specular,
+        metal_tint=specular and any(m.has_metal_tint for m in scene.materials),
+        coat=specular and any(m.has_coat for m in scene.materials),
+        light_passes=light_passes,
         lights=(), indirect=settings.indirect_strength != 0.0, warnings=warnings)
     return replace(frame, lights=tuple(_lights_that_add_light(frame)))
 
@@ -167,15 +188,16 @@ class Geometry:
 class Accumulators:
     """The targets the passes add each light into, cleared once a frame."""
 
-    direct: Target  # direct light; with all_outputs the unshadowed light too (attachment 1)
+    direct: Target  # direct light; with all_outputs the unshadowed light too (attachment
+    # 1); with specular lobes, last, its glossy part
     full: Target  # irradiance at full resolution: the dense gather, or the listed pixels
     grid: Target | None  # irradiance on the coarse grid, when interpolating
 
 
 def clear_accumulators(device: Device, frame: Frame) -> Accumulators:
     pool, size = device.targets, frame.size
-    direct = (pool.target("direct_all", size, [(4, "f4"), (4, "f4")]) if frame.all_outputs
-              else pool.target("direct", size, [(4, "f4")]))
+    count = 1 + frame.all_outputs + frame.specular
+    direct = pool.target("direct" if count == 1 else f"direct_{count}", size, [(4, "f4")] * count)
     direct.fbo.clear()
     full = pool.target("indirect_full", size, [(4, "f4")])
     full.fbo.clear()

@@ -55,6 +55,63 @@ def intensity_factor(light: Light) -> float:
     return light.power
 
 
+# direct.frag's emitters: how a light's size shades (docs/light_units.md)
+EMITTERS = {"POINT": 0, "POLYGON": 1, "SPHERE": 2, "FACING_DISC": 3, "SUN_DISC": 4}
+DISK_SIDES = 16  # a disk or ellipse as a polygon of its area: within 0.13% (an 8-gon: 57%)
+MAX_SUN_ANGLE = math.radians(179.0)
+
+
+def emitter(light: Light) -> str:
+    """What direct.frag integrates over: a polygon for an area light with a size, a sphere
+    (Soft Falloff off) or a disc facing the receiver (on) for a point or spot light with a
+    radius, the sun's disc for an angle; else a point (the sun: a direction)."""
+    if light.type == "AREA":
+        return "POLYGON" if min(light.size) > 0.0 and _axes(light) is not None else "POINT"
+    if light.type == "SUN":
+        return "SUN_DISC" if light.angle > 0.0 else "POINT"
+    if light.radius > 0.0:
+        return "FACING_DISC" if light.soft_falloff else "SPHERE"
+    return "POINT"
+
+
+def emitter_area(light: Light) -> float:
+    """An area light's surface from its size, m^2 (a disk's and an ellipse's size are
+    diameters)."""
+    sx, sy = (max(float(v), 0.0) for v in light.size)
+    return sx * sy * (math.pi / 4.0 if light.shape in ("DISK", "ELLIPSE") else 1.0)
+
+
+def _axes(light: Light):
+    """The light's local X and Y in world space, unit length, or None when degenerate."""
+    m = np.asarray(light.matrix, np.float64)[:3, :2]
+    norms = np.linalg.norm(m, axis=0)
+    return None if np.any(norms < 1e-12) else (m[:, 0] / norms[0], m[:, 1] / norms[1])
+
+
+def emitter_uniforms(light: Light) -> dict:
+    """direct.frag's u_emitter_* uniforms: the emitter's shape and its surface's radiance
+    (area: P/(pi A); a sphere or disc of radius r: P/(4 pi^2 r^2); the sun: S/(pi sin^2 of
+    half its angle)), times the light's colour."""
+    kind = emitter(light)
+    intensity = np.asarray(light.color[:3], np.float64) * intensity_factor(light)
+    out = dict(u_emitter=EMITTERS[kind], u_emitter_u=np.zeros(3), u_emitter_v=np.zeros(3),
+               u_emitter_sides=4, u_emitter_radius=0.0, u_emitter_radiance=np.zeros(3))
+    if kind == "POLYGON":
+        ax, ay = _axes(light)
+        out.update(u_emitter_u=ax * 0.5 * float(light.size[0]),
+                   u_emitter_v=ay * 0.5 * float(light.size[1]),
+                   u_emitter_sides=4 if light.shape in ("SQUARE", "RECTANGLE") else DISK_SIDES,
+                   u_emitter_radiance=intensity / emitter_area(light))
+    elif kind == "SUN_DISC":
+        half = 0.5 * min(light.angle, MAX_SUN_ANGLE)
+        out.update(u_emitter_radius=math.tan(half),
+                   u_emitter_radiance=intensity / (math.pi * math.sin(half) ** 2))
+    elif kind in ("SPHERE", "FACING_DISC"):
+        out.update(u_emitter_radius=float(light.radius),
+                   u_emitter_radiance=intensity / (math.pi * float(light.radius) ** 2))
+    return out
+
+
 def light_size(light: Light) -> float:
     """What widens the light's penumbrae, as direct.frag takes it: the diameter of its disc
     in metres (point and spot: twice the radius; area: the disc of the same area), or for
@@ -62,7 +119,8 @@ def light_size(light: Light) -> float:
     if light.type == "SUN":
         return 2.0 * math.tan(min(max(light.angle, 0.0), math.radians(179.0)) * 0.5)
     if light.type == "AREA":
-        return 2.0 * math.sqrt(max(light.area, 0.0) / math.pi)
+        area = light.area if light.area > 0.0 else emitter_area(light)
+        return 2.0 * math.sqrt(max(area, 0.0) / math.pi)
     return 2.0 * max(light.radius, 0.0)
 
 

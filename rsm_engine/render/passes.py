@@ -22,6 +22,13 @@ PASSES = (
     PassInfo("Direct", 3, "RGB", 'COLOR'),
     PassInfo("Indirect", 3, "RGB", 'COLOR'),
     PassInfo("Shadow", 1, "X", 'VALUE'),
+    # Cycles' light passes (its names from Blender 5.0; the bridge renames them for older
+    # versions), the world light included as in Cycles: Combined = Diffuse Direct x Diffuse
+    # Color + Glossy Direct x Glossy Color + Indirect + emission
+    PassInfo("Diffuse Direct", 3, "RGB", 'COLOR'),
+    PassInfo("Diffuse Color", 3, "RGB", 'COLOR'),
+    PassInfo("Glossy Direct", 3, "RGB", 'COLOR'),
+    PassInfo("Glossy Color", 3, "RGB", 'COLOR'),
     PassInfo("RSM", 3, "RGB", 'COLOR'),  # debug: the first shadow light's flux buffer
     PassInfo("ShadowDepth", 1, "Z", 'VALUE'),  # debug: its shadow map's depths, metres
     PassInfo("IndirectRecomputed", 1, "X", 'VALUE'),  # debug: pixels gathered in full

@@ -185,9 +185,13 @@ class _FrameRun:
             composited = composite.composite(device, frame, gbuffer, accumulators,
                                              interpolation)
         with self.stage("Readback", 1.0):
-            resolved = (composite.resolve(device, frame, composited)
-                        if frame.supersampling > 1 else None)
-            self.result.passes.update(composite.read_back(frame, composited, resolved))
+            resolved = resolved_light = None
+            if frame.supersampling > 1:
+                resolved = composite.resolve(device, frame, composited)
+                if frame.light_passes:
+                    resolved_light = composite.resolve_light_passes(device, frame, composited)
+            self.result.passes.update(composite.read_back(frame, composited, resolved,
+                                                          resolved_light))
 
     def debug_views(self) -> list:
         """The debug passes of the first shadow-casting light that the settings ask for."""

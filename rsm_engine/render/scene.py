@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 LIGHT_TYPES = ("POINT", "SUN", "SPOT", "AREA")
+AREA_SHAPES = ("SQUARE", "RECTANGLE", "DISK", "ELLIPSE")
 
 
 @dataclass
@@ -91,15 +92,59 @@ class ImageTexture:
 
 @dataclass
 class Material:
+    """A surface for direct light: Blender's Principled BSDF inputs (docs/materials.md), or
+    with ``glossy_weight`` > 0 a Glossy BSDF mixed with a diffuse of ``base_color``. The
+    defaults are a Lambertian surface (Specular IOR Level 0: no specular lobe at all)."""
+
     name: str = "Material"
     base_color: tuple = (0.8, 0.8, 0.8)  # linear albedo (with a texture: its mean)
     emission_color: tuple = (0.0, 0.0, 0.0)
     emission_strength: float = 0.0
     base_color_texture: ImageTexture | None = None  # replaces base_color where drawn
+    # Principled BSDF (Blender's socket values)
+    roughness: float = 0.5
+    metallic: float = 0.0
+    ior: float = 1.5
+    specular_ior_level: float = 0.0  # 0: no specular lobe (Blender's default is 0.5)
+    specular_tint: tuple = (1.0, 1.0, 1.0)
+    coat_weight: float = 0.0
+    coat_roughness: float = 0.03
+    coat_ior: float = 1.5
+    coat_tint: tuple = (1.0, 1.0, 1.0)
+    multiscatter: bool = True  # Distribution: Multiscatter GGX (Blender's default) or GGX
+    # A Glossy BSDF (no Fresnel) of this colour and roughness, weighted by glossy_weight (a
+    # Mix Shader's factor; 1: the Glossy BSDF alone), besides a diffuse of base_color; the
+    # Principled inputs above are then unused.
+    glossy_color: tuple = (0.8, 0.8, 0.8)
+    glossy_weight: float = 0.0
 
     @property
     def emission(self) -> np.ndarray:
         return np.asarray(self.emission_color, np.float32) * np.float32(self.emission_strength)
+
+    @property
+    def is_glossy_bsdf(self) -> bool:
+        return self.glossy_weight > 0.0
+
+    @property
+    def has_specular(self) -> bool:
+        """Whether any GGX lobe is there (Cycles builds none for Specular IOR Level 0 and no
+        metal, coat or glossy)."""
+        if self.is_glossy_bsdf:
+            return True
+        if self.metallic > 1e-5 or self.coat_weight > 1e-5:
+            return True
+        return self.specular_ior_level > 0.0 and self.ior != 1.0
+
+    @property
+    def has_metal_tint(self) -> bool:
+        """A metal with Specular Tint: its F82 Fresnel needs a term of its own."""
+        return (not self.is_glossy_bsdf and self.metallic > 1e-5
+                and any(min(float(t), 1.0) != 1.0 for t in self.specular_tint[:3]))
+
+    @property
+    def has_coat(self) -> bool:
+        return not self.is_glossy_bsdf and self.coat_weight > 1e-5
 
 
 @dataclass
@@ -127,6 +172,9 @@ class Light:
     radius: float = 0.0  # Blender's shadow_soft_size (point, spot), metres
     angle: float = 0.0  # sun: Blender's angle, the sun disc's angular diameter, radians
     area: float = 0.0  # area light: its surface, m^2 (soft shadows as a disc of that area)
+    shape: str = "SQUARE"  # area light: Blender's shape, one of AREA_SHAPES
+    size: tuple = (0.0, 0.0)  # area light: its extent along local X and Y in world metres (a
+    # disk's or ellipse's diameters); (0, 0): a point cosine emitter at its centre
     soft_falloff: bool = True  # Blender's use_soft_falloff: intensity * d^2 / (d^2 + r^2)
     shadow_map_size: int = 0  # 0: use Settings.shadow_map_size
     blur_radius: float = -1.0  # < 0: use Settings.blur_radius

@@ -86,6 +86,11 @@ class TargetPool:
         key = (tuple(size), tuple(formats), depth)
         return self._reuse(name, key, lambda: Target(self.ctx, key, size, formats, depth))
 
+    def keep(self, name, key, make):
+        """Any resource with a ``key`` and ``release()`` (such as lookup tables), kept under
+        ``name`` and made by ``make()`` when missing or when ``key`` changed."""
+        return self._reuse(name, key, make)
+
     def cube(self, name, size, components, linear) -> Cube:
         key = ("cube", size, components, linear)
         return self._reuse(name, key, lambda: Cube(self.ctx, key, size, components, linear))

@@ -1,4 +1,4 @@
-"""Uniforms that more than one pass sets: a light's, and a material's base colour."""
+"""Uniforms that more than one pass sets: a light's, and a material's (surface.glsl)."""
 from __future__ import annotations
 
 import numpy as np
@@ -33,11 +33,26 @@ def cube_define(view: LightView) -> dict:
     return {"CUBE": 1} if view.cube else {}
 
 
-def set_base_color(program, material, geometry):
-    """A material's base colour for surface.glsl: its image (from the GeometryCache), or the
-    plain colour."""
+def set_material(program, material, geometry, tables=None):
+    """A material's uniforms for surface.glsl: its base colour (its image, from the
+    GeometryCache, or the plain colour) and its Principled or Glossy BSDF values. With
+    ``tables`` (brdf_tables.brdf_textures, for SPECULAR programs) they are bound first and
+    the image after them, so no two samplers share a unit."""
     image = material.base_color_texture
-    set_uniforms(program, u_albedo=np.asarray(material.base_color[:3], np.float64),
-                 u_textured=image is not None)
+    color = lambda c: np.asarray(c[:3], np.float64)  # noqa: E731
+    set_uniforms(program, u_albedo=color(material.base_color), u_textured=image is not None,
+                 u_roughness=float(material.roughness), u_metallic=float(material.metallic),
+                 u_ior=float(material.ior),
+                 u_specular_ior_level=float(material.specular_ior_level),
+                 u_specular_tint=color(material.specular_tint),
+                 u_coat_weight=float(material.coat_weight),
+                 u_coat_roughness=float(material.coat_roughness),
+                 u_coat_ior=float(material.coat_ior), u_coat_tint=color(material.coat_tint),
+                 u_multiscatter=bool(material.multiscatter),
+                 u_glossy_color=color(material.glossy_color),
+                 u_glossy_weight=float(material.glossy_weight))
+    textures = dict(tables or {})
     if image is not None:
-        bind_textures(program, u_base_texture=geometry.image(image))
+        textures["u_base_texture"] = geometry.image(image)
+    if textures:
+        bind_textures(program, **textures)

@@ -1,0 +1,116 @@
+// The GGX lobes of one surface sample in the form the G-buffer keeps them (SPECULAR): the
+// closures of brdf.glsl set up once a pixel for its view, folded so that the Principled
+// BSDF's specular and metal lobes (one roughness) weigh their Fresnel as
+//     k0 + q S(c) + t (1 - c)^5 - k3 c (1 - c)^6,   c = cos(h, v),
+// S the dielectric Fresnel of eta remapped to [0, 1] (fresnel_schlick_ior), the rest F82-tint
+// (fresnel_f82); the sum is exact, but F82's clamp at 0 is applied to the sum (it differs
+// only for a pixel that is part metal, part dielectric, with Specular Tint near black). The
+// coat is a lobe of its own roughness (COAT), whose weight is a scalar (it is the top layer).
+// Evaluated for point-like lights with the microfacet eval and for polygon lights with LTC
+// (ltc.glsl). Needs PI.
+#ifndef LOBES_GLSL
+#define LOBES_GLSL
+#include "brdf.glsl"
+#include "ltc.glsl"
+
+struct Lobes {
+    vec3 k0;
+    vec3 q;
+    vec3 t;
+    vec3 k3;  // METAL_TINT, else 0
+    float roughness;
+    float eta;  // the dielectric's; 1: no dielectric lobe
+    float coat_weight;  // COAT: its weight with the multiple-scattering compensation
+    float coat_roughness;
+    float coat_eta;
+};
+
+Lobes lobes_from_closures(Closures c) {
+    Lobes l;
+    l.k0 = c.spec_w * c.spec_f0 + c.metal_w * c.metal_f0;
+    l.q = c.spec_w * (vec3(1.0) - c.spec_f0);
+    l.t = c.metal_w * (vec3(1.0) - c.metal_f0);
+    l.k3 = c.metal_w * c.metal_b;
+    l.roughness = sqrt(c.alpha);
+    l.eta = c.spec_eta;
+    l.coat_weight = c.coat_w.x;  // the coat is the top layer: its weight is grey
+    l.coat_roughness = sqrt(c.coat_alpha);
+    l.coat_eta = c.coat_eta;
+    return l;
+}
+
+// The lobes' Fresnel-weighted weight at c = cos(h, v).
+vec3 lobes_fresnel(Lobes l, float c) {
+    float s = clamp(1.0 - c, 0.0, 1.0);
+    float s5 = s * s * s * s * s;
+    float f0_real = f0_from_ior(l.eta);
+    float remap = clamp((fresnel_dielectric(c, l.eta) - f0_real) / max(1.0 - f0_real, 1e-30),
+                        0.0, 1.0);
+    vec3 f = l.k0 + l.q * remap + l.t * s5;
+#ifdef METAL_TINT
+    f -= l.k3 * (c * s5 * s);
+#endif
+    return max(f, vec3(0.0));
+}
+
+// The glossy eval (BSDF times cos(n, l)) toward the light direction l.
+vec3 lobes_eval(Lobes l, vec3 n, vec3 v, vec3 to_light) {
+    float cos_nv = dot(n, v);
+    float cos_nl = dot(n, to_light);
+    if (cos_nv <= 0.0 || cos_nl <= 0.0) return vec3(0.0);
+    vec3 h = normalize(v + to_light);
+    float cos_nh = dot(n, h);
+    vec3 nxh = cross(n, h);
+    float sin2_nh = dot(nxh, nxh);
+    float cos_hv = dot(h, v);
+    vec3 glossy = vec3(0.0);
+    float alpha = l.roughness * l.roughness;
+    if (alpha * alpha > ROUGHNESS_SQ_THRESH)  // a mirror: no highlight of a point (Cycles)
+        glossy = ggx_single(alpha, cos_nv, cos_nl, cos_nh, sin2_nh) * lobes_fresnel(l, cos_hv);
+#ifdef COAT
+    float coat_alpha = l.coat_roughness * l.coat_roughness;
+    if (l.coat_weight > 0.0 && coat_alpha * coat_alpha > ROUGHNESS_SQ_THRESH)
+        glossy += l.coat_weight * ggx_single(coat_alpha, cos_nv, cos_nl, cos_nh, sin2_nh)
+                  * fresnel_dielectric(cos_hv, l.coat_eta);
+#endif
+    return glossy;
+}
+
+// The glossy radiance of a polygon light of unit radiance (p: k vertices relative to the
+// shading point): the LTC integral of each lobe with the sampled correction, times its
+// Fresnel where the lobe meets the light (docs/materials.md, section 2).
+vec3 lobes_polygon(Lobes l, vec3 n, vec3 v, vec3 p[LTC_MAX_VERTICES], int k) {
+    vec3 dir;
+    float lobe = ltc_lobe_corrected(l.roughness, n, v, p, k, dir);
+    vec3 glossy = lobe * lobes_fresnel(l, clamp(dot(normalize(v + dir), v), 0.0, 1.0));
+#ifdef COAT
+    if (l.coat_weight > 0.0) {
+        float coat = ltc_lobe_corrected(l.coat_roughness, n, v, p, k, dir);
+        glossy += l.coat_weight * coat
+                  * fresnel_dielectric(clamp(dot(normalize(v + dir), v), 0.0, 1.0), l.coat_eta);
+    }
+#endif
+    return glossy;
+}
+
+// The lobes' albedo seen at cos(n, v) = mu, the Fresnel averaged over each lobe as Cycles'
+// layering estimates it: what a uniform world reflects, and Cycles' Glossy Color.
+vec3 lobes_albedo(Lobes l, float mu) {
+    float y = sqrt(clamp(1.0 - mu, 0.0, 1.0));
+    vec4 amp = table2_rgba(u_ltc_amp, l.roughness, y);  // E, <(1 - c)^5>, <c (1 - c)^6>
+    float e = table2(u_ggx_e, l.roughness, mu);
+    vec3 f = l.k0 + l.q * ior_s(l.roughness, mu, l.eta) + l.t * amp.y;
+#ifdef METAL_TINT
+    f -= l.k3 * amp.z;
+#endif
+    vec3 albedo = e * max(f, vec3(0.0));
+#ifdef COAT
+    if (l.coat_weight > 0.0) {
+        float f0 = f0_from_ior(l.coat_eta);
+        albedo += l.coat_weight * table2(u_ggx_e, l.coat_roughness, mu)
+                  * mix(f0, 1.0, ior_s(l.coat_roughness, mu, l.coat_eta));
+    }
+#endif
+    return albedo;
+}
+#endif

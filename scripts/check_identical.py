@@ -52,12 +52,14 @@ def render_variant(scene_name, variant, tmp):
     return blender.render_exr(sc, Path(tmp) / f"{scene_name}-{variant}.exr")
 
 
-def frames():
+def frames(wanted=lambda name: True):
     blender.enable_addon()
     with tempfile.TemporaryDirectory() as tmp:
         for scene_name in scenes.SCENES:
             for variant in VARIANTS:
-                yield f"{scene_name}-{variant}", render_variant(scene_name, variant, tmp)
+                name = f"{scene_name}-{variant}"
+                if wanted(name):
+                    yield name, render_variant(scene_name, variant, tmp)
 
 
 def main(argv=None):
@@ -67,7 +69,9 @@ def main(argv=None):
     args = p.parse_args(argv)
     args.folder.mkdir(parents=True, exist_ok=True)
     different = 0
-    for name, channels in frames():
+    # compare: only the frames saved (scenes added since are not rendered)
+    saved_frame = lambda name: args.mode == "save" or (args.folder / f"{name}.npz").exists()  # noqa: E731
+    for name, channels in frames(saved_frame):
         path = args.folder / f"{name}.npz"
         if args.mode == "save":
             np.savez_compressed(path, **channels)

@@ -29,8 +29,8 @@ class RSMVSMRenderEngine(bpy.types.RenderEngine):
 
     def update_render_passes(self, scene=None, renderlayer=None):
         for info in final.list_passes(scene, renderlayer):
-            self.register_pass(scene, renderlayer, info.name, info.channels, info.chanid,
-                               info.kind)
+            self.register_pass(scene, renderlayer, final.blender_pass_name(info.name),
+                               info.channels, info.chanid, info.kind)
 
     def render(self, depsgraph):
         final.render(self, depsgraph)

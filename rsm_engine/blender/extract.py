@@ -28,6 +28,7 @@ _UNSUPPORTED = {'CURVES': "hair curves", 'POINTCLOUD': "point clouds", 'VOLUME':
 NON_FINITE_FACES = "faces with NaN or infinite vertex coordinates"
 NON_FINITE_OBJECTS = "objects with a NaN or infinite transform"
 NON_FINITE_LIGHTS = "lights with a NaN or infinite transform, colour or power"
+NARROW_SPREAD = "the Spread of area lights below 180 degrees (shaded as a plain emitter)"
 # Material nodes read as plain values instead (materials.material_gaps), reported the same way.
 MATERIAL_NODES = ("material nodes beyond plain colours and values (the Viewport Display "
                   "colour or the socket's own value stands in)")
@@ -180,6 +181,8 @@ class _Walk:
         if not objects.light_is_finite(light):
             self.skip(NON_FINITE_LIGHTS, obj.name)
             return
+        if objects.narrowed_spread(obj):
+            self.skip(NARROW_SPREAD, obj.name)
         if not inst.is_instance:
             self.index.lights[obj.original.as_pointer()] = len(self.lights)
         self.lights.append(light)

@@ -12,6 +12,7 @@ import threading
 import time
 import traceback
 
+import bpy
 import numpy as np
 
 from ..render.errors import RenderCancelled, RenderError
@@ -20,17 +21,31 @@ from . import extract, gl_thread, properties, scene_cache
 from .errors import USER_ERRORS, describe_error
 
 _DONE = ("done",)  # the core's last event
+# Cycles' light passes have these names before Blender 5.0 (checked in 4.3), so compositor
+# setups made for Cycles find them under the names they know.
+_SHORT_PASS_NAMES = {"Diffuse Direct": "DiffDir", "Diffuse Color": "DiffCol",
+                     "Glossy Direct": "GlossDir", "Glossy Color": "GlossCol"}
 
 
 def list_passes(scene, view_layer):
-    """The core's passes (PassInfo) that view_layer asks for, in Blender's order."""
+    """The core's passes (PassInfo) that view_layer asks for, in Blender's order. Cycles'
+    light passes follow the view layer's own toggles, as Cycles' do."""
     ours, settings = view_layer.rsm_vsm, scene.rsm_vsm
     wanted = {"Combined": True, "Depth": view_layer.use_pass_z,
               "Normal": view_layer.use_pass_normal, "Direct": ours.use_pass_direct,
               "Indirect": ours.use_pass_indirect, "Shadow": ours.use_pass_shadow,
+              "Diffuse Direct": view_layer.use_pass_diffuse_direct,
+              "Diffuse Color": view_layer.use_pass_diffuse_color,
+              "Glossy Direct": view_layer.use_pass_glossy_direct,
+              "Glossy Color": view_layer.use_pass_glossy_color,
               "RSM": settings.debug_rsm, "ShadowDepth": settings.debug_shadow_depth,
               "IndirectRecomputed": settings.debug_interpolation}
     return [p for p in PASSES if wanted[p.name]]
+
+
+def blender_pass_name(name: str) -> str:
+    """The name a core pass has in Blender's render result (Cycles' for its light passes)."""
+    return name if bpy.app.version >= (5, 0, 0) else _SHORT_PASS_NAMES.get(name, name)
 
 
 def render(engine, depsgraph):
@@ -181,6 +196,7 @@ def _write_result(engine, layer_name, passes, size):
 
 def write_passes(result, passes, width, height):
     """Copy the core's float passes into the RenderResult's passes of the same names."""
+    passes = {blender_pass_name(name): data for name, data in passes.items()}
     layer = result.layers[0]
     if (result.resolution_x, result.resolution_y) != (width, height):
         raise RenderError(f"Render result is {result.resolution_x}x{result.resolution_y}"

@@ -1,9 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Materials, images and the world, read from their shading nodes.
 
-A Principled BSDF, Diffuse BSDF or Emission surface is read as plain values, with an Image
-Texture into the base colour; anything else falls back to the Viewport Display colour, and
-``material_gaps`` names what was not read so the user is told.
+A Principled BSDF, Diffuse BSDF, Glossy BSDF, Mix Shader of a Diffuse and a Glossy BSDF or
+Emission surface is read as plain values, with an Image Texture into the base colour; anything
+else falls back to the Viewport Display colour, and ``material_gaps`` names what was not read
+(and the Principled inputs that are not modelled) so the user is told.
 """
 from __future__ import annotations
 
@@ -17,11 +18,24 @@ from ..render.scene import ImageTexture, Material, World
 _ALWAYS_NODES = bpy.app.version >= (5, 0, 0)
 DEFAULT_MATERIAL = Material(name="Default", base_color=(0.8, 0.8, 0.8))
 _BASE_COLOR_INPUT = {'BSDF_PRINCIPLED': "Base Color", 'BSDF_DIFFUSE': "Color"}
+# Principled BSDF sockets -> core Material fields, read as plain values.
+_PRINCIPLED_VALUES = {"Roughness": "roughness", "Metallic": "metallic", "IOR": "ior",
+                      "Specular IOR Level": "specular_ior_level", "Coat Weight": "coat_weight",
+                      "Coat Roughness": "coat_roughness", "Coat IOR": "coat_ior"}
+_PRINCIPLED_COLORS = {"Specular Tint": "specular_tint", "Coat Tint": "coat_tint"}
 # The surface shaders material_from_blender reads, and the inputs it reads of each.
 _READ_INPUTS = {'BSDF_PRINCIPLED': ("Base Color", "Emission Color", "Emission",
-                                    "Emission Strength"),
+                                    "Emission Strength", *_PRINCIPLED_VALUES,
+                                    *_PRINCIPLED_COLORS),
                 'BSDF_DIFFUSE': ("Color",),
+                'BSDF_GLOSSY': ("Color", "Roughness"),
                 'EMISSION': ("Color", "Strength")}
+# Inputs not modelled, named when they change the look (value: the neutral one).
+_LEFT_OUT = {'BSDF_PRINCIPLED': {"Sheen Weight": 0.0, "Transmission Weight": 0.0,
+                                 "Subsurface Weight": 0.0, "Anisotropic": 0.0,
+                                 "Diffuse Roughness": 0.0, "Thin Film Thickness": 0.0},
+             'BSDF_GLOSSY': {"Anisotropy": 0.0}}
+_GGX = ('GGX', 'MULTI_GGX')  # the microfacet distributions modelled
 
 
 # --------------------------------------------------------------------------- node trees
@@ -160,13 +174,13 @@ def _read_image(node) -> ImageTexture | None:
 # --------------------------------------------------------------------------- materials, world
 
 def material_from_blender(mat, cache=None) -> Material:
-    """Principled BSDF / Diffuse / Emission read from the node tree, else diffuse_color; an
-    Image Texture into the base colour comes along (base_color is then its mean). Images
-    come from ``cache`` when unchanged (image_from_blender)."""
+    """Principled BSDF / Diffuse / Glossy / Mix of Diffuse and Glossy / Emission read from
+    the node tree, else diffuse_color; an Image Texture into the base colour comes along
+    (base_color is then its mean). Images come from ``cache`` when unchanged
+    (image_from_blender)."""
     if mat is None:
         return DEFAULT_MATERIAL
     base = tuple(float(c) for c in mat.diffuse_color[:3])
-    emission, strength = (0.0, 0.0, 0.0), 0.0
     texture = None
     image_node = base_color_image(mat)
     if image_node is not None:
@@ -176,36 +190,90 @@ def material_from_blender(mat, cache=None) -> Material:
                                       / 4096)))
             base = tuple(float(v) for v in texture.linear(step).reshape(-1, 3).mean(axis=0))
     node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL') if _uses_nodes(mat) else None
+    values = dict(base_color=base)
     if node is not None:
-        if node.type == 'BSDF_PRINCIPLED':
-            base = base if texture else _socket_color(node, ("Base Color",), base)
-            emission = _socket_color(node, ("Emission Color", "Emission"), (0.0, 0.0, 0.0))
-            strength = _socket_value(node, "Emission Strength", 1.0)
-        elif node.type == 'BSDF_DIFFUSE':
-            base = base if texture else _socket_color(node, ("Color",), base)
-        elif node.type == 'EMISSION':
-            base = (0.0, 0.0, 0.0)
-            emission = _socket_color(node, ("Color",), (1.0, 1.0, 1.0))
-            strength = _socket_value(node, "Strength", 1.0)
-    return Material(name=mat.name, base_color=base, emission_color=emission,
-                    emission_strength=strength, base_color_texture=texture)
+        values = _surface_values(node, base, texture is not None)
+    return Material(name=mat.name, base_color_texture=texture, **values)
+
+
+def _surface_values(node, base, textured) -> dict:
+    """The core Material fields a surface node gives (base: the fallback base colour)."""
+    if node.type == 'BSDF_PRINCIPLED':
+        values = dict(
+            base_color=base if textured else _socket_color(node, ("Base Color",), base),
+            emission_color=_socket_color(node, ("Emission Color", "Emission"), (0.0,) * 3),
+            emission_strength=_socket_value(node, "Emission Strength", 1.0),
+            multiscatter=getattr(node, "distribution", 'MULTI_GGX') == 'MULTI_GGX')
+        defaults = Material()
+        for socket, field in _PRINCIPLED_VALUES.items():
+            values[field] = _socket_value(node, socket, getattr(defaults, field))
+        for socket, field in _PRINCIPLED_COLORS.items():
+            values[field] = _socket_color(node, (socket,), getattr(defaults, field))
+        return values
+    if node.type == 'BSDF_DIFFUSE':
+        return dict(base_color=base if textured else _socket_color(node, ("Color",), base))
+    if node.type == 'BSDF_GLOSSY':
+        return dict(base_color=(0.0, 0.0, 0.0), **_glossy_values(node, 1.0))
+    if node.type == 'EMISSION':
+        return dict(base_color=(0.0, 0.0, 0.0),
+                    emission_color=_socket_color(node, ("Color",), (1.0, 1.0, 1.0)),
+                    emission_strength=_socket_value(node, "Strength", 1.0))
+    mix = _diffuse_glossy_mix(node)
+    if mix is not None:
+        diffuse, glossy, fac = mix
+        color = _socket_color(diffuse, ("Color",), base)
+        return dict(base_color=tuple((1.0 - fac) * c for c in color),
+                    **_glossy_values(glossy, fac))
+    return dict(base_color=base)
+
+
+def _glossy_values(node, weight) -> dict:
+    return dict(glossy_color=_socket_color(node, ("Color",), (0.8, 0.8, 0.8)),
+                roughness=_socket_value(node, "Roughness", 0.5), glossy_weight=float(weight),
+                multiscatter=getattr(node, "distribution", 'MULTI_GGX') == 'MULTI_GGX')
+
+
+def _diffuse_glossy_mix(node):
+    """(Diffuse BSDF, Glossy BSDF, the Glossy's share) of a Mix Shader of the two with a
+    plain factor, in either order; else None."""
+    if node.type != 'MIX_SHADER' or len(node.inputs) < 3 or node.inputs[0].is_linked:
+        return None
+    first, second = _linked_node(node.inputs[1]), _linked_node(node.inputs[2])
+    fac = min(max(float(node.inputs[0].default_value), 0.0), 1.0)
+    kinds = (getattr(first, "type", None), getattr(second, "type", None))
+    if kinds == ('BSDF_DIFFUSE', 'BSDF_GLOSSY'):
+        return first, second, fac
+    if kinds == ('BSDF_GLOSSY', 'BSDF_DIFFUSE'):
+        return second, first, 1.0 - fac
+    return None
 
 
 def material_gaps(mat) -> list:
     """What material_from_blender cannot read of ``mat``: "<node> into <input>" where a
-    texture or another node drives an input it reads, "<shader> surface" for a surface
-    other than Principled BSDF, Diffuse BSDF and Emission."""
+    texture or another node drives an input it reads, "<shader> surface" for a surface it
+    does not read, and "<input> left out" for a Principled input it does not model."""
     if mat is None or not _uses_nodes(mat):
         return []
     node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
     if node is None:
         return []
-    names = _READ_INPUTS.get(node.type)
-    if names is None:
+    mix = _diffuse_glossy_mix(node)
+    if mix is not None:
+        return _input_gaps(mix[0], None) + _input_gaps(mix[1], None)
+    if node.type not in _READ_INPUTS:
         return [f"{node.bl_label} surface"]
-    image = base_color_image(mat)
-    gaps = []
-    for name in names:
+    return _input_gaps(node, base_color_image(mat))
+
+
+def _input_gaps(node, image) -> list:
+    """The inputs of ``node`` that material_from_blender reads but something drives, and
+    those it does not model that are not neutral."""
+    gaps = [f"{name} left out" for name, neutral in _LEFT_OUT.get(node.type, {}).items()
+            if name in node.inputs and _socket_value(node, name, neutral) != neutral]
+    distribution = getattr(node, "distribution", 'GGX')
+    if node.type in _LEFT_OUT and distribution not in _GGX:
+        gaps.append(f"{distribution.replace('_', ' ').title()} distribution (as GGX)")
+    for name in _READ_INPUTS.get(node.type, ()):
         sock = node.inputs.get(name)
         src = _linked_node(sock) if sock is not None else None
         if src is None or src.type == 'RGB':

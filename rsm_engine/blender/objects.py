@@ -61,6 +61,7 @@ def light_from_blender(obj, matrix) -> Light | None:
     if light.type == 'AREA' and not getattr(light, "normalize", True):
         power *= area_light_area(light)
     radius, soft, angle, area = 0.0, True, 0.0, 0.0
+    shape, size = "SQUARE", (0.0, 0.0)
     if light.type in ('POINT', 'SPOT'):
         radius = float(light.shadow_soft_size)
         soft = bool(getattr(light, "use_soft_falloff", True))
@@ -69,6 +70,10 @@ def light_from_blender(obj, matrix) -> Light | None:
     else:  # the light's own size, in world units (its object's scale)
         scale = np.linalg.norm(np.asarray(matrix, np.float64)[:3, :2], axis=0)
         area = area_light_area(light) * float(scale[0] * scale[1])
+        shape = light.shape
+        size_x = float(light.size)
+        size_y = float(light.size_y) if shape in ('RECTANGLE', 'ELLIPSE') else size_x
+        size = (size_x * float(scale[0]), size_y * float(scale[1]))
     ours = getattr(light, "rsm_vsm", None)  # the per-light overrides
     return Light(
         type=light.type,
@@ -81,6 +86,8 @@ def light_from_blender(obj, matrix) -> Light | None:
         radius=radius,
         angle=angle,
         area=area,
+        shape=shape,
+        size=size,
         soft_falloff=soft,
         shadow_map_size=int(ours.shadow_map_size) if ours and ours.use_shadow_map_size else 0,
         blur_radius=float(ours.blur_radius) if ours and ours.use_blur_radius else -1.0,
@@ -88,10 +95,17 @@ def light_from_blender(obj, matrix) -> Light | None:
     )
 
 
+def narrowed_spread(obj) -> bool:
+    """Whether an area light's Spread is below 180 degrees, which Cycles renders as a
+    concentrated beam and we as a plain (180 degree) emitter."""
+    light = obj.data
+    return light.type == 'AREA' and float(getattr(light, "spread", np.pi)) < np.pi - 1e-4
+
+
 def light_is_finite(light) -> bool:
     """Whether a core Light's transform, colour, power and sizes are all finite."""
     values = (light.power, light.spot_size, light.spot_blend, light.radius, light.angle,
-              light.area, *light.color)
+              light.area, *light.size, *light.color)
     return bool(np.isfinite(light.matrix).all() and np.isfinite(values).all())
 
 

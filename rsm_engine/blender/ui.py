@@ -128,6 +128,12 @@ class RSMVSM_RENDER_PT_passes(RSMVSMButtonsPanel, Panel):
         col.prop(view_layer.rsm_vsm, "use_pass_direct")
         col.prop(view_layer.rsm_vsm, "use_pass_indirect")
         col.prop(view_layer.rsm_vsm, "use_pass_shadow")
+        col = layout.column(heading="Diffuse", align=True)  # Blender's own, as Cycles has them
+        col.prop(view_layer, "use_pass_diffuse_direct", text="Direct")
+        col.prop(view_layer, "use_pass_diffuse_color", text="Color")
+        col = layout.column(heading="Glossy", align=True)
+        col.prop(view_layer, "use_pass_glossy_direct", text="Direct")
+        col.prop(view_layer, "use_pass_glossy_color", text="Color")
         col = layout.column(heading="Debug")
         col.prop(context.scene.rsm_vsm, "debug_rsm", text="Reflective Shadow Map")
         col.prop(context.scene.rsm_vsm, "debug_shadow_depth", text="Shadow Map Depth")

@@ -92,8 +92,14 @@ float cone_projected_solid_angle(float cos_beta, float sin2_alpha) {
     float x = sqrt(max(1.0 / sin2_alpha - 1.0, 0.0));  // cot(alpha)
     float y = clamp(-x * cos_beta / sin_beta, -1.0, 1.0);
     float s = sin_beta * sqrt(1.0 - y * y);
-    float inner = x > 0.0 ? atan(s / x) : 0.5 * AREA_PI;
-    return max((cos_beta * acos(y) - x * s) * sin2_alpha + inner, 0.0);
+    if (x <= 0.0) return max(cos_beta * acos(y) * sin2_alpha + 0.5 * AREA_PI, 0.0);
+    // atan(t) - x s sin^2 = t sin^2 + (atan(t) - t) with t = s / x: for small cones (the
+    // sun's) both terms are O(alpha^3) while atan(t) and x s sin^2 are O(alpha), so the
+    // difference is taken by its series, where a GPU's atan would lose it all.
+    float t = s / x;
+    float t2 = t * t;
+    float atan_less_t = t < 0.1 ? t * t2 * (-1.0 / 3.0 + t2 * (0.2 - t2 / 7.0)) : atan(t) - t;
+    return max(cos_beta * acos(y) * sin2_alpha + t * sin2_alpha + atan_less_t, 0.0);
 }
 
 // A sphere of radius r at distance d along unit direction l (from the receiver), as Cycles

@@ -93,6 +93,7 @@ def test_no_lights_is_ambient_and_emission_only(startup, tmp_path, capfd):
     bsdf.inputs["Base Color"].default_value = (0.5, 0.5, 0.5, 1.0)
     bsdf.inputs["Emission Color"].default_value = (1.0, 0.5, 0.25, 1.0)
     bsdf.inputs["Emission Strength"].default_value = 2.0
+    bsdf.inputs["Specular IOR Level"].default_value = 0.0  # a plain diffuse: exact sums
     bpy.data.objects["Cube"].data.materials[0] = mat
     reports(capfd)
     p = render_passes(scene, tmp_path / "nolights.exr")
@@ -235,6 +236,8 @@ def _power_huge(scene):
 def _sun_horizon(scene):
     light = _light(scene)
     light.data.type = 'SUN'
+    light.data.angle = 0.0  # a direction (with an angle, the half of its disc above the
+    # horizon lights the floor, as in Cycles: tests/core/test_area_lights.py)
     light.rotation_euler = (math.pi / 2, 0, 0.3)  # -Z points along the horizon
 
 

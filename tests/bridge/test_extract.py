@@ -323,6 +323,8 @@ def test_lights(ex):
     # What sizes their soft shadows: the sun's angle, the area light's surface in the world.
     assert math.isclose(sun.angle, math.radians(2.0), rel_tol=1e-6) and sun.radius == 0.0
     assert math.isclose(a.area, 0.5 * 2.0 * 2.0 * 3.0, rel_tol=1e-6) and a.radius == 0.0
+    # ... and what shades as the whole emitter: its shape and size in the world
+    assert a.shape == 'RECTANGLE' and np.allclose(a.size, (0.5 * 2.0, 2.0 * 3.0))
     np.testing.assert_allclose(p.position, (1, 2, 3), atol=1e-6)
     want_dir = -np.array(objs["Spot"].matrix_world)[:3, 2]
     np.testing.assert_allclose(s.direction, want_dir / np.linalg.norm(want_dir), atol=1e-6)

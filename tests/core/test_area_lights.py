@@ -143,10 +143,14 @@ def cone_projected(cos_beta, sin2_alpha, k=800):
     return float(np.mean(np.maximum(cos_n, 0.0)) * 2 * np.pi * (1 - cos_a))
 
 
-def test_sun_disc_at_the_horizon(renderer):
-    """A sun 10 degrees wide grazing a floor at 1 degree above its horizon: the part of its
-    disc above the horizon (Cycles integrates the disc; the centre alone gives sin 1 deg)."""
-    angle, elevation = math.radians(10.0), math.radians(1.0)
+@pytest.mark.parametrize("angle_deg, elevation_deg", [(10.0, 1.0), (0.526, 0.0)],
+                         ids=["wide_sun_above", "default_sun_at_the_horizon"])
+def test_sun_disc_at_the_horizon(renderer, angle_deg, elevation_deg):
+    """A sun grazing a floor: the part of its disc above the horizon (Cycles integrates the
+    disc; the centre alone gives sin(elevation)): a 10 degree sun 1 degree up, and Blender's
+    default 0.526 degree sun on the horizon, half of whose tiny cone is above it (where the
+    cone formula cancels to a millionth of its terms)."""
+    angle, elevation = math.radians(angle_deg), math.radians(elevation_deg)
     direction = (-math.cos(elevation), 0.0, -math.sin(elevation))
     light = Light("SUN", light_matrix((0, 0, 10), direction), power=2.0, angle=angle,
                   cast_shadow=False)
@@ -154,5 +158,8 @@ def test_sun_disc_at_the_horizon(renderer):
     half = angle / 2
     radiance = 2.0 / (math.pi * math.sin(half) ** 2)
     ref = ALBEDO / math.pi * radiance * cone_projected(math.sin(elevation), math.sin(half) ** 2)
+    if elevation_deg == 0.0:  # half the cone: alpha - sin(alpha) cos(alpha)
+        assert ref == pytest.approx(ALBEDO / math.pi * radiance
+                                    * (half - math.sin(half) * math.cos(half)), rel=1e-3)
     np.testing.assert_allclose(got, ref, rtol=0.02)
     assert ref > 1.3 * ALBEDO / math.pi * 2.0 * math.sin(elevation)

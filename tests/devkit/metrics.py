@@ -124,3 +124,23 @@ def filtered_step(distance, width=1.5, n=4096) -> np.ndarray:
     w = blackman_harris(u, width)
     cdf = np.cumsum(w) / w.sum()
     return np.interp(np.asarray(distance, np.float64), u, cdf, left=0.0, right=1.0)
+
+
+def luminance(img) -> np.ndarray:
+    return np.asarray(img, np.float64) @ np.array([0.2126, 0.7152, 0.0722])
+
+
+def highlight_peak(img, mask) -> tuple:
+    """((row, col), luminance) of the brightest pixel of ``img`` inside ``mask``."""
+    lum = np.where(mask, luminance(img), -np.inf)
+    at = np.unravel_index(int(np.argmax(lum)), lum.shape)
+    return (int(at[0]), int(at[1])), float(lum[at])
+
+
+def erode(mask, steps=1) -> np.ndarray:
+    """Pixels of ``mask`` whose 4-neighbours within ``steps`` are all in it."""
+    m = np.asarray(mask, bool)
+    for _ in range(steps):
+        p = np.pad(m, 1, constant_values=False)
+        m = m & p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:]
+    return m

@@ -5,7 +5,7 @@ Each builder takes the square resolution in pixels and leaves the built scene as
 and the modules it lists in ``SOURCES``.
 """
 from . import (area_mesh, cornell, disk_wall, point_room, pole_sun, shadow_shapes, soft_light,
-               sun_room, textured_sun)
+               spheres_area, spheres_spot, sun_room, textured_sun)
 
 SCENES = {
     "cornell_spot": cornell,
@@ -18,6 +18,9 @@ SCENES = {
     "pole_sun": pole_sun,
     "disk_wall": disk_wall,
     "textured_sun": textured_sun,
+    # issue 15: Principled specular, dielectric and metal rows of roughness 0.1-0.9
+    "spheres_spot": spheres_spot,
+    "spheres_area": spheres_area,
 }
 
 

@@ -152,6 +152,7 @@ struct Closures {
     float coat_alpha;
     float coat_eta;
     vec3 metal_w;    // F82-tint Fresnel of metal_f0, metal_b
+    vec3 metal_weight;  // metal_w before its multiple-scattering factor (which needs F0)
     vec3 metal_f0;
     vec3 metal_b;
     vec3 spec_w;     // the real Fresnel of spec_eta remapped to spec_f0
@@ -198,6 +199,7 @@ Closures principled_closures(Principled m, float mu) {
     vec3 tint = max(m.specular_tint, vec3(0.0));
     float metallic = clamp(m.metallic, 0.0, 1.0);
     c.metal_w = vec3(0.0);
+    c.metal_weight = vec3(0.0);
     c.metal_f0 = vec3(0.0);
     c.metal_b = vec3(0.0);
     if (metallic > 1e-5) {
@@ -205,6 +207,7 @@ Closures principled_closures(Principled m, float mu) {
         vec3 f82 = min(tint, vec3(1.0));
         c.metal_b = f82 == vec3(1.0) ? vec3(0.0) : f82_tint_b(c.metal_f0, f82);
         c.metal_w = metallic * weight;
+        c.metal_weight = c.metal_w;
         if (m.multiscatter)
             c.metal_w *= multiscatter(c.alpha, mu, fresnel_f82_fss(c.metal_f0, c.metal_b),
                                       energy_scale);
@@ -296,6 +299,7 @@ Closures glossy_closures(vec3 color, float roughness, float mu, bool multiscatte
     c.alpha *= c.alpha;
     color = max(color, vec3(0.0));
     float energy_scale;
+    c.metal_weight = color;
     c.metal_w = multiscatter_on ? color * multiscatter(c.alpha, mu, color, energy_scale) : color;
     return c;
 }

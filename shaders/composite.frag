@@ -1,7 +1,6 @@
 // Final passes: Combined = emission + ambient * albedo + direct + indirect, plus Indirect,
 // Shadow (light visibility) and Depth, and with LIGHT_PASSES the numerators and colours of
-// Cycles' Diffuse and Glossy Direct passes. With SPECULAR the world's uniform light is
-// reflected by the lobes' albedo too.
+// Cycles' Diffuse and Glossy Direct passes (the lobes' albedo computed here for them).
 #include "surface_sample.glsl"
 #ifdef EMISSION
 uniform sampler2D g_emission;
@@ -77,20 +76,19 @@ void main() {
 #else
     vec3 emission = vec3(0.0);
 #endif
+    // (with SPECULAR the G-buffer's emission holds the world's light on the lobes)
+    out_combined = vec4(emission + u_world * albedo + direct + indirect, 1.0);
+#ifdef LIGHT_PASSES
 #ifdef SPECULAR
     SurfaceSample s;
     read_surface_sample(px, s);
     float mu = clamp(dot(s.normal, view_direction(s.position)), 0.0, 1.0);
     vec3 glossy_albedo = lobes_albedo(s.lobes, mu);
-    vec3 ambient = u_world * (albedo + glossy_albedo);
     vec3 glossy = texelFetch(u_glossy, px, 0).rgb;
 #else
-    vec3 ambient = u_world * albedo;
     vec3 glossy_albedo = vec3(0.0);
     vec3 glossy = vec3(0.0);
 #endif
-    out_combined = vec4(emission + ambient + direct + indirect, 1.0);
-#ifdef LIGHT_PASSES
     out_diffuse_light = vec4(direct - glossy + u_world * albedo, 1.0);
     out_glossy_light = vec4(glossy + u_world * glossy_albedo, 1.0);
     out_diffuse_color = vec4(albedo, 1.0);

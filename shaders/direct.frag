@@ -2,7 +2,9 @@
 // unshadowed light of the whole emitter on each surface sample (shade(): the diffuse closure
 // and, with SPECULAR, its GGX lobes), times the VSM shadow term (visibility()).
 #include "lights.glsl"
+#if defined(POLYGON_EMITTER) || defined(CONE_EMITTER)
 #include "area_lights.glsl"
+#endif
 #include "surface_sample.glsl"
 
 #ifdef CUBE
@@ -23,15 +25,17 @@ uniform float u_max_lod;     // the moments' coarsest mip level
 uniform float u_blur_width;  // the penumbra width, in texels, that the blur alone gives
 
 // The emitter (docs/light_units.md): lights of size 0 are points (the sun a direction);
-// area lights with a size a polygon; point and spot lights with a radius a sphere (Soft
-// Falloff off) or a disc facing the receiver (on, Cycles' default); the sun with an angle
-// its disc. A face that sees part of the emitter past its horizon gets that part.
+// with POLYGON_EMITTER an area light with a size, a polygon; with CONE_EMITTER a point or
+// spot light with a radius, a sphere (Soft Falloff off) or a disc facing the receiver (on,
+// Cycles' default), or the sun's disc for an angle. A face that sees part of the emitter
+// past its horizon gets that part. Program variants: the polygon's arrays cost a point
+// light's pixels even where its branch is not taken (llvmpipe).
 #define EMITTER_POINT 0
 #define EMITTER_POLYGON 1
 #define EMITTER_SPHERE 2
 #define EMITTER_FACING_DISC 3
 #define EMITTER_SUN_DISC 4
-uniform int u_emitter;
+uniform int u_emitter;  // which cone, with CONE_EMITTER
 uniform vec3 u_emitter_radiance;  // the emitting surface's radiance times the light's colour
 uniform vec3 u_emitter_u;         // polygon: half axes in world space (the light's X and Y)
 uniform vec3 u_emitter_v;
@@ -147,7 +151,7 @@ float visibility(vec3 x) {
 #endif
 }
 
-#ifdef SPECULAR
+#if defined(SPECULAR) && (defined(POLYGON_EMITTER) || defined(CONE_EMITTER))
 // The emitter's polygon for the LTC, relative to the receiver: a rectangle's corners, or an
 // octagon of the ellipse's area (centre c, half axes u and v).
 int emitter_polygon(vec3 c, vec3 u, vec3 v, int sides, out vec3 p[LTC_MAX_VERTICES]) {
@@ -171,20 +175,19 @@ void shade(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
     vec3 x = s.position;
     vec3 n = s.normal;
     glossy = vec3(0.0);
-    if (u_emitter == EMITTER_POLYGON) {
-        float projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
-                                               u_emitter_v, u_emitter_sides);
-        diffuse = s.diffuse / PI * u_emitter_radiance * projected;
+#ifdef POLYGON_EMITTER
+    float projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
+                                           u_emitter_v, u_emitter_sides);
+    diffuse = s.diffuse / PI * u_emitter_radiance * projected;
 #ifdef SPECULAR
-        vec3 c = u_light_pos - x;
-        if (dot(c, u_light_dir) < 0.0) {  // in front of the emitting side
-            vec3 p[LTC_MAX_VERTICES];
-            int k = emitter_polygon(c, u_emitter_u, u_emitter_v, u_emitter_sides, p);
-            glossy = u_emitter_radiance * lobes_polygon(s.lobes, n, v, p, k);
-        }
-#endif
-        return;
+    vec3 c = u_light_pos - x;
+    if (dot(c, u_light_dir) < 0.0) {  // in front of the emitting side
+        vec3 p[LTC_MAX_VERTICES];
+        int k = emitter_polygon(c, u_emitter_u, u_emitter_v, u_emitter_sides, p);
+        glossy = u_emitter_radiance * lobes_polygon(s.lobes, n, v, p, k);
     }
+#endif
+#else
     vec3 l;           // unit direction to the light's centre
     vec3 incident;    // what a point there gives at normal incidence, W/m^2
     vec3 irradiance;  // ... at this surface
@@ -195,7 +198,7 @@ void shade(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
         l = -u_light_dir;
         incident = u_light_intensity;
         irradiance = u_light_intensity * max(-dot(n, u_light_dir), 0.0);
-        if (u_emitter == EMITTER_SUN_DISC) sin2 = r * r / (1.0 + r * r);
+        sin2 = r * r / (1.0 + r * r);
     } else {
         vec3 to_x = x - u_light_pos;
         float d2 = max(dot(to_x, to_x), 1e-12);
@@ -205,29 +208,35 @@ void shade(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
         incident = light_intensity(w) / (d2 + u_radius2);
         irradiance = light_intensity(w) * max(-dot(n, w), 0.0) / (d2 + u_radius2);
         if (u_emitter == EMITTER_SPHERE) sin2 = d2 > r * r ? r * r / d2 : 1.0;
-        else if (u_emitter == EMITTER_FACING_DISC) sin2 = r * r / (d2 + r * r);
+        else sin2 = r * r / (d2 + r * r);
     }
+#ifdef CONE_EMITTER
     vec3 radiance = u_emitter_radiance;  // of the emitter's surface, in this direction
     if (u_light_type == LIGHT_SPOT) radiance *= spot_mask(dot(-l, u_light_dir));
     float cos_l = dot(n, l);
     // Above the horizon the cone's light is a point's (the formula above, exactly); where
     // it straddles the horizon, the part above it.
-    if (sin2 > 0.0 && cos_l * cos_l <= sin2) {
+    if (cos_l * cos_l <= sin2) {
         float projected = u_emitter == EMITTER_SPHERE ? sphere_projected(n, l, dist, r)
                           : cone_projected_solid_angle(cos_l, sin2);
         irradiance = radiance * projected;
     }
+#endif
     diffuse = s.diffuse / PI * irradiance;
 #ifdef SPECULAR
-    if (sin2 <= 0.0 || sin2 >= 1.0) {
-        glossy = incident * lobes_eval(s.lobes, n, v, l);
-    } else {  // the disc that subtends the cone, at the light
-        float rho = u_light_type == LIGHT_SUN ? r
-                    : u_emitter == EMITTER_SPHERE ? r * dist / sqrt(dist * dist - r * r) : r;
+#ifdef CONE_EMITTER
+    if (sin2 < 1.0) {  // the disc that subtends the cone, at the light
+        float rho = u_emitter == EMITTER_SPHERE ? r * dist / sqrt(dist * dist - r * r) : r;
         vec3 p[LTC_MAX_VERTICES];
         int k = facing_disc_polygon(l, dist, rho, p);
         glossy = radiance * lobes_polygon(s.lobes, n, v, p, k);
+    } else {  // inside a sphere light
+        glossy = incident * lobes_eval(s.lobes, n, v, l);
     }
+#else
+    glossy = incident * lobes_eval(s.lobes, n, v, l);
+#endif
+#endif
 #endif
 }
 

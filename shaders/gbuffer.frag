@@ -3,12 +3,16 @@
 #define GBUFFER_WRITE
 #include "surface.glsl"
 #include "surface_sample.glsl"
+#ifdef SPECULAR
+#include "material_table.glsl"
+#endif
 
 in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
 
 uniform vec3 u_emission;
+uniform vec3 u_world;  // the world's uniform light, which the lobes reflect (SPECULAR)
 
 layout(location = 0) out vec4 out_position;  // xyz world, w = planar view depth
 layout(location = 1) out vec4 out_normal;    // xyz world, w = 1 on geometry
@@ -40,22 +44,35 @@ void main() {
     out_normal = vec4(n, 1.0);
 #ifdef SPECULAR
     // The closures depend on the view, not on the light: set up once here for every light.
-    Closures c = material_closures(v_uv, clamp(dot(n, normalize(view)), 0.0, 1.0));
+    vec3 diffuse, glossy_albedo;
+    Lobes lobes;
+    float mu = clamp(dot(n, normalize(view)), 0.0, 1.0);
+#ifdef PIXEL_CLOSURES  // Cycles' closures set up here: for inputs that vary over a surface
+    Closures c = material_closures(v_uv, mu);
+    diffuse = c.diffuse;
+    lobes = lobes_from_closures(c);
+    glossy_albedo = lobes_albedo(lobes, mu);
+#else  // the material's plain values: from its rows of the material table
+    material_lobes(v_uv, mu, diffuse, lobes, glossy_albedo);
+#endif
     vec4 p3;
     float coat_eta;
-    pack_lobes(lobes_from_closures(c), out_lobes0, out_lobes1, out_lobes2, p3, coat_eta);
+    pack_lobes(lobes, out_lobes0, out_lobes1, out_lobes2, p3, coat_eta);
 #ifdef LOBES_EXTRA
     out_lobes3 = p3;
 #endif
 #ifdef COAT
-    out_albedo = vec4(c.diffuse, coat_eta);
+    out_albedo = vec4(diffuse, coat_eta);
 #else
-    out_albedo = vec4(c.diffuse, 1.0);
+    out_albedo = vec4(diffuse, 1.0);
+#endif
+#ifdef EMISSION  // with the world's light on the lobes, which only Combined needs
+    out_emission = vec4(u_emission + u_world * glossy_albedo, 1.0);
 #endif
 #else
     out_albedo = vec4(base_color(v_uv), 1.0);
-#endif
 #ifdef EMISSION
     out_emission = vec4(u_emission, 1.0);
+#endif
 #endif
 }

@@ -2,6 +2,9 @@
 // and the VSM moments, all float32.
 #include "lights.glsl"
 #include "surface.glsl"
+#ifdef SPECULAR
+#include "material_table.glsl"
+#endif
 
 in vec3 v_world;
 in vec3 v_normal;
@@ -51,7 +54,7 @@ void main() {
     // The bounce is diffuse: the diffuse closure's weight, whose view dependence is not
     // known here, taken at cos(n, v) = 0.5, within 1% of its cosine-weighted mean
     // (docs/materials.md); metal reflects nothing into it.
-    vec3 albedo = material_closures(v_uv, 0.5).diffuse;
+    vec3 albedo = material_diffuse(v_uv, 0.5);
 #else
     vec3 albedo = base_color(v_uv);
 #endif

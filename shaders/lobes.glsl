@@ -25,6 +25,8 @@ struct Lobes {
     float coat_eta;
 };
 
+// The lobes of closures set up at a pixel (gbuffer.frag's PIXEL_CLOSURES: the path for
+// inputs that vary over a surface; plain values come from material_table.glsl).
 Lobes lobes_from_closures(Closures c) {
     Lobes l;
     l.k0 = c.spec_w * c.spec_f0 + c.metal_w * c.metal_f0;

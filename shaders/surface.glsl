@@ -55,6 +55,7 @@ Closures material_closures(vec2 uv, float mu) {
         Closures c = glossy_closures(u_glossy_color, material_roughness(uv), mu,
                                      u_multiscatter);
         c.metal_w *= u_glossy_weight;
+        c.metal_weight *= u_glossy_weight;
         c.diffuse = base_color(uv);
         return c;
     }

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 from .brdf_tables import brdf_textures
 from .light_maps import blur_radius, penumbra_size
-from .light_views import emitter_uniforms
+from .light_views import emitter_define, emitter_uniforms
 from .targets import additive, set_uniforms
 from .uniforms import cube_define, light_uniforms
 
@@ -33,7 +33,7 @@ def render_direct(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMap
     # Soft shadows are a program of their own, so that hard lights do not pay for them.
     program = device.programs.get("fullscreen.vert", "direct.frag", **cube_define(view),
                                   **frame.outputs_define(), **frame.material_define(),
-                                  **({"SOFT": 1} if size else {}))
+                                  **emitter_define(view.light), **({"SOFT": 1} if size else {}))
     set_uniforms(program, **light_uniforms(view, settings), **emitter_uniforms(view.light),
                  **gbuffer.camera, u_shadowed=view.light.cast_shadow,
                  u_light_view_proj=None if view.cube else view.view_proj(),

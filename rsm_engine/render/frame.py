@@ -16,6 +16,7 @@ from .scene import LIGHT_TYPES, Scene, Settings
 if TYPE_CHECKING:
     from .geometry import GeometryCache
     from .gl import Programs
+    from .material_table import MaterialTable
     from .targets import Target, TargetPool
 
 MAX_SAMPLES = 16384
@@ -62,7 +63,8 @@ class Frame:
     wanted: frozenset  # pass names to read back
     all_outputs: bool  # the composite writes more than Combined (composite.frag)
     textured: bool  # some material has an image: the program variant that reads UVs
-    emission: bool  # some material emits: the G-buffer carries emission
+    emission: bool  # some material emits, or the world lights lobes: the G-buffer carries
+    # emission (with the world's light on the lobes, which only Combined needs, folded in)
     specular: bool  # some material has a GGX lobe: the G-buffer carries lobes (SPECULAR)
     metal_tint: bool  # ... a metal with Specular Tint (METAL_TINT)
     coat: bool  # ... a coat (COAT)
@@ -128,7 +130,8 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         shadow_map_limit=min(texture_limit, shadow_map_limit), wanted=wanted,
         all_outputs=aa > 1 or light_passes or bool(wanted & ({"Indirect"} | set(AUX_PASSES))),
         textured=any(m.base_color_texture is not None for m in scene.materials),
-        emission=any(np.any(m.emission > 0) for m in scene.materials),
+        emission=any(np.any(m.emission > 0) for m in scene.materials)
+        or (specular and any(c > 0.0 for c in scene.world.color[:3])),
         specular=specular,
         metal_tint=specular and any(m.has_metal_tint for m in scene.materials),
         coat=specular and any(m.has_coat for m in scene.materials),
@@ -176,6 +179,7 @@ class Geometry:
     bounds: tuple | None
     casters: list  # drawn into the light maps
     visible: list  # drawn into the G-buffer
+    materials: MaterialTable | None = None  # with specular lobes: their closures by view
 
     @classmethod
     def upload(cls, device: Device, scene: Scene) -> Geometry:

@@ -66,6 +66,11 @@ class GBuffer:
         return dict(zip(self.names, self.target.textures))
 
 
+def material_textures(device: Device, geometry: Geometry) -> dict:
+    """What material_table.glsl reads: the lobes' lookup tables and the material table."""
+    return dict(brdf_textures(device), u_material_table=geometry.materials.texture)
+
+
 def camera_uniforms(camera) -> dict:
     view = np.asarray(camera.view_matrix, np.float64)
     cam_to_world = np.linalg.inv(view)
@@ -85,12 +90,15 @@ def render_gbuffer(device: Device, frame: Frame, geometry: Geometry) -> GBuffer:
     program = device.programs.get("scene.vert", "gbuffer.frag", **frame.emission_define(),
                                   **frame.textures_define(), **frame.material_define())
     uniforms = camera_uniforms(camera)
-    set_uniforms(program, u_view_proj=uniforms["u_camera_view_proj"], **uniforms)
-    tables = brdf_textures(device) if frame.specular else None
+    set_uniforms(program, u_view_proj=uniforms["u_camera_view_proj"],
+                 u_world=np.asarray(frame.scene.world.color[:3], np.float64), **uniforms)
+    tables = material_textures(device, geometry) if frame.specular else None
 
     def set_surface(material):
         set_material(program, material, device.geometry, tables)
         set_uniforms(program, u_emission=material.emission.astype(np.float64))
+        if frame.specular:
+            set_uniforms(program, **geometry.materials.uniforms(material))
 
     device.geometry.draw(program, geometry.visible, set_surface)
     ctx.disable(moderngl.DEPTH_TEST)

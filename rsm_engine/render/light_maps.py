@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
-from .brdf_tables import brdf_textures
+from .gbuffer import material_textures
 from .light_views import LightView, light_size, light_view, uses_cube
 from .targets import set_uniforms
 from .uniforms import light_uniforms, set_material
@@ -74,7 +74,7 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light) -
     view = light_view(light, geometry.bounds, shadow_map_edge(frame, light))
     program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
                                   **frame.material_define())
-    tables = brdf_textures(device) if frame.specular else None
+    tables = material_textures(device, geometry) if frame.specular else None
     set_uniforms(program, **light_uniforms(view, frame.settings), u_texel_size=view.texel_size,
                  u_texel_height=view.texel_height)
     edge = view.size
@@ -87,8 +87,12 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light) -
         target.fbo.clear(depth=1.0)
         device.ctx.enable(moderngl.DEPTH_TEST)
         set_uniforms(program, u_view_proj=view.view_proj(face), u_light_view=view.views[face])
-        device.geometry.draw(program, geometry.casters, lambda material: set_material(
-            program, material, device.geometry, tables))
+        def set_surface(material):
+            set_material(program, material, device.geometry, tables)
+            if frame.specular:
+                set_uniforms(program, **geometry.materials.uniforms(material))
+
+        device.geometry.draw(program, geometry.casters, set_surface)
         device.ctx.disable(moderngl.DEPTH_TEST)
 
     local_edge, global_edge = rsm_edges(view, frame.settings)

@@ -88,6 +88,14 @@ def _axes(light: Light):
     return None if np.any(norms < 1e-12) else (m[:, 0] / norms[0], m[:, 1] / norms[1])
 
 
+def emitter_define(light: Light) -> dict:
+    """direct.frag's program variant for the light's emitter (points compile neither)."""
+    kind = emitter(light)
+    if kind == "POINT":
+        return {}
+    return {"POLYGON_EMITTER": 1} if kind == "POLYGON" else {"CONE_EMITTER": 1}
+
+
 def emitter_uniforms(light: Light) -> dict:
     """direct.frag's u_emitter_* uniforms: the emitter's shape and its surface's radiance
     (area: P/(pi A); a sphere or disc of radius r: P/(4 pi^2 r^2); the sun: S/(pi sin^2 of

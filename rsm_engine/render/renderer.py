@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import moderngl
 
@@ -28,6 +28,7 @@ from .frame import (DEBUG_VIEWS, MAX_SAMPLES, PASS_NAMES, Device, Frame, Geometr
 from .gbuffer import render_gbuffer
 from .geometry import GeometryCache
 from .light_maps import blur_moments, light_map_arrays, render_light_maps
+from .material_table import build_material_table
 from .scene import Scene, Settings
 from .targets import TargetPool
 
@@ -155,6 +156,9 @@ class _FrameRun:
                            self.result.warnings)
         with self.stage("Geometry", 0.05):
             geometry = Geometry.upload(self.device, self.scene)
+            if frame.specular and geometry.batches:
+                geometry = replace(geometry, materials=build_material_table(
+                    self.device, frame, geometry))
         if geometry.bounds is None:
             frame = frame.without_lights()
         return frame, geometry

@@ -142,7 +142,8 @@ def test_world_light_is_reflected_by_the_lobes(renderer):
                                ambient, rtol=3e-3, atol=1e-4)
     split = (res.passes["Diffuse Direct"] * res.passes["Diffuse Color"]
              + res.passes["Glossy Direct"] * res.passes["Glossy Color"])
-    np.testing.assert_allclose(split, res.passes["Combined"][..., :3], rtol=1e-4, atol=1e-5)
+    # (Combined takes the lobes' albedo from the material table, the passes their own)
+    np.testing.assert_allclose(split, res.passes["Combined"][..., :3], rtol=1e-3, atol=1e-5)
 
 
 def test_white_furnace(renderer):
@@ -229,3 +230,20 @@ def test_rsm_stores_the_diffuse_weight_at_half_view(renderer):
     np.testing.assert_allclose(flux["dielectric"] / flux["lambert"], want / BASE, rtol=2e-3)
     assert np.all(flux["metal"] == 0.0)
     np.testing.assert_allclose(flux["mix"], flux["lambert"], rtol=1e-5)
+
+
+def test_material_table_matches_closures_set_up_per_pixel(renderer, monkeypatch):
+    """The material table (the closures of plain values by view, interpolated) against
+    Cycles' closures set up at every pixel (gbuffer.frag's PIXEL_CLOSURES, the path for
+    inputs that vary over a surface): the same frame within half floats' precision."""
+    from rsm_engine.render.frame import Frame
+    material = Material("M", base_color=(0.9, 0.6, 0.3), roughness=0.3, metallic=0.6,
+                        specular_ior_level=0.6, specular_tint=(0.8, 0.9, 1.0), coat_weight=0.4)
+    table, _ = render(renderer, spot(), material, world=(0.1, 0.1, 0.1))
+    define = Frame.material_define
+    monkeypatch.setattr(Frame, "material_define",
+                        lambda self: {**define(self), "PIXEL_CLOSURES": 1})
+    pixel, _ = render(renderer, spot(), material, world=(0.1, 0.1, 0.1))
+    for name in ("Combined", "Direct", "Diffuse Color", "Glossy Color"):
+        np.testing.assert_allclose(table.passes[name], pixel.passes[name], rtol=2e-3,
+                                   atol=1e-4 * pixel.passes[name].max())

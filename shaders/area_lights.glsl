@@ -17,8 +17,6 @@
 #define AREA_LIGHTS_GLSL
 
 const float AREA_PI = 3.14159265358979;
-const int EMITTER_MAX_SIDES = 32;  // a polygon clipped by a plane gains at most one vertex
-const int CLIPPED_MAX = EMITTER_MAX_SIDES + 1;
 
 // Corner i of the emitter relative to the receiver: a rectangle's corners for 4 sides (the
 // half axes u and v to its edges), otherwise a regular polygon inscribed in the ellipse of
@@ -35,42 +33,61 @@ vec3 emitter_vertex(vec3 centre, vec3 u, vec3 v, int sides, int i) {
 }
 
 // Lambert's term for edge a -> b (unit vectors from the receiver): the angle between them
-// times the edge plane's unit normal, projected on n. atan2 keeps the angle exact when the
-// edge is seen at a tiny angle (a far light), where acos of a dot product is not.
-float edge_projected(vec3 a, vec3 b, vec3 n) {
-    vec3 c = cross(a, b);
-    float s = length(c);
-    float theta = atan(s, dot(a, b));
-    return (s > 1e-12 ? theta / s : 1.0) * dot(c, n);
+// times the edge plane's unit normal, theta / sin(theta) * (a x b), with Hill & Heitz's
+// rational fit of theta / sin(theta) ("Real-Time Area Lighting: a Journey from Research to
+// Production", 2016; 1.6e-5 relative over the whole range): smooth in a . b where the
+// edge is seen at a tiny angle (a far light), unlike acos, and without an atan, which cost
+// llvmpipe about half the emitter's time.
+vec3 edge_vector(vec3 a, vec3 b) {
+    float x = dot(a, b);
+    float y = abs(x);
+    float q = (5.36843 + (3.11970 + 0.0912368 * y) * y) / (3.4175940 + (4.1616724 + y) * y);
+    float theta_over_sin = x > 0.0 ? q : AREA_PI * inversesqrt(max(1.0 - x * x, 1e-7)) - q;
+    return theta_over_sin * cross(a, b);
+}
+
+// The edge terms summed over the convex emitter (centre and half axes relative to the
+// receiver) clipped to dot(p, n) >= 0: its vector form factor times 2 pi. The clipped
+// polygon's edges are the kept parts of the emitter's own and, where it crosses the plane,
+// the one edge along it from where it goes below to where it comes back, so no vertex list
+// is kept: with `sides` a constant the loop unrolls into registers (llvmpipe spills the
+// dynamically indexed arrays a list needs).
+vec3 clipped_edges(vec3 centre, vec3 u, vec3 v, int sides, vec3 n) {
+    vec3 sum = vec3(0.0);
+    vec3 prev = emitter_vertex(centre, u, v, sides, sides - 1);
+    float h_prev = dot(prev, n);
+    vec3 prev_unit = normalize(prev);
+    vec3 leaves = vec3(0.0), returns = vec3(0.0);
+    bool crossed = false;
+    for (int i = 0; i < sides; ++i) {
+        vec3 cur = emitter_vertex(centre, u, v, sides, i);
+        float h = dot(cur, n);
+        vec3 cur_unit = normalize(cur);
+        if (h_prev > 0.0 && h > 0.0) {
+            sum += edge_vector(prev_unit, cur_unit);
+        } else if (h_prev > 0.0 || h > 0.0) {  // the edge crosses the horizon
+            vec3 x = normalize(prev + (cur - prev) * (h_prev / (h_prev - h)));
+            if (h_prev > 0.0) {
+                sum += edge_vector(prev_unit, x);
+                leaves = x;
+            } else {
+                sum += edge_vector(x, cur_unit);
+                returns = x;
+            }
+            crossed = true;
+        }
+        prev = cur;
+        prev_unit = cur_unit;
+        h_prev = h;
+    }
+    if (crossed) sum += edge_vector(leaves, returns);
+    return sum;
 }
 
 // Projected solid angle of a planar emitter (centre and half axes relative to the
 // receiver at the origin, normal n): the polygon clipped to n's side, edge by edge.
 float polygon_projected_solid_angle(vec3 centre, vec3 u, vec3 v, int sides, vec3 n) {
-    vec3 kept[CLIPPED_MAX];
-    int count = 0;
-    vec3 prev = emitter_vertex(centre, u, v, sides, sides - 1);
-    float h_prev = dot(prev, n);
-    for (int i = 0; i < EMITTER_MAX_SIDES; ++i) {
-        if (i >= sides) break;
-        vec3 cur = emitter_vertex(centre, u, v, sides, i);
-        float h = dot(cur, n);
-        if ((h_prev > 0.0) != (h > 0.0))  // the edge crosses the horizon: keep the crossing
-            kept[count++] = prev + (cur - prev) * (h_prev / (h_prev - h));
-        if (h > 0.0) kept[count++] = cur;
-        prev = cur;
-        h_prev = h;
-    }
-    if (count < 3) return 0.0;
-    float sum = 0.0;
-    vec3 a = normalize(kept[count - 1]);
-    for (int i = 0; i < CLIPPED_MAX; ++i) {
-        if (i >= count) break;
-        vec3 b = normalize(kept[i]);
-        sum += edge_projected(a, b, n);
-        a = b;
-    }
-    return 0.5 * abs(sum);
+    return 0.5 * abs(dot(clipped_edges(centre, u, v, sides, n), n));
 }
 
 // Projected solid angle of a one-sided planar emitter at `centre` facing `facing` (unit),

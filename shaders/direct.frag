@@ -39,7 +39,6 @@ uniform int u_emitter;  // which cone, with CONE_EMITTER
 uniform vec3 u_emitter_radiance;  // the emitting surface's radiance times the light's colour
 uniform vec3 u_emitter_u;         // polygon: half axes in world space (the light's X and Y)
 uniform vec3 u_emitter_v;
-uniform int u_emitter_sides;      // polygon: 4 for rectangles, more for a disk's polygon
 uniform float u_emitter_radius;   // sphere and disc: radius in m; sun: tan(angle / 2)
 
 layout(location = 0) out vec4 out_direct;      // shadowed radiance (diffuse + glossy)
@@ -151,21 +150,16 @@ float visibility(vec3 x) {
 #endif
 }
 
-#if defined(SPECULAR) && (defined(POLYGON_EMITTER) || defined(CONE_EMITTER))
-// The emitter's polygon for the LTC, relative to the receiver: a rectangle's corners, or an
-// octagon of the ellipse's area (centre c, half axes u and v).
-int emitter_polygon(vec3 c, vec3 u, vec3 v, int sides, out vec3 p[LTC_MAX_VERTICES]) {
-    int k = sides == 4 ? 4 : 8;
-    for (int i = 0; i < LTC_MAX_VERTICES; ++i)
-        p[i] = i < k ? emitter_vertex(c, u, v, k, i) : vec3(0.0);
-    return k;
-}
-
-// A disc of radius r whose centre lies at distance dist along the unit direction l,
-// facing the receiver, as an LTC polygon.
-int facing_disc_polygon(vec3 l, float dist, float r, out vec3 p[LTC_MAX_VERTICES]) {
+#ifdef POLYGON_EMITTER  // its value: the sides of the diffuse's polygon, 4 for rectangles
+const int DIFFUSE_SIDES = POLYGON_EMITTER;
+const int GLOSSY_SIDES = POLYGON_EMITTER == 4 ? 4 : 8;  // a disk's octagon for the LTC
+#endif
+#if defined(SPECULAR) && defined(CONE_EMITTER)
+// The disc of radius r whose centre lies at distance dist along the unit direction l,
+// facing the receiver, as an octagon for the LTC.
+vec3 facing_disc_glossy(Lobes lobes, vec3 n, vec3 v, vec3 l, float dist, float r) {
     vec3 u = normalize(cross(l, abs(l.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
-    return emitter_polygon(l * dist, u * r, cross(l, u) * r, 8, p);
+    return lobes_emitter(lobes, n, v, l * dist, u * r, cross(l, u) * r, 8);
 }
 #endif
 
@@ -176,16 +170,22 @@ void shade(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
     vec3 n = s.normal;
     glossy = vec3(0.0);
 #ifdef POLYGON_EMITTER
-    float projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
-                                           u_emitter_v, u_emitter_sides);
+    float projected;
+    vec3 to_light = u_light_pos - x;
+    float extent2 = max(dot(u_emitter_u, u_emitter_u), dot(u_emitter_v, u_emitter_v));
+    // A disk's 16-gon matters near it; from two radii away its octagon is within 0.05% of
+    // the disk's light at normal incidence (docs/light_units.md).
+    if (DIFFUSE_SIDES > 8 && dot(to_light, to_light) > 4.0 * extent2)
+        projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
+                                         u_emitter_v, 8);
+    else
+        projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
+                                         u_emitter_v, DIFFUSE_SIDES);
     diffuse = s.diffuse / PI * u_emitter_radiance * projected;
 #ifdef SPECULAR
-    vec3 c = u_light_pos - x;
-    if (dot(c, u_light_dir) < 0.0) {  // in front of the emitting side
-        vec3 p[LTC_MAX_VERTICES];
-        int k = emitter_polygon(c, u_emitter_u, u_emitter_v, u_emitter_sides, p);
-        glossy = u_emitter_radiance * lobes_polygon(s.lobes, n, v, p, k);
-    }
+    if (dot(to_light, u_light_dir) < 0.0)  // in front of the emitting side
+        glossy = u_emitter_radiance * lobes_emitter(s.lobes, n, v, to_light, u_emitter_u,
+                                                    u_emitter_v, GLOSSY_SIDES);
 #endif
 #else
     vec3 l;           // unit direction to the light's centre
@@ -227,9 +227,7 @@ void shade(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
 #ifdef CONE_EMITTER
     if (sin2 < 1.0) {  // the disc that subtends the cone, at the light
         float rho = u_emitter == EMITTER_SPHERE ? r * dist / sqrt(dist * dist - r * r) : r;
-        vec3 p[LTC_MAX_VERTICES];
-        int k = facing_disc_polygon(l, dist, rho, p);
-        glossy = radiance * lobes_polygon(s.lobes, n, v, p, k);
+        glossy = radiance * facing_disc_glossy(s.lobes, n, v, l, dist, rho);
     } else {  // inside a sphere light
         glossy = incident * lobes_eval(s.lobes, n, v, l);
     }

@@ -6,12 +6,12 @@
 // (fresnel_f82); the sum is exact, but F82's clamp at 0 is applied to the sum (it differs
 // only for a pixel that is part metal, part dielectric, with Specular Tint near black). The
 // coat is a lobe of its own roughness (COAT), whose weight is a scalar (it is the top layer).
-// Evaluated for point-like lights with the microfacet eval and for polygon lights with LTC
-// (ltc.glsl). Needs PI.
+// Evaluated for point-like lights with the microfacet eval and for emitters with LTC
+// (emitter_ltc.glsl). Needs PI.
 #ifndef LOBES_GLSL
 #define LOBES_GLSL
 #include "brdf.glsl"
-#include "ltc.glsl"
+#include "emitter_ltc.glsl"
 
 struct Lobes {
     vec3 k0;
@@ -55,41 +55,75 @@ vec3 lobes_fresnel(Lobes l, float c) {
     return max(f, vec3(0.0));
 }
 
-// The glossy eval (BSDF times cos(n, l)) toward the light direction l.
-vec3 lobes_eval(Lobes l, vec3 n, vec3 v, vec3 to_light) {
+// The glossy evals (BSDF times cos(n, l)) toward the light direction l: the lobes of the
+// main roughness, and the coat's.
+vec3 main_eval(Lobes l, vec3 n, vec3 v, vec3 to_light) {
     float cos_nv = dot(n, v);
     float cos_nl = dot(n, to_light);
-    if (cos_nv <= 0.0 || cos_nl <= 0.0) return vec3(0.0);
-    vec3 h = normalize(v + to_light);
-    float cos_nh = dot(n, h);
-    vec3 nxh = cross(n, h);
-    float sin2_nh = dot(nxh, nxh);
-    float cos_hv = dot(h, v);
-    vec3 glossy = vec3(0.0);
     float alpha = l.roughness * l.roughness;
-    if (alpha * alpha > ROUGHNESS_SQ_THRESH)  // a mirror: no highlight of a point (Cycles)
-        glossy = ggx_single(alpha, cos_nv, cos_nl, cos_nh, sin2_nh) * lobes_fresnel(l, cos_hv);
+    // a mirror: no highlight of a point (Cycles)
+    if (cos_nv <= 0.0 || cos_nl <= 0.0 || alpha * alpha <= ROUGHNESS_SQ_THRESH) return vec3(0.0);
+    vec3 h = normalize(v + to_light);
+    vec3 nxh = cross(n, h);
+    return ggx_single(alpha, cos_nv, cos_nl, dot(n, h), dot(nxh, nxh))
+           * lobes_fresnel(l, dot(h, v));
+}
+
+float coat_eval(Lobes l, vec3 n, vec3 v, vec3 to_light) {
+    float cos_nv = dot(n, v);
+    float cos_nl = dot(n, to_light);
+    float alpha = l.coat_roughness * l.coat_roughness;
+    if (cos_nv <= 0.0 || cos_nl <= 0.0 || l.coat_weight <= 0.0
+        || alpha * alpha <= ROUGHNESS_SQ_THRESH) return 0.0;
+    vec3 h = normalize(v + to_light);
+    vec3 nxh = cross(n, h);
+    return l.coat_weight * ggx_single(alpha, cos_nv, cos_nl, dot(n, h), dot(nxh, nxh))
+           * fresnel_dielectric(dot(h, v), l.coat_eta);
+}
+
+vec3 lobes_eval(Lobes l, vec3 n, vec3 v, vec3 to_light) {
+    vec3 glossy = main_eval(l, n, v, to_light);
 #ifdef COAT
-    float coat_alpha = l.coat_roughness * l.coat_roughness;
-    if (l.coat_weight > 0.0 && coat_alpha * coat_alpha > ROUGHNESS_SQ_THRESH)
-        glossy += l.coat_weight * ggx_single(coat_alpha, cos_nv, cos_nl, cos_nh, sin2_nh)
-                  * fresnel_dielectric(cos_hv, l.coat_eta);
+    glossy += coat_eval(l, n, v, to_light);
 #endif
     return glossy;
 }
 
-// The glossy radiance of a polygon light of unit radiance (p: k vertices relative to the
-// shading point): the LTC integral of each lobe with the sampled correction, times its
-// Fresnel where the lobe meets the light (docs/materials.md, section 2).
-vec3 lobes_polygon(Lobes l, vec3 n, vec3 v, vec3 p[LTC_MAX_VERTICES], int k) {
+// Whether an emitter of angular radius^2 `extent2` (relative to its distance^2) is small
+// against a lobe of this roughness: then its light is the eval at its centre times its
+// solid angle, within about 1% (the eval varies as (extent / alpha)^2 over it).
+bool emitter_is_small(float roughness, float extent2) {
+    float alpha = roughness * roughness;
+    return extent2 < alpha * alpha * (1.0 / 64.0);
+}
+
+// The glossy radiance of an emitter of unit radiance (area_lights.glsl's centre and half
+// axes relative to the shading point, `sides` a constant): each lobe's corrected LTC
+// integral times its Fresnel where the lobe meets the light (docs/materials.md, section 2),
+// or for an emitter small against the lobe its eval at the centre times its solid angle.
+vec3 lobes_emitter(Lobes l, vec3 n, vec3 v, vec3 centre, vec3 u, vec3 w, int sides) {
+    float d2 = dot(centre, centre);
+    float extent2 = max(dot(u, u), dot(w, w)) / d2;
+    vec3 to_centre = centre * inversesqrt(d2);
+    float area = (sides == 4 ? 4.0 : PI) * length(cross(u, w));
+    float solid_angle = area * abs(dot(to_centre, normalize(cross(u, w)))) / d2;
     vec3 dir;
-    float lobe = ltc_lobe_corrected(l.roughness, n, v, p, k, dir);
-    vec3 glossy = lobe * lobes_fresnel(l, clamp(dot(normalize(v + dir), v), 0.0, 1.0));
+    vec3 glossy;
+    if (emitter_is_small(l.roughness, extent2)) {
+        glossy = main_eval(l, n, v, to_centre) * solid_angle;
+    } else {
+        float lobe = emitter_lobe(l.roughness, n, v, centre, u, w, sides, dir);
+        glossy = lobe * lobes_fresnel(l, clamp(dot(normalize(v + dir), v), 0.0, 1.0));
+    }
 #ifdef COAT
     if (l.coat_weight > 0.0) {
-        float coat = ltc_lobe_corrected(l.coat_roughness, n, v, p, k, dir);
-        glossy += l.coat_weight * coat
-                  * fresnel_dielectric(clamp(dot(normalize(v + dir), v), 0.0, 1.0), l.coat_eta);
+        if (emitter_is_small(l.coat_roughness, extent2)) {
+            glossy += coat_eval(l, n, v, to_centre) * solid_angle;
+        } else {
+            float coat = emitter_lobe(l.coat_roughness, n, v, centre, u, w, sides, dir);
+            glossy += l.coat_weight * coat * fresnel_dielectric(
+                clamp(dot(normalize(v + dir), v), 0.0, 1.0), l.coat_eta);
+        }
     }
 #endif
     return glossy;

@@ -93,7 +93,9 @@ def emitter_define(light: Light) -> dict:
     kind = emitter(light)
     if kind == "POINT":
         return {}
-    return {"POLYGON_EMITTER": 1} if kind == "POLYGON" else {"CONE_EMITTER": 1}
+    if kind == "POLYGON":  # its value: the sides of the polygon (a loop bound, unrolled)
+        return {"POLYGON_EMITTER": 4 if light.shape in ("SQUARE", "RECTANGLE") else DISK_SIDES}
+    return {"CONE_EMITTER": 1}
 
 
 def emitter_uniforms(light: Light) -> dict:
@@ -103,12 +105,11 @@ def emitter_uniforms(light: Light) -> dict:
     kind = emitter(light)
     intensity = np.asarray(light.color[:3], np.float64) * intensity_factor(light)
     out = dict(u_emitter=EMITTERS[kind], u_emitter_u=np.zeros(3), u_emitter_v=np.zeros(3),
-               u_emitter_sides=4, u_emitter_radius=0.0, u_emitter_radiance=np.zeros(3))
+               u_emitter_radius=0.0, u_emitter_radiance=np.zeros(3))
     if kind == "POLYGON":
         ax, ay = _axes(light)
         out.update(u_emitter_u=ax * 0.5 * float(light.size[0]),
                    u_emitter_v=ay * 0.5 * float(light.size[1]),
-                   u_emitter_sides=4 if light.shape in ("SQUARE", "RECTANGLE") else DISK_SIDES,
                    u_emitter_radiance=intensity / emitter_area(light))
     elif kind == "SUN_DISC":
         half = 0.5 * min(light.angle, MAX_SUN_ANGLE)

@@ -3,7 +3,7 @@
 #include "lights.glsl"
 #include "surface.glsl"
 #ifdef SPECULAR
-#include "material_table.glsl"
+uniform vec3 u_rsm_weight;  // the diffuse weight per unit base colour (material_table.py)
 #endif
 
 in vec3 v_world;
@@ -54,7 +54,7 @@ void main() {
     // The bounce is diffuse: the diffuse closure's weight, whose view dependence is not
     // known here, taken at cos(n, v) = 0.5, within 1% of its cosine-weighted mean
     // (docs/materials.md); metal reflects nothing into it.
-    vec3 albedo = material_diffuse(v_uv, 0.5);
+    vec3 albedo = base_color(v_uv) * u_rsm_weight;
 #else
     vec3 albedo = base_color(v_uv);
 #endif

@@ -19,11 +19,6 @@ vec4 material_row(int k, float mu) {
                texelFetch(u_material_table, ivec2(i + 1, y), 0), t - float(i));
 }
 
-// The diffuse weight at uv seen at mu (what the light maps store takes mu = 0.5).
-vec3 material_diffuse(vec2 uv, float mu) {
-    return base_color(uv) * material_row(0, mu).rgb;
-}
-
 // The closures at uv seen at mu: the diffuse weight, the lobes, their albedo.
 void material_lobes(vec2 uv, float mu, out vec3 diffuse, out Lobes l, out vec3 albedo) {
     vec3 base = base_color(uv);

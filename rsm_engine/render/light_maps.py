@@ -11,7 +11,6 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
-from .gbuffer import material_textures
 from .light_views import LightView, light_size, light_view, uses_cube
 from .targets import set_uniforms
 from .uniforms import light_uniforms, set_material
@@ -74,7 +73,6 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light) -
     view = light_view(light, geometry.bounds, shadow_map_edge(frame, light))
     program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
                                   **frame.material_define())
-    tables = material_textures(device, geometry) if frame.specular else None
     set_uniforms(program, **light_uniforms(view, frame.settings), u_texel_size=view.texel_size,
                  u_texel_height=view.texel_height)
     edge = view.size
@@ -88,9 +86,9 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light) -
         device.ctx.enable(moderngl.DEPTH_TEST)
         set_uniforms(program, u_view_proj=view.view_proj(face), u_light_view=view.views[face])
         def set_surface(material):
-            set_material(program, material, device.geometry, tables)
+            set_material(program, material, device.geometry)
             if frame.specular:
-                set_uniforms(program, **geometry.materials.uniforms(material))
+                set_uniforms(program, **geometry.materials.rsm_uniforms(material))
 
         device.geometry.draw(program, geometry.casters, set_surface)
         device.ctx.disable(moderngl.DEPTH_TEST)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import moderngl
+import numpy as np
 
 from .brdf_tables import brdf_textures
 from .targets import set_uniforms
@@ -24,9 +25,16 @@ ROWS = 6  # rows a material (material_table.frag)
 class MaterialTable:
     texture: object  # RGBA32F, MU_SAMPLES x ROWS per material
     first_rows: dict  # id(Material) -> its first row
+    rsm_weights: dict  # id(Material) -> the diffuse weight per unit base colour at cos 0.5
 
     def uniforms(self, material) -> dict:
         return dict(u_material_row=self.first_rows[id(material)])
+
+    def rsm_uniforms(self, material) -> dict:
+        """light_view.frag's: the bounce is diffuse, and the diffuse weight's view, unknown
+        there, is taken at cos(n, v) = 0.5, within 1% of its cosine-weighted mean
+        (docs/materials.md)."""
+        return dict(u_rsm_weight=self.rsm_weights[id(material)])
 
 
 def drawn_materials(geometry: Geometry) -> list:
@@ -58,4 +66,9 @@ def build_material_table(device: Device, frame: Frame, geometry: Geometry) -> Ma
         device.targets.draw_fullscreen(program, target)
     target.fbo.viewport = (0, 0, MU_SAMPLES, height)
     target.textures[0].filter = (moderngl.NEAREST, moderngl.NEAREST)
-    return MaterialTable(target.textures[0], first_rows)
+    rows = target.read(0, 4)  # a few KB: the light maps' weights as uniforms
+    half = (MU_SAMPLES - 1) / 2  # cos 0.5 falls between two texels
+    lo, hi = int(np.floor(half)), int(np.ceil(half))
+    weights = {key: tuple(float(c) for c in 0.5 * (rows[row, lo, :3] + rows[row, hi, :3]))
+               for key, row in first_rows.items()}
+    return MaterialTable(target.textures[0], first_rows, weights)

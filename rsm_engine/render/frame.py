@@ -71,6 +71,7 @@ class Frame:
     light_passes: bool  # Diffuse/Glossy Direct/Color wanted: the composite writes them
     lights: tuple  # the lights that add light: finite, with power
     indirect: bool  # the bounce is gathered
+    sample_pass: tuple = (0, 1)  # (residue, modulus) of the samples gathered (Settings)
     warnings: list = field(default_factory=list, compare=False)
 
     @property
@@ -105,6 +106,10 @@ class Frame:
         return {"SPECULAR": 1, **({"METAL_TINT": 1} if self.metal_tint else {}),
                 **({"COAT": 1} if self.coat else {})}
 
+    def sample_pass_define(self) -> dict:
+        # A whole frame keeps the program without the pass's test in its sample loops.
+        return {"SAMPLE_PASS": 1} if self.sample_pass[1] > 1 else {}
+
 
 def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_limit: int,
                warnings: list) -> Frame:
@@ -136,8 +141,17 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         metal_tint=specular and any(m.has_metal_tint for m in scene.materials),
         coat=specular and any(m.has_coat for m in scene.materials),
         light_passes=light_passes,
-        lights=(), indirect=settings.indirect_strength != 0.0, warnings=warnings)
+        lights=(), indirect=settings.indirect_strength != 0.0,
+        sample_pass=_check_sample_pass(settings), warnings=warnings)
     return replace(frame, lights=tuple(_lights_that_add_light(frame)))
+
+
+def _check_sample_pass(settings) -> tuple:
+    residue, modulus = (int(v) for v in settings.sample_pass)
+    if not (1 <= modulus <= MAX_SAMPLES and 0 <= residue < modulus):
+        raise RenderError(f"Sample pass {residue} of {modulus} does not exist: the residue "
+                          f"must be at least 0 and below the modulus (1 to {MAX_SAMPLES})")
+    return residue, modulus
 
 
 def _check_resolution(settings, texture_limit) -> tuple:

@@ -1,6 +1,6 @@
-"""Rendered viewport logic (viewport.ViewportSession), through bpy: incremental sync, the
-view from the region, low-cost and refined frames, drawing (helpers and their notes on
-background mode in tests/bridge/viewport_helpers.py).
+"""Rendered viewport logic (viewport_session.ViewportSession), through bpy: incremental
+sync, a degenerate view, drawing (helpers and their notes on background mode in
+tests/bridge/viewport_helpers.py; the frames are in test_viewport_frames.py).
 """
 from __future__ import annotations
 
@@ -11,9 +11,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from tests.bridge.viewport_helpers import (H, W, camera_region, combined, edit,  # noqa: E402
-                                           final_render, instance, mesh_names, mod,
-                                           new_session)
+from tests.bridge.viewport_helpers import (H, W, camera_region, edit, instance,  # noqa: E402
+                                           mesh_names, mod, new_session)
 
 
 # -- incremental sync ------------------------------------------------------------------------
@@ -135,7 +134,8 @@ def test_images_are_cached_per_user_like_meshes(world):
     assert all(m.base_color_texture is None for m in final.materials)
     cube.data.materials.append(mat)
     bpy.context.view_layer.update()
-    assert s.sync(bpy.context.evaluated_depsgraph_get()) == 'full'
+    # A walk (no updates), which finds the very scene it had: the same image object.
+    assert s.sync(bpy.context.evaluated_depsgraph_get()) == 'unchanged'
     assert painted(s) is texture
     s.free()  # its image goes with it: a new viewport reads it again
     again = new_session(world)
@@ -161,104 +161,6 @@ def test_moving_an_instanced_object_walks_again(world, synced):
     assert z == pytest.approx([1.0, 1.0])  # the object itself and its instance at +2 in y
 
 
-# -- rendering -------------------------------------------------------------------------------
-
-@pytest.mark.parametrize("mode", ['PERSP', 'CAMERA', 'ORTHO'])
-def test_region_view_gives_the_camera_image(world, mode):
-    vp = mod("blender.viewport")
-    if mode == 'ORTHO':
-        world.cam.data.type, world.cam.data.ortho_scale = 'ORTHO', 9.0
-        bpy.context.view_layer.update()
-    region, space = camera_region(world.cam, 'CAMERA' if mode == 'CAMERA' else mode)
-    dg = bpy.context.evaluated_depsgraph_get()
-    cam_proj = np.array(world.cam.evaluated_get(dg).calc_matrix_camera(dg, x=W, y=H))
-    np.testing.assert_allclose(region.window_matrix, cam_proj, atol=1e-5)  # a sound stand-in
-
-    view = vp.view_from_region(region, space, W, H, world.scene)
-    assert view.camera.is_ortho == (mode == 'ORTHO')
-    expected_clip = (0.01, 1000.0) if mode != 'CAMERA' else (world.cam.data.clip_start,
-                                                              world.cam.data.clip_end)
-    assert (view.camera.clip_start, view.camera.clip_end) == pytest.approx(expected_clip)
-    settings = vp.viewport_settings(world.scene, W, H)
-    s = new_session(world)
-    ours = combined(s.render(view, settings))
-    ref = combined(final_render(world, settings))
-    assert ours.shape == ref.shape == (H, W, 4)
-    assert ref[..., :3].mean() > 0.02  # a lit frame, not black
-    np.testing.assert_allclose(ours, ref, atol=1e-4)
-    s.free()
-
-
-def test_moved_light_rerenders(world, synced, counted):
-    vp = mod("blender.viewport")
-    redraws = []
-    s = new_session(world, redraw=lambda: redraws.append(1))
-    synced.append(s)
-    view = vp.view_from_region(*camera_region(world.cam), W, H, world.scene)
-    settings = vp.viewport_settings(world.scene, W, H)
-
-    def settle():
-        for _ in range(4):  # low-cost, refined, then nothing left to do
-            frame = s.update(view, settings)
-            s.wait(60)
-        return frame
-
-    first = settle()
-    assert first.quality == vp.FULL and not s.busy and s.error is None
-    n = len(redraws)
-    assert s.update(view, settings) is first and not s.busy  # idle: no new job
-    counted.clear()
-    edit(lambda: setattr(world.light, "location", (3.0, 0.0, 2.0)))
-    assert s.last_sync == 'incremental' and counted == []
-    assert s.update(view, settings) is first and s.busy  # shows the old one, renders anew
-    s.wait(60)
-    low = s.update(view, settings)
-    assert low is not first and low.quality == vp.LOW and s.busy  # then refines
-    s.wait(60)
-    moved = s.update(view, settings)
-    assert moved.quality == vp.FULL and len(redraws) == n + 2
-    # Lit from the side now: the floor left of the cube (x < -1) goes dark, the right
-    # part of the frame brighter.
-    a, b = first.pixels[..., :3].mean(axis=2), moved.pixels[..., :3].mean(axis=2)
-    assert b[:, W * 3 // 4:].mean() > 1.5 * a[:, W * 3 // 4:].mean()
-    assert b[:, :W // 6].mean() < 0.7 * a[:, :W // 6].mean()
-
-
-def test_low_cost_frame_settings(world):
-    vp = mod("blender.viewport")
-    s = world.scene.rsm_vsm
-    s.samples, s.indirect_downscale, s.antialiasing = 400, 4, 2
-    s.viewport_samples, s.viewport_indirect_downscale = 100, 8
-    full = vp.viewport_settings(world.scene, 96, 54)
-    assert (full.samples, full.indirect_downscale, full.antialiasing) == (100, 8, 2)
-    low = vp.low_cost(full)
-    assert (low.samples, low.indirect_downscale, low.antialiasing) == (25, 16, 1)
-    # A large viewport starts at half the resolution; the grid is as coarse on screen.
-    big = vp.low_cost(vp.viewport_settings(world.scene, 960, 540))
-    assert (big.resolution, big.samples, big.indirect_downscale) == ((480, 270), 25, 8)
-    final = mod("blender.properties").to_settings(s, world.scene.render, 96, 54)
-    assert (final.samples, final.indirect_downscale) == (400, 4)  # F12 keeps its own
-
-
-def test_navigation_starts_a_new_low_cost_frame(world):
-    vp = mod("blender.viewport")
-    s = new_session(world)
-    settings = vp.viewport_settings(world.scene, W, H)
-    a = vp.view_from_region(*camera_region(world.cam), W, H, world.scene)
-    for _ in range(3):
-        s.update(a, settings)
-        s.wait(60)
-    assert s.update(a, settings).quality == vp.FULL
-    world.cam.location.x += 0.5  # orbit a little
-    bpy.context.view_layer.update()
-    b = vp.view_from_region(*camera_region(world.cam), W, H, world.scene)
-    assert s.update(b, settings).want[1] == a.key  # the old view until the new one is in
-    s.wait(60)
-    frame = s.update(b, settings)
-    assert frame.want[1] == b.key and frame.quality == vp.LOW
-    s.free()
-
-
 def test_degenerate_view_is_a_clear_error(world):
     vp = mod("blender.viewport")
     region, space = camera_region(world.cam)
@@ -276,8 +178,9 @@ def test_draw_frame_uploads_and_draws_the_pixels(world):
     import gpu
     vp = mod("blender.viewport")
     pixels = np.random.default_rng(1).random((H, W, 4)).astype(np.float32)
-    frame = vp.Frame(want=(), quality=vp.FULL, pixels=pixels, seconds=0.0, timings={},
-                     warnings=[])
+    frame = mod("blender.viewport_session").Frame(
+        want=(), quality="pass", pixels=pixels, seconds=0.0, timings={}, warnings=[],
+        rect=(0, 0, W, H), region=(W, H))
     fake = SimpleNamespace(bind_display_space_shader=lambda scene: None,
                            unbind_display_space_shader=lambda: None)
     from mathutils import Matrix
@@ -287,7 +190,7 @@ def test_draw_frame_uploads_and_draws_the_pixels(world):
         gpu.matrix.load_identity()
         gpu.matrix.load_projection_matrix(Matrix(((2 / W, 0, 0, -1), (0, 2 / H, 0, -1),
                                                   (0, 0, 1, 0), (0, 0, 0, 1))))
-        vp.FrameTexture().draw(fake, world.scene, frame, W, H)
+        vp.FrameTexture().draw(fake, world.scene, [frame], W, H)
         out = np.array(offscreen.texture_color.read().to_list(), np.float32).reshape(H, W, 4)
     offscreen.free()
     # Premultiplied over transparent black: the pixels themselves, at half-float precision.

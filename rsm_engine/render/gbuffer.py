@@ -67,8 +67,10 @@ class GBuffer:
 
 
 def material_textures(device: Device, geometry: Geometry) -> dict:
-    """What material_table.glsl reads: the lobes' lookup tables and the material table."""
-    return dict(brdf_textures(device), u_material_table=geometry.materials.texture)
+    """What material_table.glsl reads: the lobes' lookup tables and the material table
+    (none where nothing is drawn, as when every face of the scene was dropped)."""
+    table = geometry.materials
+    return dict(brdf_textures(device), u_material_table=table.texture if table else None)
 
 
 def camera_uniforms(camera) -> dict:

@@ -59,6 +59,9 @@ def intensity_factor(light: Light) -> float:
 EMITTERS = {"POINT": 0, "POLYGON": 1, "SPHERE": 2, "FACING_DISC": 3, "SUN_DISC": 4}
 DISK_SIDES = 16  # a disk or ellipse as a polygon of its area: within 0.13% (an 8-gon: 57%)
 MAX_SUN_ANGLE = math.radians(179.0)
+# Below this radius (m) or sun angle (rad) a light is a point: its emitter's radiance would
+# overflow float32, and it differs from the point's light by under 1e-12.
+MIN_EMITTER_SIZE = 1e-6
 
 
 def emitter(light: Light) -> str:
@@ -66,10 +69,11 @@ def emitter(light: Light) -> str:
     (Soft Falloff off) or a disc facing the receiver (on) for a point or spot light with a
     radius, the sun's disc for an angle; else a point (the sun: a direction)."""
     if light.type == "AREA":
-        return "POLYGON" if min(light.size) > 0.0 and _axes(light) is not None else "POINT"
+        return ("POLYGON" if min(light.size) > MIN_EMITTER_SIZE and _axes(light) is not None
+                else "POINT")
     if light.type == "SUN":
-        return "SUN_DISC" if light.angle > 0.0 else "POINT"
-    if light.radius > 0.0:
+        return "SUN_DISC" if light.angle > MIN_EMITTER_SIZE else "POINT"
+    if light.radius > MIN_EMITTER_SIZE:
         return "FACING_DISC" if light.soft_falloff else "SPHERE"
     return "POINT"
 

@@ -163,3 +163,23 @@ def test_sun_disc_at_the_horizon(renderer, angle_deg, elevation_deg):
                                     * (half - math.sin(half) * math.cos(half)), rel=1e-3)
     np.testing.assert_allclose(got, ref, rtol=0.02)
     assert ref > 1.3 * ALBEDO / math.pi * 2.0 * math.sin(elevation)
+
+
+@pytest.mark.parametrize("kind", ["POINT", "SUN", "AREA"])
+def test_lights_of_a_vanishing_size_shade_as_points(renderer, kind):
+    """A radius, angle or size of 1e-30 (whose emitter radiance would overflow float32)
+    shades as size 0, finite everywhere (shadows off: a size also softens them)."""
+    frames = []
+    for size in (0.0, 1e-30):
+        light = {"POINT": Light("POINT", light_matrix((0.3, 0.2, 1.0), (0, 0, -1)),
+                                power=POWER, radius=size, cast_shadow=False),
+                 "SUN": Light("SUN", light_matrix((0, 0, 5), (0.2, 0.1, -1)), power=3.0,
+                              angle=size, cast_shadow=False),
+                 "AREA": Light("AREA", light_matrix((0.3, 0.2, 1.0), (0, 0, -1)),
+                               power=POWER, size=(size, size), area=size * size,
+                               cast_shadow=False)}[kind]
+        res = renderer.render(plane_scene(light, size=8.0, camera=top_camera()),
+                              fast_settings(resolution=(32, 32), indirect_strength=0.0))
+        frames.append(res.passes["Combined"])
+    assert np.isfinite(frames[1]).all()
+    np.testing.assert_allclose(frames[1], frames[0], rtol=1e-6, atol=1e-7)

@@ -247,3 +247,17 @@ def test_material_table_matches_closures_set_up_per_pixel(renderer, monkeypatch)
     for name in ("Combined", "Direct", "Diffuse Color", "Glossy Color"):
         np.testing.assert_allclose(table.passes[name], pixel.passes[name], rtol=2e-3,
                                    atol=1e-4 * pixel.passes[name].max())
+
+
+def test_nothing_drawn_with_a_specular_material(renderer):
+    """A scene whose only mesh has no faces left (the bridge drops faces with NaN vertices)
+    and a glossy material: the world's frame, not a crash."""
+    scene = plane_scene(spot(), materials=(Material("Glossy", roughness=0.3,
+                                                    specular_ior_level=0.5),))
+    mesh = scene.meshes[0]
+    mesh.indices = np.zeros((0, 3), np.uint32)
+    mesh.material_indices = np.zeros(0, np.uint32)
+    scene.world.color = (0.1, 0.2, 0.3)
+    res = renderer.render(scene, fast_settings(resolution=(16, 16)))
+    np.testing.assert_allclose(res.passes["Combined"][..., :3], np.broadcast_to(
+        (0.1, 0.2, 0.3), (16, 16, 3)), rtol=1e-6)

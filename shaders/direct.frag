@@ -1,6 +1,8 @@
-// Direct light of one light on the G-buffer, added to the frame (additive blending): the
-// unshadowed light of the whole emitter on each surface sample (shade(): the diffuse closure
-// and, with SPECULAR, its GGX lobes), times the VSM shadow term (visibility()).
+// Direct light of one light, added to the frame (additive blending): at every pixel
+// centre of the G-buffer or, with SAMPLE_LIST, at one of the film's extra samples of each
+// listed edge pixel (edges.py), both through shade() below: the unshadowed light of the
+// whole emitter on the sample's diffuse closure and, with SPECULAR, its GGX lobes
+// (emitter_light()), times the VSM shadow term (visibility()).
 #include "lights.glsl"
 #if defined(POLYGON_EMITTER) || defined(CONE_EMITTER)
 #include "area_lights.glsl"
@@ -17,8 +19,8 @@ uniform bool u_shadowed;
 uniform float u_radius2;  // light radius squared when soft falloff is on, else 0
 // Penumbrae from the light's size (percentage-closer soft shadows, Fernando 2005, with the
 // blocker search done on the moments as in Yang et al. 2010, "Variance soft shadow
-// mapping"): the moments are mipmapped, so a filter of any width is one trilinear fetch.
-// Compiled in with SOFT only, for lights with a size.
+// mapping"): the moments are mipmapped, so a filter of any width is four trilinear
+// fetches. Compiled in with SOFT only, for lights with a size.
 uniform float u_light_size;  // sun: 2 tan(angle / 2); else the disc's diameter, m
 uniform float u_texel;       // sun: a texel's width in m; else at unit distance
 uniform float u_max_lod;     // the moments' coarsest mip level
@@ -41,16 +43,26 @@ uniform vec3 u_emitter_u;         // polygon: half axes in world space (the ligh
 uniform vec3 u_emitter_v;
 uniform float u_emitter_radius;   // sphere and disc: radius in m; sun: tan(angle / 2)
 
+#ifdef SAMPLE_LIST
+uniform sampler2D u_pixel_list;  // per slot: its pixel (x, y); x < 0: an unused slot
+uniform int u_tile_row;          // this sample's tile starts at this row of the target
+uniform vec2 u_sample_offset;    // the sample's position in its pixel, in pixels
+#endif
+
+// Ignoring shadows: the Shadow pass's divisor; with FILM, also the luminances of both
+// apart, which the film's shadow-edge test divides (film_edges.frag); with GLOSSY (and
+// UNSHADOWED), last, the glossy part of the shadowed light (Cycles' Glossy Direct).
 layout(location = 0) out vec4 out_direct;      // shadowed radiance (diffuse + glossy)
-#ifdef ALL_OUTPUTS
-layout(location = 1) out vec4 out_unshadowed;  // radiance ignoring shadows (Shadow pass)
+#ifdef UNSHADOWED
+layout(location = 1) out vec4 out_unshadowed;  // radiance ignoring shadows
 #endif
-#ifdef SPECULAR  // the last attachment: the glossy part of out_direct
-#ifdef ALL_OUTPUTS
+#ifdef FILM
+layout(location = 2) out vec2 out_luminance;   // shadowed, unshadowed
+#endif
+#if defined(GLOSSY) && defined(FILM)
+layout(location = 3) out vec4 out_glossy;
+#elif defined(GLOSSY)
 layout(location = 2) out vec4 out_glossy;
-#else
-layout(location = 1) out vec4 out_glossy;
-#endif
 #endif
 
 #ifdef CUBE
@@ -67,12 +79,6 @@ float penumbra_texels(float dr, float db) {
     return u_light_size * (1.0 / db - 1.0 / dr) / u_texel;
 }
 
-// The moments filtered over about `texels` around c: one trilinear fetch of the mip level
-// with texels of that width, which gives a disc light's profile across a straight edge
-// (test_core_shadows).
-vec2 moments_over(MAP_COORD c, float texels) {
-    return textureLod(u_moments, c, clamp(log2(max(texels, 1.0)), 0.0, u_max_lod)).xy;
-}
 
 // Map coordinate c moved by `offset` texels (a cube face's texels for cubes).
 MAP_COORD shifted(MAP_COORD c, vec2 offset) {
@@ -83,6 +89,19 @@ MAP_COORD shifted(MAP_COORD c, vec2 offset) {
 #else
     return c + offset / vec2(textureSize(u_moments, 0));
 #endif
+}
+
+// The moments averaged over a box `texels` wide around c: 4 trilinear fetches at +-1/4
+// of the width, of the mip level whose texels are half as wide. (One fetch at the level
+// of the full width is a tent over +-width, twice the penumbra: contacts came out 3.9x
+// too bright under area_mesh's sphere; docs/fidelity.md.)
+vec2 moments_over(MAP_COORD c, float texels) {
+    float level = clamp(log2(max(0.5 * texels, 1.0)), 0.0, u_max_lod);
+    float q = 0.25 * texels;
+    return 0.25 * (textureLod(u_moments, shifted(c, vec2(-q, -q)), level).xy
+                   + textureLod(u_moments, shifted(c, vec2(q, -q)), level).xy
+                   + textureLod(u_moments, shifted(c, vec2(-q, q)), level).xy
+                   + textureLod(u_moments, shifted(c, vec2(q, q)), level).xy);
 }
 
 // The mean distance from the light of what lies in front of depth t within `radius`
@@ -126,13 +145,9 @@ float soft_visibility(MAP_COORD c, float t) {
     // The blur is in every mip level already: only what it lacks is added.
     width = sqrt(max(width * width - u_blur_width * u_blur_width, 0.0));
     // The filtered region holds mostly the blockers and the receiver, two depths, for
-    // which Chebyshev's bound is close to exact. The light-bleed cut of chebyshev() would
-    // push the penumbra into the lit side (by a tenth of its width at the default 0.2), so
-    // half of it is cut at each end: the leaks of overlapping blockers still go, and the
-    // penumbra stays centred on the shadow's edge.
-    float p = chebyshev_bound(moments_over(c, width), t);
-    float cut = 0.5 * u_bleed_reduction;
-    return clamp((p - cut) / (1.0 - 2.0 * cut), 0.0, 1.0);
+    // which Chebyshev's bound is close to exact; the light-bleed cut is centred
+    // (lights.glsl), so the penumbra stays centred on the shadow's edge.
+    return chebyshev(moments_over(c, width), t);
 #endif
 }
 
@@ -165,7 +180,7 @@ vec3 facing_disc_glossy(Lobes lobes, vec3 n, vec3 v, vec3 l, float dist, float r
 
 // The unshadowed radiance this light sends from the surface sample s towards v (unit, to
 // the viewer), as its diffuse and glossy parts (glossy: 0 without SPECULAR).
-void shade(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
+void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
     vec3 x = s.position;
     vec3 n = s.normal;
     glossy = vec3(0.0);
@@ -181,7 +196,7 @@ void shade(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
     else
         projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
                                          u_emitter_v, DIFFUSE_SIDES);
-    diffuse = s.diffuse / PI * u_emitter_radiance * projected;
+    diffuse = s.albedo / PI * u_emitter_radiance * projected;
 #ifdef SPECULAR
     if (dot(to_light, u_light_dir) < 0.0)  // in front of the emitting side
         glossy = u_emitter_radiance * lobes_emitter(s.lobes, n, v, to_light, u_emitter_u,
@@ -222,7 +237,7 @@ void shade(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
         irradiance = radiance * projected;
     }
 #endif
-    diffuse = s.diffuse / PI * irradiance;
+    diffuse = s.albedo / PI * irradiance;
 #ifdef SPECULAR
 #ifdef CONE_EMITTER
     if (sin2 < 1.0) {  // the disc that subtends the cone, at the light
@@ -238,34 +253,43 @@ void shade(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
 #endif
 }
 
-void main() {
-    ivec2 px = ivec2(gl_FragCoord.xy);
-    SurfaceSample s;
-    if (!read_surface_sample(px, s)) {
-        out_direct = vec4(0.0);
-#ifdef ALL_OUTPUTS
-        out_unshadowed = vec4(0.0);
-#endif
-#ifdef SPECULAR
-        out_glossy = vec4(0.0);
-#endif
-        return;
-    }
-    vec3 diffuse, glossy;
-    shade(s, view_direction(s.position), diffuse, glossy);
-#ifdef SPECULAR
+// The light of this light that one surface sample reflects towards the camera, shadowed;
+// in `unshadowed` ignoring shadows, in `glossy` the shadowed light's glossy part.
+vec3 shade(SurfaceSample s, out vec3 unshadowed, out vec3 glossy) {
+    vec3 diffuse;
+    emitter_light(s, view_direction(s.position), diffuse, glossy);
     vec3 radiance = diffuse + glossy;
-#else
-    vec3 radiance = diffuse;
-#endif
+    unshadowed = radiance;
     // Unlit (facing away, outside the cone): no shadow lookup, the soft one is not cheap.
     bool lit = any(greaterThan(radiance, vec3(0.0)));
     float shadow = lit ? visibility(s.position) : 1.0;
-    out_direct = vec4(radiance * shadow, 1.0);
-#ifdef ALL_OUTPUTS
-    out_unshadowed = vec4(radiance, 1.0);
+    glossy *= shadow;
+    return radiance * shadow;
+}
+
+void main() {
+    vec3 unshadowed = vec3(0.0);
+    vec3 glossy = vec3(0.0);
+#ifdef SAMPLE_LIST
+    ivec2 slot = ivec2(gl_FragCoord.xy) - ivec2(0, u_tile_row);
+    vec2 pixel = texelFetch(u_pixel_list, slot, 0).xy;
+    SurfaceSample s;
+    s.hit = false;
+    if (pixel.x >= 0.0) s = film_sample(ivec2(pixel), u_sample_offset);
+#else
+    SurfaceSample s = centre_sample(ivec2(gl_FragCoord.xy));
 #endif
-#ifdef SPECULAR
-    out_glossy = vec4(glossy * shadow, 1.0);
+    vec3 direct = s.hit ? shade(s, unshadowed, glossy) : vec3(0.0);
+    float covered = s.hit ? 1.0 : 0.0;
+    out_direct = vec4(direct, covered);
+#ifdef UNSHADOWED
+    out_unshadowed = vec4(unshadowed, covered);
+#endif
+#ifdef FILM
+    const vec3 luma = vec3(0.2126, 0.7152, 0.0722);
+    out_luminance = vec2(dot(direct, luma), dot(unshadowed, luma));
+#endif
+#ifdef GLOSSY
+    out_glossy = vec4(glossy, covered);
 #endif
 }

@@ -1,12 +1,17 @@
-// One surface sample of the camera's G-buffer: what gbuffer.frag packs and the direct and
-// composite passes unpack. A material attribute is added here once, for every pass that
-// reads the G-buffer (and every sample of a pixel). Attachments (gbuffer.py GBUFFER_LAYOUT):
-//   g_position  xyz world, w planar view depth
-//   g_normal    xyz world (facing the viewer), w 1 on geometry, 0 on the background
-//   g_albedo    rgb the diffuse closure's weight (the base colour times what metal, coat and
-//               specular leave of it), w the coat's IOR with COAT (else 1)
-//   SPECULAR:   g_lobes0 (k0, roughness), g_lobes1 (q, eta), g_lobes2 (t, coat weight)
-//   METAL_TINT or COAT: g_lobes3 (k3, coat roughness)            (lobes.glsl's Lobes)
+// What the G-buffer holds about one surface sample, in one place. gbuffer.frag writes the
+// pixel centres' full-precision G-buffer and, at the film's extra sample positions inside
+// each pixel (edges.py), a packed one; every pass that shades reads both through this
+// file, so an extra sample is shaded by the same code as a centre, with the same material.
+// A new attribute goes into SurfaceSample, both writers and both readers below, and the
+// targets' formats (gbuffer.py gbuffer_layout and film_sample_formats).
+//   centres:  g_position (xyz world, w planar view depth), g_normal (xyz world facing the
+//             viewer, w 1 on geometry, 0 on the background), g_albedo (rgb the diffuse
+//             closure's weight, w the coat's IOR with COAT);
+//   samples:  f_geometry (view depth, packed normal; depth 0: the background), f_albedo
+//             (sqrt of the diffuse weight; half floats with the coat's IOR in w with COAT);
+//   both, SPECULAR: lobes0 (k0, roughness), lobes1 (q, eta), lobes2 (t, coat weight), with
+//             METAL_TINT or COAT lobes3 (k3, coat roughness) (lobes.glsl's Lobes), half floats;
+//   both, EMISSION: emission (with SPECULAR the world's light on the lobes folded in).
 #ifndef SURFACE_SAMPLE_GLSL
 #define SURFACE_SAMPLE_GLSL
 #if defined(METAL_TINT) || defined(COAT)
@@ -17,22 +22,33 @@
 #endif
 
 struct SurfaceSample {
-    vec3 position;
-    vec3 normal;
-    vec3 diffuse;  // the diffuse closure's weight
+    bool hit;       // false: the background
+    vec3 position;  // world
+    float depth;    // planar view depth
+    vec3 normal;    // unit, facing the viewer
+    vec3 albedo;    // the diffuse closure's weight (the base colour without SPECULAR)
+    vec3 emission;
 #ifdef SPECULAR
     Lobes lobes;
 #endif
 };
 
+uniform vec3 u_camera_pos;
+uniform vec3 u_camera_forward;
+uniform bool u_camera_ortho;
+
+// Unit direction from a surface point to the viewer.
+vec3 view_direction(vec3 x) {
+    return u_camera_ortho ? -u_camera_forward : normalize(u_camera_pos - x);
+}
+
 #ifdef SPECULAR
-// The lobes as the G-buffer's half floats hold them.
-void pack_lobes(Lobes l, out vec4 p0, out vec4 p1, out vec4 p2, out vec4 p3, out float coat_eta) {
+// The lobes as the G-buffer's half floats hold them (the coat's IOR goes with the albedo).
+void pack_lobes(Lobes l, out vec4 p0, out vec4 p1, out vec4 p2, out vec4 p3) {
     p0 = vec4(l.k0, l.roughness);
     p1 = vec4(l.q, l.eta);
     p2 = vec4(l.t, l.coat_weight);
     p3 = vec4(l.k3, l.coat_roughness);
-    coat_eta = l.coat_eta;
 }
 
 Lobes unpack_lobes(vec4 p0, vec4 p1, vec4 p2, vec4 p3, float coat_eta) {
@@ -50,7 +66,34 @@ Lobes unpack_lobes(vec4 p0, vec4 p1, vec4 p2, vec4 p3, float coat_eta) {
 }
 #endif
 
-#ifndef GBUFFER_WRITE
+// -- the octahedral normal of the film's samples (two 12-bit integers in one float, exact)
+vec2 octahedral(vec3 n) {
+    n /= abs(n.x) + abs(n.y) + abs(n.z);
+    vec2 e = n.xy;
+    if (n.z < 0.0) e = (1.0 - abs(e.yx)) * vec2(e.x >= 0.0 ? 1.0 : -1.0, e.y >= 0.0 ? 1.0 : -1.0);
+    return e;
+}
+
+vec3 from_octahedral(vec2 e) {
+    vec3 n = vec3(e, 1.0 - abs(e.x) - abs(e.y));
+    if (n.z < 0.0) {
+        n.xy = (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
+    }
+    return normalize(n);
+}
+
+float pack_normal(vec3 n) {
+    vec2 e = floor(clamp(octahedral(n) * 0.5 + 0.5, 0.0, 1.0) * 4095.0 + 0.5);
+    return e.x + 4096.0 * e.y;
+}
+
+vec3 unpack_normal(float code) {
+    vec2 e = vec2(mod(code, 4096.0), floor(code / 4096.0));
+    return from_octahedral(e / 4095.0 * 2.0 - 1.0);
+}
+
+#ifndef GBUFFER_WRITER
+// -- the pixel centres -----------------------------------------------------------------------
 uniform sampler2D g_position;
 uniform sampler2D g_normal;
 uniform sampler2D g_albedo;
@@ -62,32 +105,153 @@ uniform sampler2D g_lobes2;
 uniform sampler2D g_lobes3;
 #endif
 #endif
+#ifdef EMISSION
+uniform sampler2D g_emission;
+#endif
 
-// The sample of G-buffer pixel px; false on the background.
-bool read_surface_sample(ivec2 px, out SurfaceSample s) {
+SurfaceSample centre_sample(ivec2 px) {
+    SurfaceSample s;
     vec4 n4 = texelFetch(g_normal, px, 0);
-    s.normal = n4.xyz;
-    s.position = texelFetch(g_position, px, 0).xyz;
+    vec4 p4 = texelFetch(g_position, px, 0);
     vec4 albedo = texelFetch(g_albedo, px, 0);
-    s.diffuse = albedo.rgb;
+    s.hit = n4.w != 0.0;
+    s.position = p4.xyz;
+    s.depth = p4.w;
+    s.normal = n4.xyz;
+    s.albedo = albedo.rgb;
+#ifdef EMISSION
+    s.emission = texelFetch(g_emission, px, 0).rgb;
+#else
+    s.emission = vec3(0.0);
+#endif
 #ifdef SPECULAR
-    vec4 p3 = vec4(0.0, 0.0, 0.0, 0.0);
+    vec4 p3 = vec4(0.0);
 #ifdef LOBES_EXTRA
     p3 = texelFetch(g_lobes3, px, 0);
 #endif
     s.lobes = unpack_lobes(texelFetch(g_lobes0, px, 0), texelFetch(g_lobes1, px, 0),
                            texelFetch(g_lobes2, px, 0), p3, albedo.w);
 #endif
-    return n4.w != 0.0;
+    return s;
+}
+
+// -- the film's samples ----------------------------------------------------------------------
+uniform sampler2D f_geometry;
+uniform sampler2D f_albedo;
+#ifdef SPECULAR
+uniform sampler2D f_lobes0;
+uniform sampler2D f_lobes1;
+uniform sampler2D f_lobes2;
+#ifdef LOBES_EXTRA
+uniform sampler2D f_lobes3;
+#endif
+#endif
+#ifdef EMISSION
+uniform sampler2D f_emission;
+#endif
+// The camera's rays, affine in the window position w (render pixels): the point at planar
+// view depth t through w is O (1, w) + t R (1, w) (perspective: O the eye, R the ray with
+// unit forward component; orthographic: O on the camera's plane, R the forward axis).
+uniform mat3 u_camera_origins;
+uniform mat3 u_camera_rays;
+
+vec3 camera_point(vec2 window, float depth) {
+    vec3 w = vec3(1.0, window);
+    return u_camera_origins * w + depth * (u_camera_rays * w);
+}
+
+// The film sample of pixel px, `offset` pixels from its centre, from its stored texels.
+SurfaceSample film_sample(ivec2 px, vec2 offset) {
+    SurfaceSample s;
+    vec2 geometry = texelFetch(f_geometry, px, 0).xy;
+    vec4 albedo = texelFetch(f_albedo, px, 0);
+    s.hit = geometry.x != 0.0;
+    s.depth = geometry.x;
+    s.position = s.hit ? camera_point(vec2(px) + 0.5 + offset, s.depth) : vec3(0.0);
+    s.normal = unpack_normal(geometry.y);
+    s.albedo = albedo.rgb * albedo.rgb;
+#ifdef EMISSION
+    s.emission = texelFetch(f_emission, px, 0).rgb;
+#else
+    s.emission = vec3(0.0);
+#endif
+#ifdef SPECULAR
+    vec4 p3 = vec4(0.0);
+#ifdef LOBES_EXTRA
+    p3 = texelFetch(f_lobes3, px, 0);
+#endif
+    s.lobes = unpack_lobes(texelFetch(f_lobes0, px, 0), texelFetch(f_lobes1, px, 0),
+                           texelFetch(f_lobes2, px, 0), p3, albedo.w);
+#endif
+    return s;
 }
 #endif
 
-// Unit direction from a surface point to the viewer.
-uniform vec3 u_camera_pos;
-uniform vec3 u_camera_forward;
-uniform bool u_ortho;
+// -- the writers (gbuffer.frag; FILM_SAMPLE: a film sample) ------------------------------------
+#ifdef GBUFFER_WRITER
+#ifdef FILM_SAMPLE
+layout(location = 0) out vec2 out_geometry;
+layout(location = 1) out vec4 out_albedo;  // sqrt(albedo)
+#define FIRST_EXTRA 2
+#else
+layout(location = 0) out vec4 out_position;  // xyz world, w = planar view depth
+layout(location = 1) out vec4 out_normal;    // xyz world, w = 1 on geometry
+layout(location = 2) out vec4 out_albedo;
+#define FIRST_EXTRA 3
+#endif
+// After the first two (samples) or three (centres): the lobes, then the emission. GLSL 4.1
+// wants literal locations, hence the cases.
+#if defined(FILM_SAMPLE) && defined(SPECULAR)
+layout(location = 2) out vec4 out_lobes0;
+layout(location = 3) out vec4 out_lobes1;
+layout(location = 4) out vec4 out_lobes2;
+#elif defined(SPECULAR)
+layout(location = 3) out vec4 out_lobes0;
+layout(location = 4) out vec4 out_lobes1;
+layout(location = 5) out vec4 out_lobes2;
+#endif
+#if defined(SPECULAR) && defined(LOBES_EXTRA) && defined(FILM_SAMPLE)
+layout(location = 5) out vec4 out_lobes3;
+#elif defined(SPECULAR) && defined(LOBES_EXTRA)
+layout(location = 6) out vec4 out_lobes3;
+#endif
+#ifdef EMISSION  // only when a material emits (or lobes reflect the world): the last target
+#if !defined(SPECULAR)
+layout(location = FIRST_EXTRA) out vec4 out_emission;
+#elif defined(FILM_SAMPLE) && defined(LOBES_EXTRA)
+layout(location = 6) out vec4 out_emission;
+#elif defined(FILM_SAMPLE)
+layout(location = 5) out vec4 out_emission;
+#elif defined(LOBES_EXTRA)
+layout(location = 7) out vec4 out_emission;
+#else
+layout(location = 6) out vec4 out_emission;
+#endif
+#endif
 
-vec3 view_direction(vec3 x) {
-    return u_ortho ? -u_camera_forward : normalize(u_camera_pos - x);
+void write_sample(SurfaceSample s) {
+    float coat_eta = 1.0;
+#ifdef SPECULAR
+    vec4 p3;
+    pack_lobes(s.lobes, out_lobes0, out_lobes1, out_lobes2, p3);
+#ifdef LOBES_EXTRA
+    out_lobes3 = p3;
+#endif
+#ifdef COAT
+    coat_eta = s.lobes.coat_eta;
+#endif
+#endif
+#ifdef FILM_SAMPLE
+    out_geometry = vec2(max(s.depth, 1e-30), pack_normal(s.normal));
+    out_albedo = vec4(sqrt(clamp(s.albedo, 0.0, 1.0)), coat_eta);
+#else
+    out_position = vec4(s.position, s.depth);
+    out_normal = vec4(s.normal, 1.0);
+    out_albedo = vec4(s.albedo, coat_eta);
+#endif
+#ifdef EMISSION
+    out_emission = vec4(s.emission, 1.0);
+#endif
 }
+#endif
 #endif

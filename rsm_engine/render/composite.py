@@ -1,6 +1,8 @@
 """The end of a frame: the composite of emission, ambient, direct and indirect light into
-the passes (composite.frag), the supersampling resolve (resolve.frag), one float32 read
-per pass wanted, and the debug views."""
+the passes (composite.frag), at the pixel centres and at the film's extra samples of the
+edge pixels; supersampling's box resolve without the film (resolve.frag; the film's is
+film_resolve.py); one float32 read per pass wanted (Cycles' light passes divided there);
+and the debug views."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -9,14 +11,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .brdf_tables import brdf_textures
-from .frame import AUX_PASSES, LIGHT_PASSES
+from .film_resolve import RESOLVED
+from .frame import AUX_PASSES, LIGHT_ATTACHMENTS
 from .light_maps import read_texture
 from .passes import PASS_BY_NAME
 from .targets import set_uniforms
+from .uniforms import footprint
 
 if TYPE_CHECKING:
+    from .edges import EdgeList
     from .frame import Accumulators, Device, Frame
-    from .gbuffer import GBuffer
+    from .gbuffer import FilmSamples, GBuffer
     from .indirect import Interpolation
     from .light_maps import LightMaps
     from .targets import Target
@@ -32,36 +37,77 @@ class Composited:
     gbuffer: GBuffer  # Normal
 
 
-LIGHT_ATTACHMENTS = 3  # the first of the composite's light-pass outputs
+
+def _outputs(frame) -> list:
+    """The composite's attachments (composite.frag's outputs)."""
+    return [(4, "f4")] * (7 if frame.light_passes else 3 if frame.all_outputs else 1)
 
 
 def composite(device: Device, frame: Frame, gbuffer: GBuffer, accumulators: Accumulators,
               interpolation: Interpolation | None) -> Composited:
+    program = _program(device, frame, accumulators, interpolation)
+    set_uniforms(program, **gbuffer.camera)
+    outputs = _outputs(frame)
+    out = device.targets.target("composite" if len(outputs) == 1 else f"composite_{len(outputs)}",
+                                frame.size, outputs)
+    direct = accumulators.direct
+    # Unread samplers get a texture anyway: the unshadowed light (attachment 1) when there.
+    device.targets.draw_fullscreen(program, out, **gbuffer.textures(),
+                                   u_direct=direct.textures[0],
+                                   u_unshadowed=direct.textures[min(1, len(direct.textures) - 1)],
+                                   **_bounce_textures(frame, accumulators, interpolation),
+                                   **_light_textures(device, frame, direct))
+    return Composited(out, direct, gbuffer)
+
+
+def composite_samples(device: Device, frame: Frame, gbuffer: GBuffer,
+                      accumulators: Accumulators, interpolation: Interpolation | None,
+                      samples: FilmSamples, edges: EdgeList) -> Target:
+    """The composite at the film's extra samples of the edge pixels, laid out as their
+    list (edges.EdgeList), with the attachments of the frame's composite."""
+    program = _program(device, frame, accumulators, interpolation, SAMPLE_LIST=1)
+    set_uniforms(program, **gbuffer.camera, **footprint(frame))
+    out = edges.target(device, f"film_composite_{len(_outputs(frame))}", _outputs(frame))
+    textures = dict(gbuffer.textures(), u_pixel_list=edges.pixels.slots.textures[0],
+                    u_direct=edges.direct.textures[0], u_unshadowed=edges.direct.textures[1],
+                    **_bounce_textures(frame, accumulators, interpolation),
+                    **_light_textures(device, frame, edges.direct))
+    for k in range(1, frame.film.samples):
+        set_uniforms(program, u_tile_row=edges.tile_row(k), u_sample_offset=frame.film.offsets[k])
+        with edges.tile(out, k):
+            device.targets.draw_fullscreen(program, out, **textures, **samples.textures(k))
+    return out
+
+
+def _program(device, frame, accumulators, interpolation, **defines):
     program = device.programs.get("fullscreen.vert", "composite.frag", **frame.outputs_define(),
                                   **frame.emission_define(), **frame.material_define(),
-                                  **({"LIGHT_PASSES": 1} if frame.light_passes else {}))
-    count = 7 if frame.light_passes else 3 if frame.all_outputs else 1
-    out = device.targets.target("composite" if count == 1 else f"composite_{count}",
-                                frame.size, [(4, "f4")] * count)
-    settings, full = frame.settings, accumulators.full.textures[0]
-    # Without interpolation the full-resolution target stands in for the unread samplers.
-    grid = accumulators.grid.textures[0] if frame.interpolate else full
-    weights = interpolation.weights.textures[0] if frame.interpolate else full
+                                  **({"LIGHT_PASSES": 1} if frame.light_passes else {}),
+                                  **defines)
+    settings = frame.settings
     set_uniforms(program, u_scale=frame.grid_scale, u_interpolate=frame.interpolate,
                  u_world=np.asarray(frame.scene.world.color[:3], np.float64),
                  u_indirect_strength=(float(settings.indirect_strength) if frame.indirect
                                       else 0.0),
-                 u_film_transparent=bool(settings.film_transparent), **gbuffer.camera)
-    direct = accumulators.direct
-    # Unread samplers get a texture anyway: the unshadowed light (attachment 1) when there.
-    specular = dict(u_glossy=direct.textures[-1], **brdf_textures(device)) \
-        if frame.specular else {}
-    textures = {**gbuffer.textures(), "g_emission": gbuffer.emission}
-    device.targets.draw_fullscreen(
-        program, out, **textures, u_direct=direct.textures[0],
-        u_unshadowed=direct.textures[min(1, len(direct.textures) - 1)],
-        u_grid_irradiance=grid, u_weights=weights, u_full_irradiance=full, **specular)
-    return Composited(out, direct, gbuffer)
+                 u_film_transparent=bool(settings.film_transparent))
+    return program
+
+
+def _bounce_textures(frame, accumulators, interpolation) -> dict:
+    full = accumulators.full.textures[0]
+    # Without interpolation the full-resolution target stands in for the unread samplers.
+    return dict(u_grid_irradiance=accumulators.grid.textures[0] if frame.interpolate else full,
+                u_weights=interpolation.weights.textures[0] if frame.interpolate else full,
+                u_full_irradiance=full)
+
+
+def _light_textures(device, frame, direct: Target) -> dict:
+    """The light passes' glossy part (the direct light's last attachment) and the lobes'
+    tables for their albedo."""
+    if not frame.light_passes:
+        return {}
+    glossy = direct.textures[-1] if frame.glossy_output else direct.textures[0]
+    return dict(u_glossy=glossy, **(brdf_textures(device) if frame.specular else {}))
 
 
 def resolve(device: Device, frame: Frame, composited: Composited) -> Target:
@@ -89,36 +135,69 @@ def resolve_light_passes(device: Device, frame: Frame, composited: Composited) -
     return resolved
 
 
-def read_back(frame: Frame, composited: Composited, resolved: Target | None,
-              resolved_light: Target | None = None) -> dict:
-    """One float32 read per pass wanted, from the resolve when supersampling: name ->
-    (H, W, C), rows bottom-up."""
-    if resolved is not None:
+def read_back(frame: Frame, composited: Composited, resolved, resolved_light=None) -> dict:
+    """One float32 read per pass wanted, from the resolve where there is one (the film's,
+    or supersampling's box): name -> (H, W, C), rows bottom-up. With the film, Depth and
+    Normal come from the pixel centres, as Cycles writes them from one sample (and the
+    debug IndirectRecomputed, a mask). resolved: supersampling's box resolve (a Target),
+    the film's (film_resolve.RESOLVED's targets), or None. resolved_light: the light passes' planes resolved alike (a Target of four
+    attachments from the box, a tuple of four targets from the film), or None."""
+    out = composited.target
+    centres = {"Combined": (out, 0), "Direct": (composited.direct, 0), "Indirect": (out, 1),
+               "aux": (out, 2), "Normal": (composited.gbuffer.target, 1)}
+    if resolved is None:
+        sources = centres
+    elif frame.film is None:
         sources = {"Combined": (resolved, 0), "Direct": (resolved, 1),
                    "Indirect": (resolved, 2), "aux": (resolved, 3), "Normal": (resolved, 4)}
-    else:
-        out = composited.target
-        sources = {"Combined": (out, 0), "Direct": (composited.direct, 0),
-                   "Indirect": (out, 1), "aux": (out, 2),
-                   "Normal": (composited.gbuffer.target, 1)}
+    else:  # film_resolve.RESOLVED's targets
+        sources = {name: (target, 0) for name, target in zip(RESOLVED, resolved)}
+        # IndirectRecomputed too: a debug mask of the pixels gathered in full, not light.
+        sources.update(Normal=centres["Normal"], Depth=centres["aux"],
+                       IndirectRecomputed=centres["aux"])
     wanted, passes = frame.wanted, {}
     for name in ("Combined", "Direct", "Indirect", "Normal"):
         if name in wanted:
-            target, attachment = sources[name]
-            passes[name] = target.read(attachment, PASS_BY_NAME[name].channels)
-    channels = [c for name, c in AUX_PASSES.items() if name in wanted]
-    if channels:  # only the channels up to the last one wanted (Depth is first)
-        target, attachment = sources["aux"]
-        aux = target.read(attachment, max(channels) + 1)
-        for name, channel in AUX_PASSES.items():
-            if name in wanted:
-                single = aux.shape[2] == 1
-                passes[name] = aux if single else aux[..., channel:channel + 1].copy()
+            passes[name] = _read(frame, *sources[name], PASS_BY_NAME[name].channels)
+            if frame.film is not None and name != "Normal":
+                # The splat's differences add up to a sum of positive weights, but in float
+                # a value of 0 (or an alpha of 1) can come out a rounding step beyond.
+                np.maximum(passes[name], 0.0, out=passes[name])
+    if frame.film is not None and "Combined" in passes:
+        np.minimum(passes["Combined"][..., 3], 1.0, out=passes["Combined"][..., 3])
     if frame.light_passes:
-        source, first = ((resolved_light, 0) if resolved_light is not None
-                         else (composited.target, LIGHT_ATTACHMENTS))
-        passes.update(_light_passes(frame, [source.read(first + i, 3) for i in range(4)]))
+        passes.update(_light_passes(frame, _light_planes(frame, composited, resolved_light)))
+    reads = {}  # (target, attachment) -> the aux passes read from it
+    for name, channel in AUX_PASSES.items():
+        if name in wanted:
+            reads.setdefault(sources.get(name, sources["aux"]), []).append((name, channel))
+    for (target, attachment), names in reads.items():
+        # only the channels up to the last one wanted (Depth is first)
+        aux = _read(frame, target, attachment, max(c for _, c in names) + 1)
+        for name, channel in names:
+            passes[name] = aux if aux.shape[2] == 1 else aux[..., channel:channel + 1].copy()
     return passes
+
+
+def _read(frame, target, attachment, components) -> np.ndarray:
+    """A pass read back at the output size: a render-size target by its subpixels at the
+    output pixels' centres (supersampling)."""
+    image = target.read(attachment, components)
+    scale = frame.supersampling
+    if target.size == tuple(frame.output_size) or scale == 1:
+        return image
+    return image[scale // 2::scale, scale // 2::scale].copy()
+
+
+
+def _light_planes(frame, composited, resolved_light) -> list:
+    """The light passes' numerators and colours (Diffuse and Glossy light, Diffuse and
+    Glossy Color) at the output size."""
+    if resolved_light is None:
+        return [composited.target.read(LIGHT_ATTACHMENTS + i, 3) for i in range(4)]
+    if isinstance(resolved_light, tuple):  # the film's: its splat may round below 0
+        return [np.maximum(target.read(0, 3), 0.0) for target in resolved_light]
+    return [resolved_light.read(i, 3) for i in range(4)]
 
 
 def _light_passes(frame: Frame, planes) -> dict:
@@ -133,6 +212,7 @@ def _light_passes(frame: Frame, planes) -> dict:
             np.divide(light, color, out=out, where=color > 0.0)
             values[name] = out
     return {name: value for name, value in values.items() if name in frame.wanted}
+
 
 
 # -- debug views ---------------------------------------------------------------------------

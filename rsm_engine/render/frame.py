@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .errors import RenderError
+from .film import Film, plan_film
 from .passes import PASSES
 from .scene import LIGHT_TYPES, Scene, Settings
 
@@ -23,6 +24,8 @@ MAX_SAMPLES = 16384
 MAX_FRAME_BYTES = 8 << 30  # refuse frames whose targets would not fit rather than crash
 FRAME_BYTES_PER_PIXEL = 256  # G-buffer (with specular lobes), light accumulators,
 # interpolation, composite
+FILM_BYTES_PER_SAMPLE = 56  # per pixel and extra film sample, with every lobe and emission
+# (gbuffer.film_sample_layout)
 MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 MAX_GRID_SCALE = 16  # the coarsest indirect grid, in output pixels per cell
 # The composite's aux target: one channel per pass (composite.frag's out_aux).
@@ -34,6 +37,7 @@ DEBUG_VIEWS = {"RSM": "debug_rsm", "ShadowDepth": "debug_shadow_depth"}
 PASS_NAMES = tuple(p.name for p in PASSES if p.name not in DEBUG_VIEWS)
 # Cycles' light passes: the light divided by its closures' colour, and that colour.
 LIGHT_PASSES = ("Diffuse Direct", "Diffuse Color", "Glossy Direct", "Glossy Color")
+LIGHT_ATTACHMENTS = 3  # the composite's first light-pass output (composite.frag)
 
 
 @dataclass(frozen=True)
@@ -71,6 +75,7 @@ class Frame:
     light_passes: bool  # Diffuse/Glossy Direct/Color wanted: the composite writes them
     lights: tuple  # the lights that add light: finite, with power
     indirect: bool  # the bounce is gathered
+    film: Film | None  # samples and filter where edges are (film.py); None: centres only
     sample_pass: tuple = (0, 1)  # (residue, modulus) of the samples gathered (Settings)
     warnings: list = field(default_factory=list, compare=False)
 
@@ -82,6 +87,12 @@ class Frame:
     def warn(self, message):
         if message not in self.warnings:
             self.warnings.append(message)
+
+    @property
+    def unshadowed(self) -> bool:
+        """The direct pass also adds up the light ignoring shadows: for the Shadow pass
+        and the film's shadow-edge test."""
+        return self.all_outputs or self.film is not None
 
     def without_lights(self) -> Frame:
         """The frame of a scene with nothing to draw: no light, no bounce."""
@@ -106,6 +117,18 @@ class Frame:
         return {"SPECULAR": 1, **({"METAL_TINT": 1} if self.metal_tint else {}),
                 **({"COAT": 1} if self.coat else {})}
 
+    @property
+    def glossy_output(self) -> bool:
+        """The direct pass adds up the glossy part apart: for Cycles' light passes."""
+        return self.specular and self.light_passes
+
+    def direct_define(self) -> dict:
+        """direct.frag's outputs: Accumulators.direct's attachments."""
+        if not self.unshadowed:
+            return {}
+        return {"UNSHADOWED": 1, **({"FILM": 1} if self.film is not None else {}),
+                **({"GLOSSY": 1} if self.glossy_output else {})}
+
     def sample_pass_define(self) -> dict:
         # A whole frame keeps the program without the pass's test in its sample loops.
         return {"SAMPLE_PASS": 1} if self.sample_pass[1] > 1 else {}
@@ -116,13 +139,16 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
     """The Frame of these settings on a device whose textures are at most texture_limit
     texels wide; a RenderError where the device cannot render it."""
     width, height = _check_resolution(settings, texture_limit)
-    # Supersampling: everything renders at a x the size, then a box resolve.
+    # Supersampling: everything renders at a x the size, then the film's resolve (a box
+    # average without the film).
     aa = max(1, min(int(settings.antialiasing), 4, texture_limit // width,
                     texture_limit // height))
+    film = plan_film(settings.film_samples, settings.filter_size, aa,
+                     lambda message: message in warnings or warnings.append(message))
     samples = int(min(max(settings.samples, 1), MAX_SAMPLES))
     # Only Combined wanted (the default passes, the viewport): the passes write nothing
     # else. Indirect, Shadow, Depth and the debug pass need the composite's other
-    # outputs and the unshadowed light; so does the supersampling resolve.
+    # outputs and the unshadowed light; so does the box resolve of supersampling.
     wanted = frozenset(settings.passes) or frozenset(PASS_NAMES)
     light_passes = bool(wanted & set(LIGHT_PASSES))
     specular = any(m.has_specular for m in scene.materials)
@@ -133,7 +159,8 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         # The indirect grid is relative to output pixels, so supersampling keeps its cost.
         grid_scale=int(min(max(settings.indirect_downscale, 1), MAX_GRID_SCALE)) * aa,
         shadow_map_limit=min(texture_limit, shadow_map_limit), wanted=wanted,
-        all_outputs=aa > 1 or light_passes or bool(wanted & ({"Indirect"} | set(AUX_PASSES))),
+        all_outputs=(bool(wanted & _all_outputs_passes(film)) or light_passes
+                     or (aa > 1 and film is None)),
         textured=any(m.base_color_texture is not None for m in scene.materials),
         emission=any(np.any(m.emission > 0) for m in scene.materials)
         or (specular and any(c > 0.0 for c in scene.world.color[:3])),
@@ -141,9 +168,15 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         metal_tint=specular and any(m.has_metal_tint for m in scene.materials),
         coat=specular and any(m.has_coat for m in scene.materials),
         light_passes=light_passes,
-        lights=(), indirect=settings.indirect_strength != 0.0,
+        lights=(), indirect=settings.indirect_strength != 0.0, film=film,
         sample_pass=_check_sample_pass(settings), warnings=warnings)
     return replace(frame, lights=tuple(_lights_that_add_light(frame)))
+
+
+def _all_outputs_passes(film) -> set:
+    """The passes that need the composite's other outputs (composite.frag): with the
+    film, the resolve filters Direct together with them."""
+    return {"Indirect"} | set(AUX_PASSES) | ({"Direct"} if film is not None else set())
 
 
 def _check_sample_pass(settings) -> tuple:
@@ -162,13 +195,16 @@ def _check_resolution(settings, texture_limit) -> tuple:
         raise RenderError(
             f"Resolution {width}x{height} exceeds this OpenGL device's maximum texture "
             f"size of {texture_limit} pixels; lower the resolution or its percentage")
-    need = width * height * max(1, int(settings.antialiasing)) ** 2 * FRAME_BYTES_PER_PIXEL
+    extra = max(0, min(int(settings.film_samples), 16) - 1) * FILM_BYTES_PER_SAMPLE
+    need = (width * height * max(1, int(settings.antialiasing)) ** 2
+            * (FRAME_BYTES_PER_PIXEL + extra))
     if need > MAX_FRAME_BYTES:
         raise RenderError(
-            f"Resolution {width}x{height} with anti-aliasing {settings.antialiasing} needs "
+            f"Resolution {width}x{height} with Supersampling {settings.antialiasing} and "
+            f"{settings.film_samples} Anti-Aliasing Samples needs "
             f"about {need / 2**30:.0f} GB of render targets (at most "
-            f"{MAX_FRAME_BYTES >> 30} GB); lower the resolution, its percentage or the "
-            f"anti-aliasing")
+            f"{MAX_FRAME_BYTES >> 30} GB); lower the resolution, its percentage, the "
+            f"Supersampling or the Anti-Aliasing Samples")
     return width, height
 
 
@@ -206,16 +242,24 @@ class Geometry:
 class Accumulators:
     """The targets the passes add each light into, cleared once a frame."""
 
-    direct: Target  # direct light; with all_outputs the unshadowed light too (attachment
-    # 1); with specular lobes, last, its glossy part
+    direct: Target  # direct light; with Frame.unshadowed the unshadowed light too (1),
+    # with the film the luminances of both (2); with Frame.glossy_output, last, the
+    # shadowed light's glossy part
     full: Target  # irradiance at full resolution: the dense gather, or the listed pixels
     grid: Target | None  # irradiance on the coarse grid, when interpolating
 
 
 def clear_accumulators(device: Device, frame: Frame) -> Accumulators:
     pool, size = device.targets, frame.size
-    count = 1 + frame.all_outputs + frame.specular
-    direct = pool.target("direct" if count == 1 else f"direct_{count}", size, [(4, "f4")] * count)
+    glossy = [(4, "f4")] if frame.glossy_output else []
+    if frame.film is not None:  # and the luminances of both, for the film's edge test
+        direct = pool.target("direct_film" + "_glossy" * bool(glossy), size,
+                             [(4, "f4"), (4, "f4"), (2, "f4")] + glossy)
+    elif frame.unshadowed:
+        direct = pool.target("direct_all" + "_glossy" * bool(glossy), size,
+                             [(4, "f4"), (4, "f4")] + glossy)
+    else:
+        direct = pool.target("direct", size, [(4, "f4")])
     direct.fbo.clear()
     full = pool.target("indirect_full", size, [(4, "f4")])
     full.fbo.clear()

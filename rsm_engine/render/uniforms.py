@@ -1,4 +1,5 @@
-"""Uniforms that more than one pass sets: a light's, and a material's (surface.glsl)."""
+"""Uniforms that more than one pass sets: a light's, a material's (surface.glsl), the size of
+a pixel in the scene (same_surface.glsl's)."""
 from __future__ import annotations
 
 import numpy as np
@@ -56,3 +57,10 @@ def set_material(program, material, geometry, tables=None):
         textures["u_base_texture"] = geometry.image(image)
     if textures:
         bind_textures(program, **textures)
+
+
+def footprint(frame) -> dict:
+    """World size of a pixel at depth 1 (perspective) or the pixel size (ortho)."""
+    camera = frame.scene.camera
+    proj = np.asarray(camera.projection_matrix, np.float64)
+    return dict(u_footprint=2.0 / (proj[1, 1] * frame.size[1]), u_ortho=camera.is_ortho)

@@ -261,3 +261,38 @@ def test_nothing_drawn_with_a_specular_material(renderer):
     res = renderer.render(scene, fast_settings(resolution=(16, 16)))
     np.testing.assert_allclose(res.passes["Combined"][..., :3], np.broadcast_to(
         (0.1, 0.2, 0.3), (16, 16, 3)), rtol=1e-6)
+
+
+def test_the_films_edge_samples_are_shaded_with_the_material(renderer):
+    """A metal half-plane under a sun, seen from above through an orthographic camera, is
+    one uniform glossy radiance L: with the film's samples at its silhouette (shaded by
+    direct.frag's shade(), lobes and all) Combined / L is the window's filtered edge, as an
+    emitter's is (test_film.py); Glossy Direct, divided by a Glossy Color filtered alike,
+    stays L's own value across the edge."""
+    from rsm_engine.render import Instance, Scene, Settings, World
+    from tests.core.helpers import quad, sun, top_camera
+    from tests.core.test_film import N, edge_errors, filtered_half_plane
+    angle, shift = 0.13, 0.21
+    c, s = math.cos(angle), math.sin(angle)
+    across, along = np.array([c, -s, 0.0]), np.array([s, c, 0.0])
+    origin = -5.0 * along + across * shift * 4.0 / N
+    metal = Material("Metal", (0.9, 0.6, 0.3), roughness=0.4, metallic=1.0)
+    scene = Scene(camera=top_camera(half_width=2.0),
+                  meshes=[quad(tuple(origin), tuple(-10.0 * across), tuple(10.0 * along))],
+                  instances=[Instance(0, np.eye(4), (0,))], materials=[metal],
+                  lights=[sun(direction=(0.3, 0.1, -1.0), cast_shadow=False)],
+                  world=World((0.0, 0.0, 0.0)))
+    passes = ["Combined", "Glossy Direct", "Glossy Color", "Diffuse Color"]
+    settings = fast_settings(resolution=(N, N), indirect_strength=0.0, passes=passes,
+                             film_samples=Settings().film_samples)
+    res = renderer.render(scene, settings).passes
+    expected = filtered_half_plane(angle, shift)
+    inside = expected > 1 - 1e-3
+    combined = res["Combined"][..., 0]
+    lit = float(np.median(combined[inside]))
+    assert lit > 0.05 and res["Diffuse Color"].max() == 0.0  # all of it glossy
+    rms, worst, band = edge_errors(combined / lit, expected)
+    assert rms <= 0.035 and worst <= 0.16, (rms, worst)
+    glossy = res["Glossy Direct"][..., 0]
+    covered = band & (expected > 0.2)
+    np.testing.assert_allclose(glossy[covered], float(np.median(glossy[inside])), rtol=0.02)

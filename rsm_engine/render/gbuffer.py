@@ -119,7 +119,9 @@ def _camera_rays(view_proj, eye, forward, size) -> tuple:
 
     def at_depth(window, depth):
         ndc = np.asarray(window, np.float64) / np.asarray(size, np.float64) * 2.0 - 1.0
-        near, far = (inverse @ np.array([*ndc, z, 1.0]) for z in (-1.0, 1.0))
+        # The near plane and the depth range's middle, not the far plane: with a clip range
+        # of 1e-5 to 1e6 m the far plane's w is 0 in float64 (the rays came out NaN).
+        near, far = (inverse @ np.array([*ndc, z, 1.0]) for z in (-1.0, 0.0))
         near, far = near[:3] / near[3], far[:3] / far[3]
         dn, df = (float(np.dot(p - eye, forward)) for p in (near, far))
         return near + (far - near) * (depth - dn) / (df - dn)

@@ -296,3 +296,21 @@ def test_the_films_edge_samples_are_shaded_with_the_material(renderer):
     glossy = res["Glossy Direct"][..., 0]
     covered = band & (expected > 0.2)
     np.testing.assert_allclose(glossy[covered], float(np.median(glossy[inside])), rtol=0.02)
+
+
+def test_film_samples_of_a_glossy_scene_through_an_extreme_clip_range(renderer):
+    """Clip Start 1e-5 m, End 1e6 m, the projection rounded to float32 as Blender hands it
+    in: the film's camera rays stay finite (the far plane's w is 0 there), and so does
+    the light of the glossy samples at the edges."""
+    from rsm_engine.render import Settings
+    from rsm_engine.render.transforms import look_at, object_matrix
+    from tests.core.helpers import box, point
+    projection = perspective(0.5, 1e-5, 1e6).astype(np.float32).astype(np.float64)
+    cam = Camera(look_at((3, -3, 2), (0, 0, 0.5)), projection, 1e-5, 1e6)
+    scene = plane_scene(point((1, 1, 3)), size=6.0, camera=cam,
+                        materials=(Material("Glossy", specular_ior_level=0.5),),
+                        extra=[(box((1, 1, 1), "Box"), object_matrix((0, 0, 0.5)))])
+    res = renderer.render(scene, fast_settings(resolution=(32, 24),
+                                               film_samples=Settings().film_samples))
+    combined = res.passes["Combined"]
+    assert np.isfinite(combined).all() and combined[..., :3].max() > 0.01

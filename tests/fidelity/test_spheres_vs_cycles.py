@@ -2,11 +2,14 @@
 a metal row) through our engine against Cycles, direct light only: the frame's rRMSE, the
 highlights included, and each sphere's highlight (its peak's position and value).
 
-Both sides are point-sampled (one sample at each pixel centre: the `direct` reference kind,
-our Anti-Aliasing 1), so that silhouettes fall on the same pixels; once the film's
-anti-aliasing lands, the `direct_aa` kind is the one to judge the default frame against.
+Twice: point-sampled on both sides (one sample at each pixel centre: the `direct` reference
+kind, our Anti-Aliasing Samples 1), where the silhouettes fall on the same pixels; and our
+default frame (the film, with extra samples at edges and highlights) against Cycles'
+Blackman-Harris film (`direct_aa`). There the near-mirror metal sphere of roughness 0.1 under
+the 0.1 m spot is the one exception: its highlight is a fraction of a pixel, which 8 samples
+do not resolve (1.6x Cycles' filtered peak, 0.82 rRMSE over the sphere, the frame 0.31);
+every sphere of roughness >= 0.2 is held to the targets.
 """
-import numpy as np
 import pytest
 
 bpy = pytest.importorskip("bpy")
@@ -17,33 +20,52 @@ from tests.devkit import scenes  # noqa: E402
 from tests.devkit.scenes import spheres  # noqa: E402
 
 RES = 128
-FRAME_MAX = 0.03  # issue 15
+FRAME_MAX = 0.03  # issue 15 (measured point-sampled 0.0056 / 0.0127, filtered area 0.020)
+SPHERE_MAX = 0.03  # each sphere of roughness >= 0.2 (worst measured 0.026, filtered)
 PEAK_PIXELS = 1  # the peak's position, in pixels (either axis)
 PEAK_VALUE = 0.10  # its value, relative, for roughness >= 0.2
 
 
-def render_ours(name):
+def render_ours(name, **settings):
     scenes.build(name, RES)
     sc = bpy.context.scene
-    R.configure_ours(sc, indirect_strength=0.0)
+    R.configure_ours(sc, indirect_strength=0.0, **settings)
     px, _ = R.render_to_array(sc)
     return px, sc
+
+
+def spheres_report(name, ours, ref, sc, per_sphere=False):
+    """The frame's rRMSE and, for the spheres of roughness >= 0.2, those whose highlight
+    (and with ``per_sphere`` whose rRMSE) is off the targets."""
+    err = M.rrmse(ours, ref)
+    report, bad = [f"{name}: frame rRMSE {err:.4f}"], []
+    for (kind, r), mask in spheres.sphere_masks(sc).items():
+        (pc, vc), (po, vo) = M.highlight_peak(ref, mask), M.highlight_peak(ours, mask)
+        shift = max(abs(pc[0] - po[0]), abs(pc[1] - po[1]))
+        sphere = M.rrmse(ours, ref, mask)
+        report.append(f"  {kind} {r}: rRMSE {sphere:.4f}, peak {vo:.3f} / {vc:.3f} = "
+                      f"{vo / vc:.3f} at {shift} px")
+        if r >= 0.2 and (shift > PEAK_PIXELS or abs(vo / vc - 1) > PEAK_VALUE
+                         or (per_sphere and sphere > SPHERE_MAX)):
+            bad.append(f"{kind} {r}")
+    print("\n".join(report))
+    return err, bad
 
 
 @pytest.mark.parametrize("name", ["spheres_spot", "spheres_area"])
 def test_sphere_rows_match_cycles_direct(addon, name):
     ref = R.reference(name, RES, "direct")  # first: rendering it builds the scene anew
-    ours, sc = render_ours(name)
-    err = M.rrmse(ours, ref)
-    report = [f"{name}: frame rRMSE {err:.4f}"]
-    bad = []
-    for (kind, r), mask in spheres.sphere_masks(sc).items():
-        (pc, vc), (po, vo) = M.highlight_peak(ref, mask), M.highlight_peak(ours, mask)
-        shift = max(abs(pc[0] - po[0]), abs(pc[1] - po[1]))
-        report.append(f"  {kind} {r}: rRMSE {M.rrmse(ours, ref, mask):.4f}, peak {vo:.3f} / "
-                      f"{vc:.3f} = {vo / vc:.3f} at {shift} px")
-        if r >= 0.2 and (shift > PEAK_PIXELS or abs(vo / vc - 1) > PEAK_VALUE):
-            bad.append(f"{kind} {r}")
-    print("\n".join(report))
+    ours, sc = render_ours(name, film_samples=1)
+    err, bad = spheres_report(name, ours, ref, sc)
     assert err <= FRAME_MAX, f"{name}: direct-only rRMSE {err:.4f} > {FRAME_MAX}"
     assert not bad, f"{name}: highlights off for {bad}"
+
+
+@pytest.mark.parametrize("name", ["spheres_spot", "spheres_area"])
+def test_sphere_rows_through_the_film_match_cycles_filtered(addon, name):
+    ref = R.reference(name, RES, "direct_aa")
+    ours, sc = render_ours(name)
+    err, bad = spheres_report(name, ours, ref, sc, per_sphere=True)
+    assert not bad, f"{name}: highlights off for {bad}"
+    if name == "spheres_area":  # the spot's frame holds the mirror-like sphere (docstring)
+        assert err <= FRAME_MAX, f"{name}: direct-only rRMSE {err:.4f} > {FRAME_MAX}"

@@ -22,10 +22,11 @@ if TYPE_CHECKING:
 
 MAX_SAMPLES = 16384
 MAX_FRAME_BYTES = 8 << 30  # refuse frames whose targets would not fit rather than crash
-FRAME_BYTES_PER_PIXEL = 256  # G-buffer (with specular lobes), light accumulators,
-# interpolation, composite
-FILM_BYTES_PER_SAMPLE = 56  # per pixel and extra film sample, with every lobe and emission
-# (gbuffer.film_sample_layout)
+FRAME_BYTES_PER_PIXEL = 208  # G-buffer, light accumulators, interpolation, composite
+FILM_BYTES_PER_SAMPLE = 20  # per pixel and extra film sample (gbuffer.film_sample_layout)
+# With specular lobes: their half floats in the G-buffer and in each film sample (four
+# targets at most, the film's albedo then in half floats).
+LOBE_BYTES_PER_PIXEL, LOBE_BYTES_PER_SAMPLE = 32, 36
 MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 MAX_GRID_SCALE = 16  # the coarsest indirect grid, in output pixels per cell
 # The composite's aux target: one channel per pass (composite.frag's out_aux).
@@ -138,7 +139,8 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
                warnings: list) -> Frame:
     """The Frame of these settings on a device whose textures are at most texture_limit
     texels wide; a RenderError where the device cannot render it."""
-    width, height = _check_resolution(settings, texture_limit)
+    specular = any(m.has_specular for m in scene.materials)
+    width, height = _check_resolution(settings, texture_limit, specular)
     # Supersampling: everything renders at a x the size, then the film's resolve (a box
     # average without the film).
     aa = max(1, min(int(settings.antialiasing), 4, texture_limit // width,
@@ -151,7 +153,6 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
     # outputs and the unshadowed light; so does the box resolve of supersampling.
     wanted = frozenset(settings.passes) or frozenset(PASS_NAMES)
     light_passes = bool(wanted & set(LIGHT_PASSES))
-    specular = any(m.has_specular for m in scene.materials)
     frame = Frame(
         scene=scene, settings=settings, output_size=(width, height), supersampling=aa,
         size=(width * aa, height * aa), samples=samples,
@@ -187,7 +188,7 @@ def _check_sample_pass(settings) -> tuple:
     return residue, modulus
 
 
-def _check_resolution(settings, texture_limit) -> tuple:
+def _check_resolution(settings, texture_limit, specular) -> tuple:
     width, height = (int(v) for v in settings.resolution)
     if width < 1 or height < 1:
         raise RenderError(f"Resolution {width}x{height} is empty")
@@ -195,9 +196,10 @@ def _check_resolution(settings, texture_limit) -> tuple:
         raise RenderError(
             f"Resolution {width}x{height} exceeds this OpenGL device's maximum texture "
             f"size of {texture_limit} pixels; lower the resolution or its percentage")
-    extra = max(0, min(int(settings.film_samples), 16) - 1) * FILM_BYTES_PER_SAMPLE
+    per_sample = FILM_BYTES_PER_SAMPLE + specular * LOBE_BYTES_PER_SAMPLE
+    extra = max(0, min(int(settings.film_samples), 16) - 1) * per_sample
     need = (width * height * max(1, int(settings.antialiasing)) ** 2
-            * (FRAME_BYTES_PER_PIXEL + extra))
+            * (FRAME_BYTES_PER_PIXEL + specular * LOBE_BYTES_PER_PIXEL + extra))
     if need > MAX_FRAME_BYTES:
         raise RenderError(
             f"Resolution {width}x{height} with Supersampling {settings.antialiasing} and "

@@ -180,3 +180,18 @@ def test_light_at_infinity_is_left_out_with_a_warning(renderer):
 def test_frames_too_large_for_memory_are_refused(renderer):
     with pytest.raises(RenderError, match="GB of render targets"):
         renderer.render(cornell_box((8, 8)), fast_settings(resolution=(16000, 16000)))
+
+
+def test_the_frame_size_limit_counts_the_specular_lobes():
+    """4400 x 4400 with 8 film samples: 6.3 GB of targets for Lambertian materials, 11.4 GB
+    with GGX lobes (the G-buffer's and every film sample's), which is refused."""
+    from dataclasses import replace
+
+    from rsm_engine.render import Settings
+    from rsm_engine.render.frame import plan_frame
+    settings = Settings(resolution=(4400, 4400), film_samples=8)
+    scene = cornell_box((8, 8))
+    assert plan_frame(scene, settings, 16384, 8192, []).output_size == (4400, 4400)
+    scene.materials = [replace(m, specular_ior_level=0.5) for m in scene.materials]
+    with pytest.raises(RenderError, match="GB of render targets"):
+        plan_frame(scene, settings, 16384, 8192, [])

@@ -3,6 +3,11 @@
 // v: unit direction to the viewer, l: to the light, n: the shading normal. An eval is the
 // BSDF times cos(n, l): a point light of intensity I at distance d gives eval * I / d^2.
 // Needs PI (lights.glsl) and the tables of shaders/brdf_tables.npz bound as below.
+#ifndef BRDF_GLSL
+#define BRDF_GLSL
+#ifndef PI
+#define PI 3.14159265358979
+#endif
 
 uniform sampler2D u_ggx_e;     // 32 x 32: x roughness, y cos(n, v); the lobe's albedo E
 uniform sampler2D u_ggx_eavg;  // 32 x 1: E's cosine-weighted mean per roughness
@@ -147,6 +152,7 @@ struct Closures {
     float coat_alpha;
     float coat_eta;
     vec3 metal_w;    // F82-tint Fresnel of metal_f0, metal_b
+    vec3 metal_weight;  // metal_w before its multiple-scattering factor (which needs F0)
     vec3 metal_f0;
     vec3 metal_b;
     vec3 spec_w;     // the real Fresnel of spec_eta remapped to spec_f0
@@ -193,6 +199,7 @@ Closures principled_closures(Principled m, float mu) {
     vec3 tint = max(m.specular_tint, vec3(0.0));
     float metallic = clamp(m.metallic, 0.0, 1.0);
     c.metal_w = vec3(0.0);
+    c.metal_weight = vec3(0.0);
     c.metal_f0 = vec3(0.0);
     c.metal_b = vec3(0.0);
     if (metallic > 1e-5) {
@@ -200,6 +207,7 @@ Closures principled_closures(Principled m, float mu) {
         vec3 f82 = min(tint, vec3(1.0));
         c.metal_b = f82 == vec3(1.0) ? vec3(0.0) : f82_tint_b(c.metal_f0, f82);
         c.metal_w = metallic * weight;
+        c.metal_weight = c.metal_w;
         if (m.multiscatter)
             c.metal_w *= multiscatter(c.alpha, mu, fresnel_f82_fss(c.metal_f0, c.metal_b),
                                       energy_scale);
@@ -291,6 +299,8 @@ Closures glossy_closures(vec3 color, float roughness, float mu, bool multiscatte
     c.alpha *= c.alpha;
     color = max(color, vec3(0.0));
     float energy_scale;
+    c.metal_weight = color;
     c.metal_w = multiscatter_on ? color * multiscatter(c.alpha, mu, color, energy_scale) : color;
     return c;
 }
+#endif

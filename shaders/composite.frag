@@ -1,13 +1,19 @@
 // Final passes: Combined = emission + ambient * albedo + direct + indirect, plus Indirect,
-// Shadow (light visibility) and Depth; at every pixel centre or, with SAMPLE_LIST, at one
-// of the film's extra samples of each listed edge pixel (edges.py), whose bounce comes
-// from the neighbouring centre on its surface (the bounce is smooth and gathered on a
-// coarse grid). Both through write_passes() below.
+// Shadow (light visibility) and Depth, and with LIGHT_PASSES the numerators and colours of
+// Cycles' Diffuse and Glossy Direct passes (the lobes' albedo computed here for them); at
+// every pixel centre or, with SAMPLE_LIST, at one of the film's extra samples of each
+// listed edge pixel (edges.py), whose bounce comes from the neighbouring centre on its
+// surface (the bounce is smooth and gathered on a coarse grid). Both through
+// write_passes() below. (With SPECULAR the G-buffer's emission holds the world's light on
+// the lobes, and albedo is the diffuse closure's weight.)
 #include "surface_sample.glsl"
 #include "same_surface.glsl"
 
 uniform sampler2D u_direct;
 uniform sampler2D u_unshadowed;
+#ifdef LIGHT_PASSES
+uniform sampler2D u_glossy;  // the glossy part of u_direct (with SPECULAR)
+#endif
 uniform sampler2D u_grid_irradiance;  // the coarse grid's gather
 uniform sampler2D u_weights;          // interpolation weights, zero where gathered in full
 uniform sampler2D u_full_irradiance;  // full-resolution gather of the marked pixels
@@ -27,6 +33,12 @@ layout(location = 0) out vec4 out_combined;
 #ifdef ALL_OUTPUTS
 layout(location = 1) out vec4 out_indirect;
 layout(location = 2) out vec4 out_aux;  // depth (first: read alone), shadow, recomputed
+#endif
+#ifdef LIGHT_PASSES  // with ALL_OUTPUTS; divided by their colours after the readback
+layout(location = 3) out vec4 out_diffuse_light;  // the world's light included, as Cycles
+layout(location = 4) out vec4 out_glossy_light;
+layout(location = 5) out vec4 out_diffuse_color;
+layout(location = 6) out vec4 out_glossy_color;
 #endif
 
 const float BACKGROUND_DEPTH = 1e10;  // what Cycles writes for the background
@@ -50,6 +62,28 @@ vec3 irradiance_at(ivec2 px, out float recomputed) {
     recomputed = 0.0;
     return irradiance;
 }
+
+#ifdef LIGHT_PASSES
+// Cycles' light passes' numerators and colours (composite.py divides them).
+void write_light_passes(SurfaceSample s, vec3 direct, vec3 glossy) {
+    if (!s.hit) {
+        out_diffuse_light = out_glossy_light = vec4(0.0, 0.0, 0.0, 1.0);
+        out_diffuse_color = out_glossy_color = vec4(0.0, 0.0, 0.0, 1.0);
+        return;
+    }
+#ifdef SPECULAR
+    float mu = clamp(dot(s.normal, view_direction(s.position)), 0.0, 1.0);
+    vec3 glossy_albedo = lobes_albedo(s.lobes, mu);
+#else
+    vec3 glossy_albedo = vec3(0.0);
+    glossy = vec3(0.0);
+#endif
+    out_diffuse_light = vec4(direct - glossy + u_world * s.albedo, 1.0);
+    out_glossy_light = vec4(glossy + u_world * glossy_albedo, 1.0);
+    out_diffuse_color = vec4(s.albedo, 1.0);
+    out_glossy_color = vec4(glossy_albedo, 1.0);
+}
+#endif
 
 void write_passes(SurfaceSample s, vec3 direct, vec3 unshadowed, vec3 irradiance,
                   float recomputed) {
@@ -114,6 +148,9 @@ void main() {
 #endif
     float recomputed = 0.0;
     vec3 irradiance = s.hit ? irradiance_at(source, recomputed) : vec3(0.0);
-    write_passes(s, texelFetch(u_direct, px, 0).rgb, texelFetch(u_unshadowed, px, 0).rgb,
-                 irradiance, recomputed);
+    vec3 direct = texelFetch(u_direct, px, 0).rgb;
+    write_passes(s, direct, texelFetch(u_unshadowed, px, 0).rgb, irradiance, recomputed);
+#ifdef LIGHT_PASSES
+    write_light_passes(s, direct, texelFetch(u_glossy, px, 0).rgb);
+#endif
 }

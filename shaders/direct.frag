@@ -1,7 +1,12 @@
 // Direct light of one light, added to the frame (additive blending): at every pixel
 // centre of the G-buffer or, with SAMPLE_LIST, at one of the film's extra samples of each
-// listed edge pixel (edges.py), both through shade() below.
+// listed edge pixel (edges.py), both through shade() below: the unshadowed light of the
+// whole emitter on the sample's diffuse closure and, with SPECULAR, its GGX lobes
+// (emitter_light()), times the VSM shadow term (visibility()).
 #include "lights.glsl"
+#if defined(POLYGON_EMITTER) || defined(CONE_EMITTER)
+#include "area_lights.glsl"
+#endif
 #include "surface_sample.glsl"
 
 #ifdef CUBE
@@ -21,6 +26,23 @@ uniform float u_texel;       // sun: a texel's width in m; else at unit distance
 uniform float u_max_lod;     // the moments' coarsest mip level
 uniform float u_blur_width;  // the penumbra width, in texels, that the blur alone gives
 
+// The emitter (docs/light_units.md): lights of size 0 are points (the sun a direction);
+// with POLYGON_EMITTER an area light with a size, a polygon; with CONE_EMITTER a point or
+// spot light with a radius, a sphere (Soft Falloff off) or a disc facing the receiver (on,
+// Cycles' default), or the sun's disc for an angle. A face that sees part of the emitter
+// past its horizon gets that part. Program variants: the polygon's arrays cost a point
+// light's pixels even where its branch is not taken (llvmpipe).
+#define EMITTER_POINT 0
+#define EMITTER_POLYGON 1
+#define EMITTER_SPHERE 2
+#define EMITTER_FACING_DISC 3
+#define EMITTER_SUN_DISC 4
+uniform int u_emitter;  // which cone, with CONE_EMITTER
+uniform vec3 u_emitter_radiance;  // the emitting surface's radiance times the light's colour
+uniform vec3 u_emitter_u;         // polygon: half axes in world space (the light's X and Y)
+uniform vec3 u_emitter_v;
+uniform float u_emitter_radius;   // sphere and disc: radius in m; sun: tan(angle / 2)
+
 #ifdef SAMPLE_LIST
 uniform sampler2D u_pixel_list;  // per slot: its pixel (x, y); x < 0: an unused slot
 uniform int u_tile_row;          // this sample's tile starts at this row of the target
@@ -28,13 +50,19 @@ uniform vec2 u_sample_offset;    // the sample's position in its pixel, in pixel
 #endif
 
 // Ignoring shadows: the Shadow pass's divisor; with FILM, also the luminances of both
-// apart, which the film's shadow-edge test divides (film_edges.frag).
-layout(location = 0) out vec4 out_direct;      // shadowed radiance
+// apart, which the film's shadow-edge test divides (film_edges.frag); with GLOSSY (and
+// UNSHADOWED), last, the glossy part of the shadowed light (Cycles' Glossy Direct).
+layout(location = 0) out vec4 out_direct;      // shadowed radiance (diffuse + glossy)
 #ifdef UNSHADOWED
 layout(location = 1) out vec4 out_unshadowed;  // radiance ignoring shadows
 #endif
 #ifdef FILM
 layout(location = 2) out vec2 out_luminance;   // shadowed, unshadowed
+#endif
+#if defined(GLOSSY) && defined(FILM)
+layout(location = 3) out vec4 out_glossy;
+#elif defined(GLOSSY)
+layout(location = 2) out vec4 out_glossy;
 #endif
 
 #ifdef CUBE
@@ -137,27 +165,111 @@ float visibility(vec3 x) {
 #endif
 }
 
-// The light of this light that one surface sample reflects towards the camera, shadowed,
-// and in `unshadowed` ignoring shadows.
-vec3 shade(SurfaceSample s, out vec3 unshadowed) {
-    vec3 irradiance;
+#ifdef POLYGON_EMITTER  // its value: the sides of the diffuse's polygon, 4 for rectangles
+const int DIFFUSE_SIDES = POLYGON_EMITTER;
+const int GLOSSY_SIDES = POLYGON_EMITTER == 4 ? 4 : 8;  // a disk's octagon for the LTC
+#endif
+#if defined(SPECULAR) && defined(CONE_EMITTER)
+// The disc of radius r whose centre lies at distance dist along the unit direction l,
+// facing the receiver, as an octagon for the LTC.
+vec3 facing_disc_glossy(Lobes lobes, vec3 n, vec3 v, vec3 l, float dist, float r) {
+    vec3 u = normalize(cross(l, abs(l.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+    return lobes_emitter(lobes, n, v, l * dist, u * r, cross(l, u) * r, 8);
+}
+#endif
+
+// The unshadowed radiance this light sends from the surface sample s towards v (unit, to
+// the viewer), as its diffuse and glossy parts (glossy: 0 without SPECULAR).
+void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
+    vec3 x = s.position;
+    vec3 n = s.normal;
+    glossy = vec3(0.0);
+#ifdef POLYGON_EMITTER
+    float projected;
+    vec3 to_light = u_light_pos - x;
+    float extent2 = max(dot(u_emitter_u, u_emitter_u), dot(u_emitter_v, u_emitter_v));
+    // A disk's 16-gon matters near it; from two radii away its octagon is within 0.05% of
+    // the disk's light at normal incidence (docs/light_units.md).
+    if (DIFFUSE_SIDES > 8 && dot(to_light, to_light) > 4.0 * extent2)
+        projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
+                                         u_emitter_v, 8);
+    else
+        projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
+                                         u_emitter_v, DIFFUSE_SIDES);
+    diffuse = s.albedo / PI * u_emitter_radiance * projected;
+#ifdef SPECULAR
+    if (dot(to_light, u_light_dir) < 0.0)  // in front of the emitting side
+        glossy = u_emitter_radiance * lobes_emitter(s.lobes, n, v, to_light, u_emitter_u,
+                                                    u_emitter_v, GLOSSY_SIDES);
+#endif
+#else
+    vec3 l;           // unit direction to the light's centre
+    vec3 incident;    // what a point there gives at normal incidence, W/m^2
+    vec3 irradiance;  // ... at this surface
+    float dist = 1.0;
+    float sin2 = 0.0;  // the emitter's cone seen from x: sin^2 of its half angle; 0: a point
+    float r = u_emitter_radius;
     if (u_light_type == LIGHT_SUN) {
-        irradiance = u_light_intensity * max(-dot(s.normal, u_light_dir), 0.0);
+        l = -u_light_dir;
+        incident = u_light_intensity;
+        irradiance = u_light_intensity * max(-dot(n, u_light_dir), 0.0);
+        sin2 = r * r / (1.0 + r * r);
     } else {
-        vec3 to_x = s.position - u_light_pos;
+        vec3 to_x = x - u_light_pos;
         float d2 = max(dot(to_x, to_x), 1e-12);
         vec3 w = to_x * inversesqrt(d2);
-        irradiance = light_intensity(w) * max(-dot(s.normal, w), 0.0) / (d2 + u_radius2);
+        l = -w;
+        dist = sqrt(d2);
+        incident = light_intensity(w) / (d2 + u_radius2);
+        irradiance = light_intensity(w) * max(-dot(n, w), 0.0) / (d2 + u_radius2);
+        if (u_emitter == EMITTER_SPHERE) sin2 = d2 > r * r ? r * r / d2 : 1.0;
+        else sin2 = r * r / (d2 + r * r);
     }
-    vec3 radiance = s.albedo / PI * irradiance;
+#ifdef CONE_EMITTER
+    vec3 radiance = u_emitter_radiance;  // of the emitter's surface, in this direction
+    if (u_light_type == LIGHT_SPOT) radiance *= spot_mask(dot(-l, u_light_dir));
+    float cos_l = dot(n, l);
+    // Above the horizon the cone's light is a point's (the formula above, exactly); where
+    // it straddles the horizon, the part above it.
+    if (cos_l * cos_l <= sin2) {
+        float projected = u_emitter == EMITTER_SPHERE ? sphere_projected(n, l, dist, r)
+                          : cone_projected_solid_angle(cos_l, sin2);
+        irradiance = radiance * projected;
+    }
+#endif
+    diffuse = s.albedo / PI * irradiance;
+#ifdef SPECULAR
+#ifdef CONE_EMITTER
+    if (sin2 < 1.0) {  // the disc that subtends the cone, at the light
+        float rho = u_emitter == EMITTER_SPHERE ? r * dist / sqrt(dist * dist - r * r) : r;
+        glossy = radiance * facing_disc_glossy(s.lobes, n, v, l, dist, rho);
+    } else {  // inside a sphere light
+        glossy = incident * lobes_eval(s.lobes, n, v, l);
+    }
+#else
+    glossy = incident * lobes_eval(s.lobes, n, v, l);
+#endif
+#endif
+#endif
+}
+
+// The light of this light that one surface sample reflects towards the camera, shadowed;
+// in `unshadowed` ignoring shadows, in `glossy` the shadowed light's glossy part.
+vec3 shade(SurfaceSample s, out vec3 unshadowed, out vec3 glossy) {
+    vec3 diffuse;
+    emitter_light(s, view_direction(s.position), diffuse, glossy);
+    vec3 radiance = diffuse + glossy;
     unshadowed = radiance;
     // Unlit (facing away, outside the cone): no shadow lookup, the soft one is not cheap.
     bool lit = any(greaterThan(radiance, vec3(0.0)));
-    return lit ? radiance * visibility(s.position) : radiance;
+    float shadow = lit ? visibility(s.position) : 1.0;
+    glossy *= shadow;
+    return radiance * shadow;
 }
 
 void main() {
     vec3 unshadowed = vec3(0.0);
+    vec3 glossy = vec3(0.0);
 #ifdef SAMPLE_LIST
     ivec2 slot = ivec2(gl_FragCoord.xy) - ivec2(0, u_tile_row);
     vec2 pixel = texelFetch(u_pixel_list, slot, 0).xy;
@@ -167,7 +279,7 @@ void main() {
 #else
     SurfaceSample s = centre_sample(ivec2(gl_FragCoord.xy));
 #endif
-    vec3 direct = s.hit ? shade(s, unshadowed) : vec3(0.0);
+    vec3 direct = s.hit ? shade(s, unshadowed, glossy) : vec3(0.0);
     float covered = s.hit ? 1.0 : 0.0;
     out_direct = vec4(direct, covered);
 #ifdef UNSHADOWED
@@ -176,5 +288,8 @@ void main() {
 #ifdef FILM
     const vec3 luma = vec3(0.2126, 0.7152, 0.0722);
     out_luminance = vec2(dot(direct, luma), dot(unshadowed, luma));
+#endif
+#ifdef GLOSSY
+    out_glossy = vec4(glossy, covered);
 #endif
 }

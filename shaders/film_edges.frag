@@ -3,8 +3,8 @@
 // geometry, a normal more than about 26 degrees off, or a point more than half a pixel
 // off the centre's tangent plane), and, in the first draw, where the light's visibility
 // differs from a neighbour's (the background's counts as 1) by more than
-// u_visibility_step. Frames with more samples than one draw can read run further draws
-// that add their flags.
+// u_visibility_step, or (HIGHLIGHTS) where a glossy highlight steps. Frames with more
+// samples than one draw can read run further draws that add their flags.
 #include "surface_sample.glsl"
 #include "same_surface.glsl"
 
@@ -24,15 +24,34 @@ float visibility(ivec2 px) {
     return l.y > 0.0 ? clamp(l.x / l.y, 0.0, 1.0) : 1.0;
 }
 
+#ifdef HIGHLIGHTS
+uniform float u_highlight_step;
+#endif
+
+// A shadow edge: the visibility steps between neighbours; with HIGHLIGHTS (glossy lobes)
+// also a highlight too narrow for the centres alone: the shadowed light's luminance steps
+// by more than u_highlight_step of the larger of the two.
 bool shadow_edge(ivec2 px) {
     ivec2 last = textureSize(g_normal, 0) - 1;
     float v = visibility(px);
     float step = 0.0;
+#ifdef HIGHLIGHTS
+    float l = texelFetch(u_luminance, px, 0).x;
+    bool highlight = false;
+#endif
     for (int j = -1; j <= 1; ++j) {
         for (int i = -1; i <= 1; ++i) {
-            step = max(step, abs(visibility(clamp(px + ivec2(i, j), ivec2(0), last)) - v));
+            ivec2 q = clamp(px + ivec2(i, j), ivec2(0), last);
+            step = max(step, abs(visibility(q) - v));
+#ifdef HIGHLIGHTS
+            float lq = texelFetch(u_luminance, q, 0).x;
+            highlight = highlight || abs(lq - l) > u_highlight_step * max(lq, l);
+#endif
         }
     }
+#ifdef HIGHLIGHTS
+    if (highlight) return true;
+#endif
     return step > u_visibility_step;
 }
 

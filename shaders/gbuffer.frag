@@ -1,27 +1,46 @@
 // Camera G-buffer: what the camera sees at each pixel centre or, with FILM_SAMPLE, at one
 // of the film's sample positions inside each pixel (scene.vert's u_jitter), written as
-// surface_sample.glsl lays it out.
+// surface_sample.glsl lays it out: position and view depth, the normal facing the viewer,
+// the diffuse weight, with SPECULAR the GGX lobes set up for this view, emission.
 #include "surface.glsl"
 #define GBUFFER_WRITER
 #include "surface_sample.glsl"
+#ifdef SPECULAR
+#include "material_table.glsl"
+#endif
 
 in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
 
 uniform vec3 u_emission;
-uniform bool u_ortho;
+uniform vec3 u_world;  // the world's uniform light, which the lobes reflect (SPECULAR)
 
 void main() {
     vec3 n = surface_normal(v_normal, v_world);
-    vec3 view = u_ortho ? -u_camera_forward : u_camera_pos - v_world;
+    vec3 view = u_camera_ortho ? -u_camera_forward : u_camera_pos - v_world;
     if (dot(n, view) < 0.0) n = -n;  // Blender shades both sides
     SurfaceSample s;
     s.hit = true;
     s.position = v_world;
     s.depth = dot(v_world - u_camera_pos, u_camera_forward);
     s.normal = n;
-    s.albedo = base_color(v_uv);
     s.emission = u_emission;
+#ifdef SPECULAR
+    // The closures depend on the view, not on the light: set up once here for every light.
+    vec3 glossy_albedo;
+    float mu = clamp(dot(n, normalize(view)), 0.0, 1.0);
+#ifdef PIXEL_CLOSURES  // Cycles' closures set up here: for inputs that vary over a surface
+    Closures c = material_closures(v_uv, mu);
+    s.albedo = c.diffuse;
+    s.lobes = lobes_from_closures(c);
+    glossy_albedo = lobes_albedo(s.lobes, mu);
+#else  // the material's plain values: from its rows of the material table
+    material_lobes(v_uv, mu, s.albedo, s.lobes, glossy_albedo);
+#endif
+    s.emission += u_world * glossy_albedo;  // the world's light on the lobes: Combined's
+#else
+    s.albedo = base_color(v_uv);
+#endif
     write_sample(s);
 }

@@ -1,7 +1,8 @@
 """The end of a frame: the composite of emission, ambient, direct and indirect light into
 the passes (composite.frag), at the pixel centres and at the film's extra samples of the
 edge pixels; supersampling's box resolve without the film (resolve.frag; the film's is
-film_resolve.py); one float32 read per pass wanted; and the debug views."""
+film_resolve.py); one float32 read per pass wanted (Cycles' light passes divided there);
+and the debug views."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -9,8 +10,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .brdf_tables import brdf_textures
 from .film_resolve import RESOLVED
-from .frame import AUX_PASSES
+from .frame import AUX_PASSES, LIGHT_ATTACHMENTS
 from .light_maps import read_texture
 from .passes import PASS_BY_NAME
 from .targets import set_uniforms
@@ -29,20 +31,32 @@ if TYPE_CHECKING:
 class Composited:
     """The frame's passes on the GPU, at the render size."""
 
-    target: Target  # Combined; with all_outputs also Indirect (1) and the aux channels (2)
+    target: Target  # Combined; with all_outputs also Indirect (1) and the aux channels (2);
+    # with light_passes the light passes' numerators and colours (3 to 6, LIGHT_ATTACHMENTS)
     direct: Target  # the direct accumulator: Direct (0)
     gbuffer: GBuffer  # Normal
+
+
+
+def _outputs(frame) -> list:
+    """The composite's attachments (composite.frag's outputs)."""
+    return [(4, "f4")] * (7 if frame.light_passes else 3 if frame.all_outputs else 1)
 
 
 def composite(device: Device, frame: Frame, gbuffer: GBuffer, accumulators: Accumulators,
               interpolation: Interpolation | None) -> Composited:
     program = _program(device, frame, accumulators, interpolation)
-    out = device.targets.target("composite_all" if frame.all_outputs else "composite",
-                                frame.size, [(4, "f4")] * (3 if frame.all_outputs else 1))
+    set_uniforms(program, **gbuffer.camera)
+    outputs = _outputs(frame)
+    out = device.targets.target("composite" if len(outputs) == 1 else f"composite_{len(outputs)}",
+                                frame.size, outputs)
     direct = accumulators.direct
+    # Unread samplers get a texture anyway: the unshadowed light (attachment 1) when there.
     device.targets.draw_fullscreen(program, out, **gbuffer.textures(),
-                                   u_direct=direct.textures[0], u_unshadowed=direct.textures[-1],
-                                   **_bounce_textures(frame, accumulators, interpolation))
+                                   u_direct=direct.textures[0],
+                                   u_unshadowed=direct.textures[min(1, len(direct.textures) - 1)],
+                                   **_bounce_textures(frame, accumulators, interpolation),
+                                   **_light_textures(device, frame, direct))
     return Composited(out, direct, gbuffer)
 
 
@@ -53,10 +67,11 @@ def composite_samples(device: Device, frame: Frame, gbuffer: GBuffer,
     list (edges.EdgeList), with the attachments of the frame's composite."""
     program = _program(device, frame, accumulators, interpolation, SAMPLE_LIST=1)
     set_uniforms(program, **gbuffer.camera, **footprint(frame))
-    out = edges.target(device, "film_composite", [(4, "f4")] * (3 if frame.all_outputs else 1))
+    out = edges.target(device, f"film_composite_{len(_outputs(frame))}", _outputs(frame))
     textures = dict(gbuffer.textures(), u_pixel_list=edges.pixels.slots.textures[0],
                     u_direct=edges.direct.textures[0], u_unshadowed=edges.direct.textures[1],
-                    **_bounce_textures(frame, accumulators, interpolation))
+                    **_bounce_textures(frame, accumulators, interpolation),
+                    **_light_textures(device, frame, edges.direct))
     for k in range(1, frame.film.samples):
         set_uniforms(program, u_tile_row=edges.tile_row(k), u_sample_offset=frame.film.offsets[k])
         with edges.tile(out, k):
@@ -66,7 +81,9 @@ def composite_samples(device: Device, frame: Frame, gbuffer: GBuffer,
 
 def _program(device, frame, accumulators, interpolation, **defines):
     program = device.programs.get("fullscreen.vert", "composite.frag", **frame.outputs_define(),
-                                  **frame.emission_define(), **defines)
+                                  **frame.emission_define(), **frame.material_define(),
+                                  **({"LIGHT_PASSES": 1} if frame.light_passes else {}),
+                                  **defines)
     settings = frame.settings
     set_uniforms(program, u_scale=frame.grid_scale, u_interpolate=frame.interpolate,
                  u_world=np.asarray(frame.scene.world.color[:3], np.float64),
@@ -84,6 +101,15 @@ def _bounce_textures(frame, accumulators, interpolation) -> dict:
                 u_full_irradiance=full)
 
 
+def _light_textures(device, frame, direct: Target) -> dict:
+    """The light passes' glossy part (the direct light's last attachment) and the lobes'
+    tables for their albedo."""
+    if not frame.light_passes:
+        return {}
+    glossy = direct.textures[-1] if frame.glossy_output else direct.textures[0]
+    return dict(u_glossy=glossy, **(brdf_textures(device) if frame.specular else {}))
+
+
 def resolve(device: Device, frame: Frame, composited: Composited) -> Target:
     """Box average of the supersampled passes at the output size: Combined, Direct,
     Indirect, aux and Normal in attachments 0 to 4."""
@@ -98,13 +124,24 @@ def resolve(device: Device, frame: Frame, composited: Composited) -> Target:
     return resolved
 
 
-def read_back(frame: Frame, composited: Composited, resolved) -> dict:
+def resolve_light_passes(device: Device, frame: Frame, composited: Composited) -> Target:
+    """The light passes' numerators and colours box-averaged to the output size."""
+    program = device.programs.get("fullscreen.vert", "resolve_light.frag")
+    resolved = device.targets.target("resolved_light", frame.output_size, [(4, "f4")] * 4)
+    set_uniforms(program, u_factor=frame.supersampling)
+    names = ("u_diffuse_light", "u_glossy_light", "u_diffuse_color", "u_glossy_color")
+    out = composited.target.textures[LIGHT_ATTACHMENTS:]
+    device.targets.draw_fullscreen(program, resolved, **dict(zip(names, out)))
+    return resolved
+
+
+def read_back(frame: Frame, composited: Composited, resolved, resolved_light=None) -> dict:
     """One float32 read per pass wanted, from the resolve where there is one (the film's,
     or supersampling's box): name -> (H, W, C), rows bottom-up. With the film, Depth and
     Normal come from the pixel centres, as Cycles writes them from one sample (and the
-    debug IndirectRecomputed, a mask). resolved:
-    supersampling's box resolve (a Target), the film's (film_resolve.RESOLVED's targets),
-    or None."""
+    debug IndirectRecomputed, a mask). resolved: supersampling's box resolve (a Target),
+    the film's (film_resolve.RESOLVED's targets), or None. resolved_light: the light passes' planes resolved alike (a Target of four
+    attachments from the box, a tuple of four targets from the film), or None."""
     out = composited.target
     centres = {"Combined": (out, 0), "Direct": (composited.direct, 0), "Indirect": (out, 1),
                "aux": (out, 2), "Normal": (composited.gbuffer.target, 1)}
@@ -128,6 +165,8 @@ def read_back(frame: Frame, composited: Composited, resolved) -> dict:
                 np.maximum(passes[name], 0.0, out=passes[name])
     if frame.film is not None and "Combined" in passes:
         np.minimum(passes["Combined"][..., 3], 1.0, out=passes["Combined"][..., 3])
+    if frame.light_passes:
+        passes.update(_light_passes(frame, _light_planes(frame, composited, resolved_light)))
     reads = {}  # (target, attachment) -> the aux passes read from it
     for name, channel in AUX_PASSES.items():
         if name in wanted:
@@ -148,6 +187,32 @@ def _read(frame, target, attachment, components) -> np.ndarray:
     if target.size == tuple(frame.output_size) or scale == 1:
         return image
     return image[scale // 2::scale, scale // 2::scale].copy()
+
+
+
+def _light_planes(frame, composited, resolved_light) -> list:
+    """The light passes' numerators and colours (Diffuse and Glossy light, Diffuse and
+    Glossy Color) at the output size."""
+    if resolved_light is None:
+        return [composited.target.read(LIGHT_ATTACHMENTS + i, 3) for i in range(4)]
+    if isinstance(resolved_light, tuple):  # the film's: its splat may round below 0
+        return [np.maximum(target.read(0, 3), 0.0) for target in resolved_light]
+    return [resolved_light.read(i, 3) for i in range(4)]
+
+
+def _light_passes(frame: Frame, planes) -> dict:
+    """Cycles' light passes from their numerators and colours: the light divided by the
+    colour, 0 where the colour is (as Cycles divides its passes)."""
+    diffuse_light, glossy_light, diffuse_color, glossy_color = planes
+    values = {"Diffuse Color": diffuse_color, "Glossy Color": glossy_color}
+    for name, light, color in (("Diffuse Direct", diffuse_light, diffuse_color),
+                               ("Glossy Direct", glossy_light, glossy_color)):
+        if name in frame.wanted:
+            out = np.zeros_like(light)
+            np.divide(light, color, out=out, where=color > 0.0)
+            values[name] = out
+    return {name: value for name, value in values.items() if name in frame.wanted}
+
 
 
 # -- debug views ---------------------------------------------------------------------------

@@ -1,12 +1,15 @@
-"""Direct light (direct.frag): each light's contribution at every G-buffer pixel, shadowed
-by its blurred VSM moments, added into the direct accumulator; and at the film's extra
-samples of the edge pixels (edges.py), added into their list."""
+"""Direct light (direct.frag): each light's contribution at every G-buffer pixel, the whole
+emitter's unshadowed light on the diffuse closure and the GGX lobes, shadowed by its blurred
+VSM moments, added into the direct accumulator; and at the film's extra samples of the edge
+pixels (edges.py), through the same shade(), added into their list."""
 from __future__ import annotations
 
 import math
 from typing import TYPE_CHECKING
 
+from .brdf_tables import brdf_textures
 from .light_maps import blur_radius, penumbra_size
+from .light_views import emitter_define, emitter_uniforms
 from .targets import additive, set_uniforms
 from .uniforms import cube_define, light_uniforms
 
@@ -28,9 +31,11 @@ def _program(device, frame, shadow: ShadowMap, **defines):
     view, settings = shadow.view, frame.settings
     size = penumbra_size(view, settings)
     program = device.programs.get("fullscreen.vert", "direct.frag", **cube_define(view),
-                                  **frame.emission_define(), **defines,
+                                  **frame.emission_define(), **frame.material_define(),
+                                  **emitter_define(view.light), **defines,
                                   **({"SOFT": 1} if size else {}))
-    set_uniforms(program, **light_uniforms(view, settings), u_shadowed=view.light.cast_shadow,
+    set_uniforms(program, **light_uniforms(view, settings), **emitter_uniforms(view.light),
+                 u_shadowed=view.light.cast_shadow,
                  u_light_view_proj=None if view.cube else view.view_proj(),
                  u_light_size=size,
                  u_texel=math.sqrt(view.texel_size * view.texel_height),
@@ -43,26 +48,36 @@ def render_direct(device: Device, frame: Frame, gbuffer: GBuffer, shadow: Shadow
                   into: Target):
     """One light added into ``into``: attachment 0 the shadowed light, and where the frame
     needs it (Frame.unshadowed) attachment 1 the unshadowed light, with the film 2 the
-    luminances of both."""
+    luminances of both, and with Frame.glossy_output, last, the shadowed light's glossy
+    part."""
     program = _program(device, frame, shadow, **frame.direct_define())
+    set_uniforms(program, **gbuffer.camera)
+    textures = {name: t for name, t in gbuffer.textures().items() if name != "g_emission"}
     with additive(device.ctx):
-        device.targets.draw_fullscreen(program, into, g_position=gbuffer.position,
-                                       g_normal=gbuffer.normal, g_albedo=gbuffer.albedo,
-                                       u_moments=shadow.moments)
+        device.targets.draw_fullscreen(program, into, **textures, u_moments=shadow.moments,
+                                       **_tables(device, frame))
 
 
 def render_direct_samples(device: Device, frame: Frame, gbuffer: GBuffer,
                           samples: FilmSamples, edges: EdgeList, shadow: ShadowMap):
     """One light added at the extra samples of the listed edge pixels, into
-    ``edges.direct``: one tile of the list per sample, shadowed (attachment 0) and
-    unshadowed (1)."""
-    program = _program(device, frame, shadow, SAMPLE_LIST=1, UNSHADOWED=1)
+    ``edges.direct``: one tile of the list per sample, shadowed (attachment 0),
+    unshadowed (1) and with Frame.glossy_output the glossy part (2)."""
+    program = _program(device, frame, shadow, SAMPLE_LIST=1, UNSHADOWED=1,
+                       **({"GLOSSY": 1} if frame.glossy_output else {}))
     set_uniforms(program, **gbuffer.camera)
     with additive(device.ctx):
-        for k, target in enumerate(samples.targets, start=1):
+        for k in range(1, frame.film.samples):
             set_uniforms(program, u_tile_row=edges.tile_row(k),
                          u_sample_offset=frame.film.offsets[k])
+            textures = {name: t for name, t in samples.textures(k).items()
+                        if name != "f_emission"}
             with edges.tile(edges.direct, k):
                 device.targets.draw_fullscreen(
                     program, edges.direct, u_pixel_list=edges.pixels.slots.textures[0],
-                    u_moments=shadow.moments, **samples.textures(k))
+                    u_moments=shadow.moments, **textures, **_tables(device, frame))
+
+
+def _tables(device, frame) -> dict:
+    """The GGX lobes' lookup tables, which SPECULAR programs read."""
+    return brdf_textures(device) if frame.specular else {}

@@ -22,6 +22,9 @@ if TYPE_CHECKING:
 
 SAMPLES_PER_DRAW = 8  # film_edges.frag's sampler array (with 3 more, in GL 4.1's 16 units)
 VISIBILITY_STEP = 0.1  # a shadow edge: the visibility steps by more between neighbours
+# With glossy lobes (HIGHLIGHTS), a highlight narrower than the window: the direct light's
+# luminance steps by more than this share of the larger one between neighbours.
+HIGHLIGHT_STEP = 0.25
 DIRECT_FORMATS = [(4, "f4"), (4, "f4")]  # at each sample: shadowed, unshadowed
 
 
@@ -31,7 +34,8 @@ class EdgeList:
     values of the pixel in slot (x, y) are at (x, y + tile_row(k)) of ``direct``."""
 
     pixels: PixelList
-    direct: Target  # shadowed (0) and unshadowed (1) direct light at each extra sample
+    direct: Target  # shadowed (0) and unshadowed (1) direct light at each extra sample,
+    # with Frame.glossy_output the shadowed light's glossy part (2)
 
     @property
     def rows(self) -> int:
@@ -65,9 +69,11 @@ def edge_list(device: Device, frame: Frame, gbuffer: GBuffer, samples: FilmSampl
     units = list(range(3, 3 + SAMPLES_PER_DRAW))  # after draw_fullscreen's three
     for first in range(1, film.samples, SAMPLES_PER_DRAW):
         ks = list(range(first, min(first + SAMPLES_PER_DRAW, film.samples)))
-        program = device.programs.get("fullscreen.vert", "film_edges.frag", SAMPLES=len(ks))
+        program = device.programs.get("fullscreen.vert", "film_edges.frag", SAMPLES=len(ks),
+                                      **({"HIGHLIGHTS": 1} if frame.specular else {}))
         set_uniforms(program, **gbuffer.camera, **footprint(frame),
-                     u_visibility_step=VISIBILITY_STEP, u_shadow_test=first == 1,
+                     u_visibility_step=VISIBILITY_STEP, u_highlight_step=HIGHLIGHT_STEP,
+                     u_shadow_test=first == 1,
                      u_offsets=film.offsets[ks].astype(np.float32).tobytes())
         for unit, k in zip(units, ks):
             samples.targets[k - 1].textures[0].use(location=unit)
@@ -81,8 +87,9 @@ def edge_list(device: Device, frame: Frame, gbuffer: GBuffer, samples: FilmSampl
     if pixels is None:
         return None
     width, rows = pixels.size
+    glossy = [(4, "f4")] if frame.glossy_output else []  # the light passes' glossy part
     values = device.targets.target("film_direct", (width, rows * (film.samples - 1)),
-                                   DIRECT_FORMATS)
+                                   DIRECT_FORMATS + glossy)
     values.fbo.clear()
     return EdgeList(pixels, values)
 

@@ -9,6 +9,7 @@ import moderngl
 import numpy as np
 
 from .film import MAX_FILM_SAMPLES
+from .frame import LIGHT_ATTACHMENTS
 from .targets import additive, bind_textures, set_uniforms
 
 if TYPE_CHECKING:
@@ -39,6 +40,24 @@ def resolve(device: Device, frame: Frame, composited: Composited, edges: EdgeLis
         samples = sample_passes.textures
         _splat(device, frame, edges, resolved, centres,
                (samples[0], edges.direct.textures[0], *samples[1:3])[:count])
+    return resolved
+
+
+def resolve_light_passes(device: Device, frame: Frame, composited: Composited,
+                         edges: EdgeList | None, sample_passes: Target | None) -> tuple:
+    """Cycles' light passes' numerators and colours (the composite's attachments from
+    LIGHT_ATTACHMENTS on) filtered as resolve() filters the others, one target each."""
+    first = LIGHT_ATTACHMENTS
+    centres = composited.target.textures[first:first + 4]
+    resolved = tuple(device.targets.target(f"film_resolved_light/{i}", frame.output_size,
+                                           [(4, "f4")]) for i in range(4))
+    program = device.programs.get("fullscreen.vert", "film_resolve.frag", TAPS=frame.film.taps)
+    set_uniforms(program, **_filter_uniforms(frame.film))
+    for source, target in zip(centres, resolved):
+        device.targets.draw_fullscreen(program, target, u_source=source)
+    if edges is not None:  # the splat's four planes (ALL_OUTPUTS: light passes imply it)
+        _splat(device, frame, edges, resolved, centres,
+               sample_passes.textures[first:first + 4])
     return resolved
 
 

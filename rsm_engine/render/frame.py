@@ -17,13 +17,17 @@ from .scene import LIGHT_TYPES, OCCLUSION_METHODS, Scene, Settings
 if TYPE_CHECKING:
     from .geometry import GeometryCache
     from .gl import Programs
+    from .material_table import MaterialTable
     from .targets import Target, TargetPool
     from .voxels import VoxelCache
 
 MAX_SAMPLES = 16384
 MAX_FRAME_BYTES = 8 << 30  # refuse frames whose targets would not fit rather than crash
 FRAME_BYTES_PER_PIXEL = 208  # G-buffer, light accumulators, interpolation, composite
-FILM_BYTES_PER_SAMPLE = 20  # per pixel and extra film sample (gbuffer.SAMPLE_FORMATS)
+FILM_BYTES_PER_SAMPLE = 20  # per pixel and extra film sample (gbuffer.film_sample_layout)
+# With specular lobes: their half floats in the G-buffer and in each film sample (four
+# targets at most, the film's albedo then in half floats).
+LOBE_BYTES_PER_PIXEL, LOBE_BYTES_PER_SAMPLE = 32, 36
 MAX_COORDINATE = 1e20  # beyond this float32 shading overflows
 MAX_GRID_SCALE = 16  # the coarsest indirect grid, in output pixels per cell
 # Small frames gather more per pixel (Settings.small_frame_boost): the indirect grid keeps
@@ -48,6 +52,9 @@ AUX_PASSES = {"Depth": 0, "Shadow": 1, "IndirectRecomputed": 2}
 DEBUG_VIEWS = {"RSM": "debug_rsm", "ShadowDepth": "debug_shadow_depth"}
 # What Settings.passes may name.
 PASS_NAMES = tuple(p.name for p in PASSES if p.name not in DEBUG_VIEWS)
+# Cycles' light passes: the light divided by its closures' colour, and that colour.
+LIGHT_PASSES = ("Diffuse Direct", "Diffuse Color", "Glossy Direct", "Glossy Color")
+LIGHT_ATTACHMENTS = 3  # the composite's first light-pass output (composite.frag)
 
 
 @dataclass(frozen=True)
@@ -79,7 +86,12 @@ class Frame:
     wanted: frozenset  # pass names to read back
     all_outputs: bool  # the composite writes more than Combined (composite.frag)
     textured: bool  # some material has an image: the program variant that reads UVs
-    emission: bool  # some material emits: the G-buffer carries emission
+    emission: bool  # some material emits, or the world lights lobes: the G-buffer carries
+    # emission (with the world's light on the lobes, which only Combined needs, folded in)
+    specular: bool  # some material has a GGX lobe: the G-buffer carries lobes (SPECULAR)
+    metal_tint: bool  # ... a metal with Specular Tint (METAL_TINT)
+    coat: bool  # ... a coat (COAT)
+    light_passes: bool  # Diffuse/Glossy Direct/Color wanted: the composite writes them
     lights: tuple  # the lights that add light: finite, with power
     indirect: bool  # the bounce is gathered
     occlusion: str  # how the bounce's paths are tested: "VOXELS", "SCREEN" or "" (not)
@@ -123,10 +135,25 @@ class Frame:
         light (all, visible), which the denoise turns into the visible share."""
         return [(4, "f4"), (2, "f4")] if self.occlusion == "VOXELS" else [(4, "f4")]
 
+    def material_define(self) -> dict:
+        """The specular lobes' variants; a scene without any (every Lambertian scene)
+        compiles them out."""
+        if not self.specular:
+            return {}
+        return {"SPECULAR": 1, **({"METAL_TINT": 1} if self.metal_tint else {}),
+                **({"COAT": 1} if self.coat else {})}
+
+    @property
+    def glossy_output(self) -> bool:
+        """The direct pass adds up the glossy part apart: for Cycles' light passes."""
+        return self.specular and self.light_passes
+
     def direct_define(self) -> dict:
         """direct.frag's outputs: Accumulators.direct's attachments."""
-        return {"UNSHADOWED": 1, **({"FILM": 1} if self.film is not None else {})} \
-            if self.unshadowed else {}
+        if not self.unshadowed:
+            return {}
+        return {"UNSHADOWED": 1, **({"FILM": 1} if self.film is not None else {}),
+                **({"GLOSSY": 1} if self.glossy_output else {})}
 
     def sample_pass_define(self) -> dict:
         # A whole frame keeps the program without the pass's test in its sample loops.
@@ -137,7 +164,8 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
                warnings: list) -> Frame:
     """The Frame of these settings on a device whose textures are at most texture_limit
     texels wide; a RenderError where the device cannot render it."""
-    width, height = _check_resolution(settings, texture_limit)
+    specular = any(m.has_specular for m in scene.materials)
+    width, height = _check_resolution(settings, texture_limit, specular)
     # Supersampling: everything renders at a x the size, then the film's resolve (a box
     # average without the film).
     aa = max(1, min(int(settings.antialiasing), 4, texture_limit // width,
@@ -157,15 +185,22 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
     cells = math.ceil(width * aa / grid_scale) * math.ceil(height * aa / grid_scale)
     samples, groups = _sample_counts(settings.samples,
                                      cells if settings.small_frame_boost else math.inf)
+    light_passes = bool(wanted & set(LIGHT_PASSES))
     frame = Frame(
         scene=scene, settings=settings, output_size=(width, height), supersampling=aa,
         size=(width * aa, height * aa), samples=samples,
         local_samples=int(round(samples * min(max(settings.local_fraction, 0.0), 1.0))),
         march_groups=groups, grid_scale=grid_scale,
         shadow_map_limit=min(texture_limit, shadow_map_limit), wanted=wanted,
-        all_outputs=bool(wanted & _all_outputs_passes(film)) or (aa > 1 and film is None),
+        all_outputs=(bool(wanted & _all_outputs_passes(film)) or light_passes
+                     or (aa > 1 and film is None)),
         textured=any(m.base_color_texture is not None for m in scene.materials),
-        emission=any(np.any(m.emission > 0) for m in scene.materials),
+        emission=any(np.any(m.emission > 0) for m in scene.materials)
+        or (specular and any(c > 0.0 for c in scene.world.color[:3])),
+        specular=specular,
+        metal_tint=specular and any(m.has_metal_tint for m in scene.materials),
+        coat=specular and any(m.has_coat for m in scene.materials),
+        light_passes=light_passes,
         lights=(), indirect=indirect, film=film,
         occlusion=_occlusion(settings) if indirect else "",
         voxel_resolution=int(min(max(settings.voxel_resolution, 32), 512)),
@@ -206,7 +241,7 @@ def _check_sample_pass(settings) -> tuple:
     return residue, modulus
 
 
-def _check_resolution(settings, texture_limit) -> tuple:
+def _check_resolution(settings, texture_limit, specular) -> tuple:
     width, height = (int(v) for v in settings.resolution)
     if width < 1 or height < 1:
         raise RenderError(f"Resolution {width}x{height} is empty")
@@ -214,9 +249,10 @@ def _check_resolution(settings, texture_limit) -> tuple:
         raise RenderError(
             f"Resolution {width}x{height} exceeds this OpenGL device's maximum texture "
             f"size of {texture_limit} pixels; lower the resolution or its percentage")
-    extra = max(0, min(int(settings.film_samples), 16) - 1) * FILM_BYTES_PER_SAMPLE
+    per_sample = FILM_BYTES_PER_SAMPLE + specular * LOBE_BYTES_PER_SAMPLE
+    extra = max(0, min(int(settings.film_samples), 16) - 1) * per_sample
     need = (width * height * max(1, int(settings.antialiasing)) ** 2
-            * (FRAME_BYTES_PER_PIXEL + extra))
+            * (FRAME_BYTES_PER_PIXEL + specular * LOBE_BYTES_PER_PIXEL + extra))
     if need > MAX_FRAME_BYTES:
         raise RenderError(
             f"Resolution {width}x{height} with Supersampling {settings.antialiasing} and "
@@ -248,6 +284,7 @@ class Geometry:
     bounds: tuple | None
     casters: list  # drawn into the light maps
     visible: list  # drawn into the G-buffer
+    materials: MaterialTable | None = None  # with specular lobes: their closures by view
 
     @classmethod
     def upload(cls, device: Device, scene: Scene) -> Geometry:
@@ -261,19 +298,23 @@ class Accumulators:
     """The targets the passes add each light into, cleared once a frame."""
 
     direct: Target  # direct light; with Frame.unshadowed the unshadowed light too (1),
-    # with the film the luminances of both (2)
-    # The gathers' irradiance; with voxel occlusion attachment 1 holds the marched samples'
-    # light (all, visible), which the denoise turns into the visible share.
+    # with the film the luminances of both (2); with Frame.glossy_output, last, the
+    # shadowed light's glossy part. The gathers' irradiance; with voxel occlusion
+    # attachment 1 holds the marched samples' light (all, visible), which the denoise turns
+    # into the visible share.
     full: Target  # at full resolution: the dense gather, or the listed pixels
     grid: Target | None  # on the coarse grid, when interpolating
 
 
 def clear_accumulators(device: Device, frame: Frame) -> Accumulators:
     pool, size = device.targets, frame.size
+    glossy = [(4, "f4")] if frame.glossy_output else []
     if frame.film is not None:  # and the luminances of both, for the film's edge test
-        direct = pool.target("direct_film", size, [(4, "f4"), (4, "f4"), (2, "f4")])
+        direct = pool.target("direct_film" + "_glossy" * bool(glossy), size,
+                             [(4, "f4"), (4, "f4"), (2, "f4")] + glossy)
     elif frame.unshadowed:
-        direct = pool.target("direct_all", size, [(4, "f4"), (4, "f4")])
+        direct = pool.target("direct_all" + "_glossy" * bool(glossy), size,
+                             [(4, "f4"), (4, "f4")] + glossy)
     else:
         direct = pool.target("direct", size, [(4, "f4")])
     direct.fbo.clear()

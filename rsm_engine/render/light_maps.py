@@ -13,7 +13,7 @@ import numpy as np
 
 from .light_views import LightView, light_size, light_view, uses_cube
 from .targets import set_uniforms
-from .uniforms import light_uniforms, set_base_color
+from .uniforms import light_uniforms, set_material
 
 if TYPE_CHECKING:
     from .frame import Device, Frame, Geometry
@@ -87,7 +87,8 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     the next light's); with ``keep``, a cube light's moments go to a cube map of their own
     named after it, which the film's second direct pass reads (renderer.py)."""
     view = light_view(light, geometry.bounds, shadow_map_edge(frame, light))
-    program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define())
+    program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
+                                  **frame.material_define())
     set_uniforms(program, **light_uniforms(view, frame.settings), u_texel_size=view.texel_size,
                  u_texel_height=view.texel_height)
     edge = view.size
@@ -100,8 +101,13 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
         target.fbo.clear(depth=1.0)
         device.ctx.enable(moderngl.DEPTH_TEST)
         set_uniforms(program, u_view_proj=view.view_proj(face), u_light_view=view.views[face])
-        device.geometry.draw(program, geometry.casters, lambda material: set_base_color(
-            program, material, device.geometry))
+
+        def set_surface(material):
+            set_material(program, material, device.geometry)
+            if frame.specular:
+                set_uniforms(program, **geometry.materials.rsm_uniforms(material))
+
+        device.geometry.draw(program, geometry.casters, set_surface)
         device.ctx.disable(moderngl.DEPTH_TEST)
 
     local_edge, global_edge = rsm_edges(view, frame.settings)

@@ -32,6 +32,7 @@ from .geometry import GeometryCache
 from .light_maps import (KEPT_PREFIX, blur_moments, kept_name, light_map_arrays,
                          moments_bytes, render_light_maps, shadow_map_edge)
 from .light_views import uses_cube
+from .material_table import build_material_table
 from .scene import Scene, Settings
 from .targets import TargetPool
 from .voxels import VoxelCache, VoxelError
@@ -163,6 +164,9 @@ class _FrameRun:
                            self.result.warnings)
         with self.stage("Geometry", 0.05):
             geometry = Geometry.upload(self.device, self.scene)
+            if frame.specular and geometry.batches:
+                geometry = replace(geometry, materials=build_material_table(
+                    self.device, frame, geometry))
         if geometry.bounds is None:
             frame = frame.without_lights()
         return frame, geometry
@@ -209,13 +213,19 @@ class _FrameRun:
                                                          interpolation, samples, edges)
                              if edges is not None else None)
         with self.stage("Readback", 1.0):
-            resolved = None
+            resolved = resolved_light = None
             if frame.film is not None:
                 resolved = film_resolve.resolve(device, frame, composited, edges,
                                                 sample_passes)
+                if frame.light_passes:
+                    resolved_light = film_resolve.resolve_light_passes(
+                        device, frame, composited, edges, sample_passes)
             elif frame.supersampling > 1:
                 resolved = composite.resolve(device, frame, composited)
-            self.result.passes.update(composite.read_back(frame, composited, resolved))
+                if frame.light_passes:
+                    resolved_light = composite.resolve_light_passes(device, frame, composited)
+            self.result.passes.update(composite.read_back(frame, composited, resolved,
+                                                          resolved_light))
 
     def voxels(self, frame: Frame, geometry) -> tuple:
         """The frame and its voxel grid (None without voxel occlusion); where the driver

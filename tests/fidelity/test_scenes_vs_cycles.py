@@ -28,17 +28,17 @@ RES = 128
 # docs/design.md): 0.0725 / 0.0462 / 0.0392 / 0.150 / 0.0802, area mesh 0.128, pole sun
 # 0.0733, disk wall 0.0637, textured sun 0.133 (with the screen-space test: 0.103 / 0.070 /
 # 0.128 / 0.218 / 0.116 for the first five). The halo room's: tests/fidelity/test_halos.py.
+# With the lights shaded as the whole emitter (issue 13 part 3): area mesh 0.0604, disk
+# wall 0.0147 direct-only.
 # They are not goals; lowering them is the point of fidelity work.
 ONEBOUNCE_MAX = {"cornell_spot": 0.047, "sun_room": 0.020, "point_room": 0.044,
                  "shadow_shapes": 0.0125, "soft_light": 0.031}
 INDIRECT_MAX = {"cornell_spot": 0.080, "sun_room": 0.051, "point_room": 0.043,
                 "shadow_shapes": 0.165, "soft_light": 0.088, "area_mesh": 0.141,
                 "pole_sun": 0.081, "disk_wall": 0.070, "textured_sun": 0.146}
-DIRECT_MAX = {"cornell_spot": 0.114, "sun_room": 0.077, "point_room": 0.141,
-                "shadow_shapes": 0.24, "soft_light": 0.128}
 DIRECT_MAX = {"cornell_spot": 0.019, "sun_room": 0.0135, "point_room": 0.0052,
-              "shadow_shapes": 0.0094, "soft_light": 0.031, "area_mesh": 0.104,
-              "pole_sun": 0.0102, "disk_wall": 0.257, "textured_sun": 0.020}
+              "shadow_shapes": 0.0094, "soft_light": 0.031, "area_mesh": 0.067,
+              "pole_sun": 0.0102, "disk_wall": 0.0165, "textured_sun": 0.020}
 
 
 def render_ours(name, **settings):

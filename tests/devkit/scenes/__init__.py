@@ -5,7 +5,7 @@ Each builder takes the square resolution in pixels and leaves the built scene as
 and the modules it lists in ``SOURCES``.
 """
 from . import (area_mesh, cornell, disk_wall, halo_room, point_room, pole_sun, shadow_shapes,
-               soft_light, sun_room, textured_sun)
+               soft_light, spheres_area, spheres_spot, sun_room, textured_sun)
 
 SCENES = {
     "cornell_spot": cornell,
@@ -20,6 +20,9 @@ SCENES = {
     "textured_sun": textured_sun,
     # issue 14: light through objects shows as halos around the boxes' bases
     "halo_room": halo_room,
+    # issue 15: Principled specular, dielectric and metal rows of roughness 0.1-0.9
+    "spheres_spot": spheres_spot,
+    "spheres_area": spheres_area,
 }
 # Scenes for single studies, with references like the suite's but outside its loops.
 STUDY_SCENES: dict = {}

@@ -75,7 +75,6 @@ def bench_viewport(width=1322, height=784, frame=(800, 600), repeat=2, pkg=PKG,
                    png_dir=None, out=print):
     """Print (and return as a dict) the viewport's frames at width x height."""
     import bpy
-    import numpy as np
 
     sys.path.insert(0, str(ROOT))
     from tests.devkit import scenes

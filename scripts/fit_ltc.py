@@ -24,7 +24,6 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.devkit import ltc as L  # noqa: E402
 from tests.devkit import principled as P  # noqa: E402
 
 MIN_ROUGHNESS = 0.02  # the LTC table's first row: below it the lobe is a near-mirror

@@ -18,7 +18,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import numpy as np  # noqa: E402
 
 from rsm_engine.render import Settings  # noqa: E402
 from rsm_engine.render.png import write_png  # noqa: E402

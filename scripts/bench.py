@@ -33,8 +33,9 @@ What is measured, and how:
   (--eevee-defaults): rendered once at the first EEVEE size to compile its shaders, then
   each size timed once.
 - Cycles at equal error: at --error-res squared, our frame's rRMSE against the converged
-  Cycles one-bounce reference (tests/devkit/reference.py, cached in .cache/references) is
-  the target; Cycles is rendered (tests.devkit.reference.configure_cycles, CPU, 2 threads)
+  Cycles one-bounce reference through Blender's default film (`onebounce_aa`,
+  tests/devkit/reference.py, cached in .cache/references) is the target; Cycles is rendered
+  through the same film (tests.devkit.reference.configure_cycles, CPU, 2 threads)
   at 1, 2, 4 ... spp, with and without OIDN, until it is at least as close. Both sides are
   timed the same way there (render + a small EXR write, tests.devkit.reference.render_to_array).
   Cycles 1 spp + OIDN is also timed at --cycles-sizes.
@@ -142,8 +143,8 @@ def start(a) -> Bench:
     # The reference first: building a scene reads factory settings, which drops the add-on.
     ref = None
     if a.error_res:
-        print(f"# Cycles one-bounce reference {a.error_res}^2 (cached after the first run)")
-        ref = R.reference(SCENE, a.error_res, "onebounce", verbose=True)
+        print(f"# Cycles one-bounce reference {a.error_res}^2, Blender's default film (cached)")
+        ref = R.reference(SCENE, a.error_res, "onebounce_aa", verbose=True)
     scenes.build(SCENE, a.error_res or 256)
     blender.enable_addon()
     return Bench(a, bpy.context.scene, Probe(blender.ADDON), blender.ADDON, ref)

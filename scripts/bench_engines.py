@@ -14,6 +14,14 @@ if TYPE_CHECKING:
 OUT = Path(__file__).resolve().parents[1] / "out" / "bench"
 
 
+def cycles_as_users_see(sc, **settings):
+    """Cycles one-bounce through Blender's default pixel filter (Blackman-Harris 1.5 px), as
+    the `onebounce_aa` reference and our default frame are."""
+    from tests.devkit import reference as R
+    R.configure_cycles(sc, "onebounce", **settings)
+    sc.cycles.filter_width = R.AA_FILTER_WIDTH
+
+
 def eevee(b: Bench):
     """Warm EEVEE at --eevee-sizes against ours at the middle sample count."""
     from tests.devkit import reference as R
@@ -58,7 +66,7 @@ def cycles_equal_error(b: Bench):
     ours_err = M.rrmse(ours_px, b.ref)
     save_png(OUT / f"ours_{n}.png", ours_px)
     save_png(OUT / f"cycles_reference_{n}.png", b.ref)
-    R.configure_cycles(sc, "onebounce", samples=1, denoise=True)
+    cycles_as_users_see(sc, samples=1, denoise=True)
     R.render_to_array(sc)  # warm-up: kernels, OIDN
     search, found = cycles_search(b, ours_err)
     rows = []
@@ -93,7 +101,7 @@ def cycles_search(b: Bench, ours_err):
     for denoise in (False, True):
         spp = 1
         while spp <= b.a.max_spp:
-            R.configure_cycles(b.sc, "onebounce", samples=spp, denoise=denoise)
+            cycles_as_users_see(b.sc, samples=spp, denoise=denoise)
             px, t = R.render_to_array(b.sc)
             err = M.rrmse(px, b.ref)
             search.append([f"{'OIDN' if denoise else 'none'}", spp, f"{err:.4f}", ms(t)])
@@ -111,8 +119,7 @@ def cycles_search(b: Bench, ours_err):
 
 def cycles_one_sample(b: Bench):
     """Cycles 1 spp + OIDN at --cycles-sizes against ours."""
-    from tests.devkit import reference as R
-    R.configure_cycles(b.sc, "onebounce", samples=1, denoise=True)
+    cycles_as_users_see(b.sc, samples=1, denoise=True)
     for size in b.a.cycles_sizes:
         set_size(b.sc, size)
         b.cycles_1[size] = f12()

@@ -298,4 +298,6 @@ def test_install_and_render_with_blender_binary(linux_zip, tmp_path):
     lo, hi, chroma = map(float, next(ln for ln in stats.splitlines()
                                      if ln.startswith("LUM")).split()[1:])
     assert hi - lo > 0.05, (lo, hi)
-    assert chroma > 0.3, chroma  # the colour grid, not a grey cube
+    # The colour grid, not a grey cube (0.28; Cycles 0.29 on this file: the default Principled
+    # BSDF's specular reflects the white light and grey world over it; a grey cube gives 0)
+    assert chroma > 0.2, chroma

@@ -25,7 +25,7 @@ def test_render_properties_show_our_panels(session, tab):
     # Open by default: drawn, with their labels.
     indirect = set(shown["drawn"]["RSMVSM_RENDER_PT_indirect"])
     assert {"Strength", "Samples Render", "Viewport", "Radius", "Local Share", "Map Size",
-            "Downscale Render", "Occlusion", "Thickness"} <= indirect, indirect
+            "Downscale Render", "Occlusion", "Method", "Resolution Render"} <= indirect, indirect
     shadows = set(shown["drawn"]["RSMVSM_RENDER_PT_shadows"])
     assert {"Map Size", "Softness", "Soft Shadows", "Light Bleed Reduction",
             "Minimum Variance"} <= shadows, shadows
@@ -35,7 +35,8 @@ def test_render_properties_show_our_panels(session, tab):
 
 def test_closed_render_panels_draw_their_labels(session):
     closed = session.result["closed_panels"]
-    assert {"Anti-Aliasing", "Transparent"} <= set(closed["RSMVSM_RENDER_PT_film"]), closed
+    assert {"Anti-Aliasing Render", "Filter Size", "Transparent",
+            "Supersampling"} <= set(closed["RSMVSM_RENDER_PT_film"]), closed
     assert {"Z", "Normal", "Direct", "Indirect", "Shadow", "Reflective Shadow Map",
             "Indirect Recomputed"} <= set(closed["RSMVSM_RENDER_PT_passes"]), closed
 

@@ -257,7 +257,11 @@ def test_100_frame_animation_with_changing_meshes_stays_flat(startup, tmp_path):
     assert [f for f, _, _ in samples] == list(range(1, 101))
     counts = [c for _, c, _ in samples[10:]]
     assert all(c == counts[0] for c in counts), counts
-    assert samples[-1][2] - samples[10][2] < 8.0
+    # Flat after the first frames (the pool and Mesa's caches warm up by about frame 20); a
+    # mean over 20 frames at each end, as the allocator's high-water mark steps by a few MB
+    # now and then (measured plateaus 429-450 MB; a leak of 0.2 MB a frame adds 12 MB here).
+    rss = [r for _, _, r in samples]
+    assert np.mean(rss[-20:]) - np.mean(rss[20:40]) < 8.0, rss[::5]
     from tests.devkit.blender import read_exr
     first, last = read_exr(tmp_path / "f_0001.exr"), read_exr(tmp_path / "f_0100.exr")
     assert np.abs(first["R"] - last["R"]).max() > 0.05  # the mesh did change

@@ -181,7 +181,7 @@ def test_custom_split_normals(ex):
 
 
 def test_flat_and_smooth_normals(ex):
-    flat = add_cube("Flat", location=(-3, 0, 0))
+    add_cube("Flat", location=(-3, 0, 0))
     bpy.ops.mesh.primitive_uv_sphere_add(segments=16, ring_count=8, location=(3, 0, 0))
     smooth = bpy.context.object
     smooth.name = "Smooth"

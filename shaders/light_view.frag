@@ -50,7 +50,9 @@ void main() {
         measure = u_texel_size * u_texel_size / (r2 * sqrt(r2));
         area = measure * dist2 / max(cos_p, 0.02);
     }
-#ifdef SPECULAR
+#ifdef PIXEL_CLOSURES  // the same weight of closures set up here (images into them)
+    vec3 albedo = material_closures(v_uv, 0.5).diffuse;
+#elif defined(SPECULAR)
     // The bounce is diffuse: the diffuse closure's weight, whose view dependence is not
     // known here, taken at cos(n, v) = 0.5, within 1% of its cosine-weighted mean
     // (docs/materials.md); metal reflects nothing into it.

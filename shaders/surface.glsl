@@ -44,8 +44,25 @@ uniform bool u_multiscatter;
 uniform vec3 u_glossy_color;
 uniform float u_glossy_weight;
 
+#ifdef PIXEL_CLOSURES  // images into Roughness and Metallic (closures set up per pixel)
+uniform bool u_roughness_textured;
+uniform bool u_metallic_textured;
+uniform sampler2D u_roughness_texture;
+uniform sampler2D u_metallic_texture;
+
+// Blender's Color -> Float (Cycles' linear_rgb_to_gray; scene.GRAY_WEIGHTS)
+float gray(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+
+float material_roughness(vec2 uv) {
+    return u_roughness_textured ? gray(texture(u_roughness_texture, uv).rgb) : u_roughness;
+}
+float material_metallic(vec2 uv) {
+    return u_metallic_textured ? gray(texture(u_metallic_texture, uv).rgb) : u_metallic;
+}
+#else
 float material_roughness(vec2 uv) { return u_roughness; }
 float material_metallic(vec2 uv) { return u_metallic; }
+#endif
 float material_specular_ior_level(vec2 uv) { return u_specular_ior_level; }
 float material_coat_weight(vec2 uv) { return u_coat_weight; }
 

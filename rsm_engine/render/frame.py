@@ -91,6 +91,8 @@ class Frame:
     specular: bool  # some material has a GGX lobe: the G-buffer carries lobes (SPECULAR)
     metal_tint: bool  # ... a metal with Specular Tint (METAL_TINT)
     coat: bool  # ... a coat (COAT)
+    pixel_closures: bool  # ... an image into Roughness or Metallic: the G-buffer and the
+    # light maps set the closures up per pixel (PIXEL_CLOSURES), not from the material table
     light_passes: bool  # Diffuse/Glossy Direct/Color wanted: the composite writes them
     lights: tuple  # the lights that add light: finite, with power
     indirect: bool  # the bounce is gathered
@@ -142,6 +144,10 @@ class Frame:
             return {}
         return {"SPECULAR": 1, **({"METAL_TINT": 1} if self.metal_tint else {}),
                 **({"COAT": 1} if self.coat else {})}
+
+    def closures_define(self) -> dict:
+        """The G-buffer's and the light maps' variant with closures set up per pixel."""
+        return {"PIXEL_CLOSURES": 1} if self.pixel_closures else {}
 
     @property
     def glossy_output(self) -> bool:
@@ -200,6 +206,7 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         specular=specular,
         metal_tint=specular and any(m.has_metal_tint for m in scene.materials),
         coat=specular and any(m.has_coat for m in scene.materials),
+        pixel_closures=specular and any(m.varies for m in scene.materials),
         light_passes=light_passes,
         lights=(), indirect=indirect, film=film,
         occlusion=_occlusion(settings) if indirect else "",

@@ -161,9 +161,8 @@ class GeometryCache:
 
     def _prepare_images(self, scene):
         live = {}
-        for material in scene.materials:
-            image = material.base_color_texture
-            if image is None or id(image) in live:
+        for image in (i for material in scene.materials for i in material.images):
+            if id(image) in live:
                 continue
             entry = self._images.pop(id(image), None)
             if entry is None or entry[0] is not image:

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
+from .brdf_tables import brdf_textures
 from .light_views import LightView, light_size, light_view, uses_cube
 from .targets import set_uniforms
 from .uniforms import light_uniforms, set_material
@@ -88,7 +89,9 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     named after it, which the film's second direct pass reads (renderer.py)."""
     view = light_view(light, geometry.bounds, shadow_map_edge(frame, light))
     program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
-                                  **frame.material_define())
+                                  **frame.material_define(), **frame.closures_define())
+    # closures set up per pixel need Cycles' tables
+    tables = brdf_textures(device) if frame.pixel_closures else None
     set_uniforms(program, **light_uniforms(view, frame.settings), u_texel_size=view.texel_size,
                  u_texel_height=view.texel_height)
     edge = view.size
@@ -103,7 +106,7 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
         set_uniforms(program, u_view_proj=view.view_proj(face), u_light_view=view.views[face])
 
         def set_surface(material):
-            set_material(program, material, device.geometry)
+            set_material(program, material, device.geometry, tables)
             if frame.specular:
                 set_uniforms(program, **geometry.materials.rsm_uniforms(material))
 

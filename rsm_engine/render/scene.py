@@ -90,6 +90,17 @@ class ImageTexture:
                  if self.srgb else c).astype(np.float32)
         return table[px]
 
+    def mean_gray(self) -> float:
+        """The mean of gray(), from a few thousand texels: a material's plain value where an
+        image drives a float input."""
+        step = max(1, int(np.sqrt(self.pixels.shape[0] * self.pixels.shape[1] / 4096)))
+        return float(np.mean(self.linear(step) @ GRAY_WEIGHTS))
+
+
+# Blender's Color -> Float conversion (Cycles' linear_rgb_to_gray: the scene's luminance,
+# Rec.709 in Blender's configuration); surface.glsl's gray().
+GRAY_WEIGHTS = np.array([0.2126, 0.7152, 0.0722], np.float32)
+
 
 @dataclass
 class Material:
@@ -102,6 +113,10 @@ class Material:
     emission_color: tuple = (0.0, 0.0, 0.0)
     emission_strength: float = 0.0
     base_color_texture: ImageTexture | None = None  # replaces base_color where drawn
+    # Images into Roughness and Metallic (their colour's gray(), as Blender converts it):
+    # they replace the values where drawn, which then hold their means.
+    roughness_texture: ImageTexture | None = None
+    metallic_texture: ImageTexture | None = None
     # Principled BSDF (Blender's socket values)
     roughness: float = 0.5
     metallic: float = 0.0
@@ -124,6 +139,17 @@ class Material:
         return np.asarray(self.emission_color, np.float32) * np.float32(self.emission_strength)
 
     @property
+    def images(self) -> tuple:
+        """The images the material reads."""
+        return tuple(t for t in (self.base_color_texture, self.roughness_texture,
+                                 self.metallic_texture) if t is not None)
+
+    @property
+    def varies(self) -> bool:
+        """An image drives an input of the closures: they are set up per pixel."""
+        return self.roughness_texture is not None or self.metallic_texture is not None
+
+    @property
     def is_glossy_bsdf(self) -> bool:
         return self.glossy_weight > 0.0
 
@@ -133,15 +159,20 @@ class Material:
         metal, coat or glossy)."""
         if self.is_glossy_bsdf:
             return True
-        if self.metallic > 1e-5 or self.coat_weight > 1e-5:
+        if self.is_metal or self.coat_weight > 1e-5:
             return True
         return self.specular_ior_level > 0.0 and self.ior != 1.0
 
     @property
     def has_metal_tint(self) -> bool:
         """A metal with Specular Tint: its F82 Fresnel needs a term of its own."""
-        return (not self.is_glossy_bsdf and self.metallic > 1e-5
+        return (not self.is_glossy_bsdf and self.is_metal
                 and any(min(float(t), 1.0) != 1.0 for t in self.specular_tint[:3]))
+
+    @property
+    def is_metal(self) -> bool:
+        """Metallic somewhere: the plain value, or an image into it."""
+        return self.metallic > 1e-5 or self.metallic_texture is not None
 
     @property
     def has_coat(self) -> bool:

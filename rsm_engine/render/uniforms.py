@@ -36,10 +36,12 @@ def cube_define(view: LightView) -> dict:
 
 def set_material(program, material, geometry, tables=None):
     """A material's uniforms for surface.glsl: its base colour (its image, from the
-    GeometryCache, or the plain colour) and its Principled or Glossy BSDF values. With
+    GeometryCache, or the plain colour) and its Principled or Glossy BSDF values (with
+    images into Roughness and Metallic for PIXEL_CLOSURES programs). With
     ``tables`` (brdf_tables.brdf_textures, for SPECULAR programs) they are bound first and
     the image after them, so no two samplers share a unit."""
     image = material.base_color_texture
+    roughness, metallic = material.roughness_texture, material.metallic_texture
     color = lambda c: np.asarray(c[:3], np.float64)  # noqa: E731
     set_uniforms(program, u_albedo=color(material.base_color), u_textured=image is not None,
                  u_roughness=float(material.roughness), u_metallic=float(material.metallic),
@@ -51,10 +53,14 @@ def set_material(program, material, geometry, tables=None):
                  u_coat_ior=float(material.coat_ior), u_coat_tint=color(material.coat_tint),
                  u_multiscatter=bool(material.multiscatter),
                  u_glossy_color=color(material.glossy_color),
-                 u_glossy_weight=float(material.glossy_weight))
+                 u_glossy_weight=float(material.glossy_weight),
+                 u_roughness_textured=roughness is not None,
+                 u_metallic_textured=metallic is not None)
     textures = dict(tables or {})
-    if image is not None:
-        textures["u_base_texture"] = geometry.image(image)
+    for name, texture in (("u_base_texture", image), ("u_roughness_texture", roughness),
+                          ("u_metallic_texture", metallic)):
+        if texture is not None:
+            textures[name] = geometry.image(texture)
     if textures:
         bind_textures(program, **textures)
 

@@ -19,7 +19,8 @@ uniform vec3 u_world;  // the world's uniform light, which the lobes reflect (SP
 void main() {
     vec3 n = surface_normal(v_normal, v_world);
     vec3 view = u_camera_ortho ? -u_camera_forward : u_camera_pos - v_world;
-    if (dot(n, view) < 0.0) n = -n;  // Blender shades both sides
+    // Blender shades both sides: the side the smooth normal faces, the mapped one with it
+    n = (dot(n, view) < 0.0 ? -1.0 : 1.0) * mapped_normal(n, v_uv);
     SurfaceSample s;
     s.hit = true;
     s.position = v_world;

@@ -33,7 +33,9 @@ void main() {
         dist2 = max(dot(to_p, to_p), 1e-12);
         w = to_p * inversesqrt(dist2);
     }
-    if (dot(n, w) > 0.0) n = -n;  // the side the light sees
+    float side = dot(n, w) > 0.0 ? -1.0 : 1.0;  // the side the light sees
+    vec3 mapped = side * mapped_normal(n, v_uv);  // the bounce leaves the mapped normal
+    n *= side;
     float cos_p = max(-dot(n, w), 0.0);
 
     // Incident flux on the texel's patch = intensity * texel solid angle (local lights)
@@ -70,7 +72,7 @@ void main() {
     float bias = min(0.25 * (dx * dx + dy * dy), 1e-4);
 
     out_position = vec4(v_world, area);
-    out_normal = vec4(n, 1.0);
+    out_normal = vec4(mapped, 1.0);
     out_flux = vec4(flux, 0.0);
     out_moments = vec2(d, d * d + bias);
 }

@@ -26,6 +26,35 @@ vec3 surface_normal(vec3 n, vec3 world) {
     return face_len > 0.0 ? face / face_len : vec3(0.0, 0.0, 1.0);
 }
 
+#ifdef NORMAL_MAP
+in vec3 v_object_normal;
+in vec4 v_tangent;
+flat in vec3 v_n0;
+flat in vec3 v_n1;
+flat in vec3 v_n2;
+uniform bool u_normal_mapped;
+uniform sampler2D u_normal_texture;  // Non-Color: the tangent-space normal as 0.5 + n / 2
+uniform float u_normal_strength;
+
+// Cycles' tangent-space Normal Map (svm_node_normal_map) of the image at uv: c = 2 texel - 1,
+// c.xy *= strength, c.z = mix(1, c.z, saturate(strength)), then c.x T + c.y B + c.z N with
+// B = sign cross(N, T) of the interpolated (unnormalised) object-space normal and tangent,
+// to world space by the normal matrix. The smooth normal n where the mesh has no tangents.
+vec3 mapped_normal(vec3 n, vec2 uv) {
+    vec3 c = 2.0 * texture(u_normal_texture, uv).rgb - 1.0;  // outside the branch below
+    if (!u_normal_mapped || dot(v_tangent.xyz, v_tangent.xyz) == 0.0) return n;
+    float strength = max(u_normal_strength, 0.0);
+    c.xy *= strength;
+    c.z = mix(1.0, c.z, min(strength, 1.0));
+    vec3 b = v_tangent.w * cross(v_object_normal, v_tangent.xyz);
+    vec3 m = mat3(v_n0, v_n1, v_n2) * (c.x * v_tangent.xyz + c.y * b + c.z * v_object_normal);
+    float len = length(m);
+    return len > 1e-20 && !isnan(len) && !isinf(len) ? m / len : n;
+}
+#else
+vec3 mapped_normal(vec3 n, vec2 uv) { return n; }
+#endif
+
 #ifdef SPECULAR
 #include "brdf.glsl"
 

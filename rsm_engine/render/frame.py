@@ -91,6 +91,8 @@ class Frame:
     specular: bool  # some material has a GGX lobe: the G-buffer carries lobes (SPECULAR)
     metal_tint: bool  # ... a metal with Specular Tint (METAL_TINT)
     coat: bool  # ... a coat (COAT)
+    normal_mapped: bool  # some material has a normal map: the G-buffer's and the light maps'
+    # normal follow it (NORMAL_MAP)
     pixel_closures: bool  # ... an image into Roughness or Metallic: the G-buffer and the
     # light maps set the closures up per pixel (PIXEL_CLOSURES), not from the material table
     light_passes: bool  # Diffuse/Glossy Direct/Color wanted: the composite writes them
@@ -146,8 +148,10 @@ class Frame:
                 **({"COAT": 1} if self.coat else {})}
 
     def closures_define(self) -> dict:
-        """The G-buffer's and the light maps' variant with closures set up per pixel."""
-        return {"PIXEL_CLOSURES": 1} if self.pixel_closures else {}
+        """The G-buffer's and the light maps' variants with closures set up per pixel and
+        with normal maps."""
+        return {**({"PIXEL_CLOSURES": 1} if self.pixel_closures else {}),
+                **({"NORMAL_MAP": 1} if self.normal_mapped else {})}
 
     @property
     def glossy_output(self) -> bool:
@@ -207,6 +211,7 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         metal_tint=specular and any(m.has_metal_tint for m in scene.materials),
         coat=specular and any(m.has_coat for m in scene.materials),
         pixel_closures=specular and any(m.varies for m in scene.materials),
+        normal_mapped=any(m.normal_texture is not None for m in scene.materials),
         light_passes=light_passes,
         lights=(), indirect=indirect, film=film,
         occlusion=_occlusion(settings) if indirect else "",

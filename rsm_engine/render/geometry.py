@@ -31,10 +31,21 @@ class GpuMesh:
     lo: np.ndarray  # object-space bounds
     hi: np.ndarray
     serial: int = 0  # unique per upload: what was drawn from it can be keyed on it
+    tangents: moderngl.Buffer | None = None  # (tangent xyz, bitangent sign) per vertex
 
     def release(self):
         self.vbo.release()
         self.ibo.release()
+        if self.tangents is not None:
+            self.tangents.release()
+
+    def attributes(self) -> list:
+        """The vertex buffers as vertex_array takes them (tangents only where the mesh has
+        them: elsewhere a normal-mapping program reads the default (0, 0, 0, 1), none)."""
+        out = [(self.vbo, "3f 3f 2f", "in_position", "in_normal", "in_uv")]
+        if self.tangents is not None:
+            out.append((self.tangents, "4f", "in_tangent"))
+        return out
 
 
 @dataclass
@@ -76,6 +87,9 @@ def upload_mesh(ctx, mesh) -> GpuMesh | None:
         lo=used.min(axis=0).astype(np.float64),
         hi=used.max(axis=0).astype(np.float64),
         serial=next(_UPLOADS),
+        tangents=None if mesh.tangents is None else ctx.buffer(
+            np.where(np.isfinite(mesh.tangents), mesh.tangents, 0.0).astype(np.float32)
+            .tobytes()),
     )
 
 
@@ -183,7 +197,7 @@ class GeometryCache:
         for batch in batches:
             vao = self.ctx.vertex_array(
                 program,
-                [(batch.mesh.vbo, "3f 3f 2f", "in_position", "in_normal", "in_uv"),
+                [*batch.mesh.attributes(),
                  (batch.instances, INSTANCE_FORMAT, *INSTANCE_ATTRIBUTES)],
                 index_buffer=batch.mesh.ibo, index_element_size=4, skip_errors=True,
             )

@@ -32,6 +32,9 @@ class Mesh:
     indices: np.ndarray  # (T, 3) uint32
     material_indices: np.ndarray  # (T,) uint32, slot index into Instance.materials
     uvs: np.ndarray | None = None  # (V, 2) float32 texture coordinates, for ImageTextures
+    # (V, 4) float32: the UV map's tangent (xyz, object space) and the bitangent's sign, as
+    # Blender's calc_tangents (MikkTSpace) gives them, for normal maps
+    tangents: np.ndarray | None = None
 
     def __post_init__(self):
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float32).reshape(-1, 3)
@@ -49,6 +52,11 @@ class Mesh:
             if len(self.uvs) != len(self.positions):
                 raise ValueError(f"Mesh '{self.name}': {len(self.positions)} positions but "
                                  f"{len(self.uvs)} UVs")
+        if self.tangents is not None:
+            self.tangents = np.ascontiguousarray(self.tangents, dtype=np.float32).reshape(-1, 4)
+            if len(self.tangents) != len(self.positions):
+                raise ValueError(f"Mesh '{self.name}': {len(self.positions)} positions but "
+                                 f"{len(self.tangents)} tangents")
         if len(self.material_indices) != len(self.indices):
             raise ValueError(f"Mesh '{self.name}': {len(self.indices)} triangles but "
                              f"{len(self.material_indices)} material indices")
@@ -117,6 +125,10 @@ class Material:
     # they replace the values where drawn, which then hold their means.
     roughness_texture: ImageTexture | None = None
     metallic_texture: ImageTexture | None = None
+    # A tangent-space Normal Map node's image (Non-Color) and Strength, on the mesh's
+    # tangents (Mesh.tangents; none: the normal is left as it is)
+    normal_texture: ImageTexture | None = None
+    normal_strength: float = 1.0
     # Principled BSDF (Blender's socket values)
     roughness: float = 0.5
     metallic: float = 0.0
@@ -142,7 +154,7 @@ class Material:
     def images(self) -> tuple:
         """The images the material reads."""
         return tuple(t for t in (self.base_color_texture, self.roughness_texture,
-                                 self.metallic_texture) if t is not None)
+                                 self.metallic_texture, self.normal_texture) if t is not None)
 
     @property
     def varies(self) -> bool:

@@ -43,5 +43,6 @@ void main() {
 #else
     s.albedo = base_color(v_uv);
 #endif
+    if (cut_out(v_uv)) discard;  // last: the derivatives above are taken by every pixel
     write_sample(s);
 }

@@ -71,6 +71,7 @@ void main() {
     // would otherwise flash (GPU Gems 3, ch. 8).
     float bias = min(0.25 * (dx * dx + dy * dy), 1e-4);
 
+    if (cut_out(v_uv)) discard;  // leaves cast leaf-shaped shadows and bounce nothing
     out_position = vec4(v_world, area);
     out_normal = vec4(mapped, 1.0);
     out_flux = vec4(flux, 0.0);

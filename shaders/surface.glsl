@@ -26,6 +26,21 @@ vec3 surface_normal(vec3 n, vec3 world) {
     return face_len > 0.0 ? face / face_len : vec3(0.0, 0.0, 1.0);
 }
 
+#ifdef ALPHA  // cut-outs: some material of the scene has an alpha under the threshold
+uniform float u_alpha;
+uniform bool u_alpha_textured;
+uniform sampler2D u_alpha_texture;
+
+// Whether the surface is cut out at uv (scene.ALPHA_CLIP): the image's alpha, else the
+// plain value. Called where discard may follow, after every derivative is taken.
+bool cut_out(vec2 uv) {
+    float image_alpha = texture(u_alpha_texture, uv).a;  // outside the uniform branch
+    return (u_alpha_textured ? image_alpha : u_alpha) < 0.5;
+}
+#else
+bool cut_out(vec2 uv) { return false; }
+#endif
+
 #ifdef NORMAL_MAP
 in vec3 v_object_normal;
 in vec4 v_tangent;

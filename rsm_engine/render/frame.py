@@ -91,6 +91,8 @@ class Frame:
     specular: bool  # some material has a GGX lobe: the G-buffer carries lobes (SPECULAR)
     metal_tint: bool  # ... a metal with Specular Tint (METAL_TINT)
     coat: bool  # ... a coat (COAT)
+    cutout: bool  # some material is cut out by its alpha (ALPHA): the G-buffer and the
+    # light maps leave those points out
     normal_mapped: bool  # some material has a normal map: the G-buffer's and the light maps'
     # normal follow it (NORMAL_MAP)
     pixel_closures: bool  # ... an image into Roughness or Metallic: the G-buffer and the
@@ -147,11 +149,12 @@ class Frame:
         return {"SPECULAR": 1, **({"METAL_TINT": 1} if self.metal_tint else {}),
                 **({"COAT": 1} if self.coat else {})}
 
-    def closures_define(self) -> dict:
-        """The G-buffer's and the light maps' variants with closures set up per pixel and
-        with normal maps."""
+    def surface_define(self) -> dict:
+        """The G-buffer's and the light maps' variants with closures set up per pixel, with
+        normal maps and with alpha cut-outs."""
         return {**({"PIXEL_CLOSURES": 1} if self.pixel_closures else {}),
-                **({"NORMAL_MAP": 1} if self.normal_mapped else {})}
+                **({"NORMAL_MAP": 1} if self.normal_mapped else {}),
+                **({"ALPHA": 1} if self.cutout else {})}
 
     @property
     def glossy_output(self) -> bool:
@@ -212,6 +215,7 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         coat=specular and any(m.has_coat for m in scene.materials),
         pixel_closures=specular and any(m.varies for m in scene.materials),
         normal_mapped=any(m.normal_texture is not None for m in scene.materials),
+        cutout=any(m.has_cutout for m in scene.materials),
         light_passes=light_passes,
         lights=(), indirect=indirect, film=film,
         occlusion=_occlusion(settings) if indirect else "",

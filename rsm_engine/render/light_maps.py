@@ -89,7 +89,7 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     named after it, which the film's second direct pass reads (renderer.py)."""
     view = light_view(light, geometry.bounds, shadow_map_edge(frame, light))
     program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
-                                  **frame.material_define(), **frame.closures_define())
+                                  **frame.material_define(), **frame.surface_define())
     # closures set up per pixel need Cycles' tables
     tables = brdf_textures(device) if frame.pixel_closures else None
     set_uniforms(program, **light_uniforms(view, frame.settings), u_texel_size=view.texel_size,

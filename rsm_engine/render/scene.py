@@ -69,7 +69,8 @@ class ImageTexture:
     """An image a material's base colour is read from at the mesh's UVs: (H, W, 3 or 4),
     row 0 at the bottom (the order of Blender's Image.pixels). float32 pixels are linear;
     uint8 pixels are 8-bit values, sRGB-encoded when ``srgb`` (the GPU decodes them when
-    sampling, and builds the mipmaps in linear light). Alpha is not used."""
+    sampling, and builds the mipmaps in linear light). Alpha, where there is one, is linear
+    (straight, not premultiplied): a material's cut-out may read it (Material.alpha_texture)."""
 
     name: str
     pixels: np.ndarray
@@ -83,8 +84,7 @@ class ImageTexture:
             raise ValueError(f"Image '{self.name}': pixels must be (H, W, 3 or 4), "
                              f"not {px.shape}")
         if px.dtype != np.uint8:
-            px = np.nan_to_num(px[..., :3].astype(np.float32), nan=0.0, posinf=0.0,
-                               neginf=0.0)
+            px = np.nan_to_num(px.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
             self.srgb = False
         self.pixels = np.ascontiguousarray(px)
 
@@ -105,6 +105,7 @@ class ImageTexture:
         return float(np.mean(self.linear(step) @ GRAY_WEIGHTS))
 
 
+ALPHA_CLIP = 0.5  # alpha under which a surface is cut out (surface.glsl's)
 # Blender's Color -> Float conversion (Cycles' linear_rgb_to_gray: the scene's luminance,
 # Rec.709 in Blender's configuration); surface.glsl's gray().
 GRAY_WEIGHTS = np.array([0.2126, 0.7152, 0.0722], np.float32)
@@ -129,6 +130,11 @@ class Material:
     # tangents (Mesh.tangents; none: the normal is left as it is)
     normal_texture: ImageTexture | None = None
     normal_strength: float = 1.0
+    # Alpha: a cut-out where it is under ALPHA_CLIP (the G-buffer and the light maps leave
+    # those points out), from alpha_texture's alpha channel (an image's Alpha into the
+    # input; 1 where it has none) or else the plain value
+    alpha: float = 1.0
+    alpha_texture: ImageTexture | None = None
     # Principled BSDF (Blender's socket values)
     roughness: float = 0.5
     metallic: float = 0.0
@@ -154,12 +160,19 @@ class Material:
     def images(self) -> tuple:
         """The images the material reads."""
         return tuple(t for t in (self.base_color_texture, self.roughness_texture,
-                                 self.metallic_texture, self.normal_texture) if t is not None)
+                                 self.metallic_texture, self.normal_texture,
+                                 self.alpha_texture) if t is not None)
 
     @property
     def varies(self) -> bool:
         """An image drives an input of the closures: they are set up per pixel."""
         return self.roughness_texture is not None or self.metallic_texture is not None
+
+    @property
+    def has_cutout(self) -> bool:
+        """Some of the surface is cut out (an image's alpha, or a plain alpha under the
+        threshold: then all of it)."""
+        return self.alpha_texture is not None or self.alpha < ALPHA_CLIP
 
     @property
     def is_glossy_bsdf(self) -> bool:

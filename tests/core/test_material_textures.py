@@ -115,6 +115,6 @@ def test_the_variant_is_compiled_only_where_an_image_drives_a_closure(renderer):
     textured_scene = floor(textured_material(), light())
     frames = [plan_frame(s, fast_settings(), 4096, 4096, []) for s in (plain_scene,
                                                                       textured_scene)]
-    assert [f.closures_define() for f in frames] == [{}, {"PIXEL_CLOSURES": 1}]
+    assert [f.surface_define() for f in frames] == [{}, {"PIXEL_CLOSURES": 1}]
     assert math.isclose(textured_material().metallic_texture.mean_gray(),
                         float(np.mean(METAL_TEXELS @ GRAY_WEIGHTS)), rel_tol=1e-6)

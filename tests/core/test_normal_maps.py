@@ -102,5 +102,5 @@ def test_meshes_without_tangents_and_scenes_without_maps(renderer):
     np.testing.assert_allclose(res.passes["Direct"][4:28, 4:28, :3], flat, rtol=2e-3)
     plain = scene()
     plain.materials[0].normal_texture = None
-    assert "NORMAL_MAP" in plan_frame(scene(), fast_settings(), 4096, 4096, []).closures_define()
-    assert plan_frame(plain, fast_settings(), 4096, 4096, []).closures_define() == {}
+    assert "NORMAL_MAP" in plan_frame(scene(), fast_settings(), 4096, 4096, []).surface_define()
+    assert plan_frame(plain, fast_settings(), 4096, 4096, []).surface_define() == {}

@@ -28,6 +28,8 @@ _UNSUPPORTED = {'CURVES': "hair curves", 'POINTCLOUD': "point clouds", 'VOLUME':
 NON_FINITE_FACES = "faces with NaN or infinite vertex coordinates"
 NON_FINITE_OBJECTS = "objects with a NaN or infinite transform"
 NON_FINITE_LIGHTS = "lights with a NaN or infinite transform, colour or power"
+NO_TANGENTS = ("normal maps on n-gons (Blender gives their tangents for triangles and quads "
+               "only: a Triangulate modifier makes them; the mesh's own normals stand in)")
 NARROW_SPREAD = "the Spread of area lights below 180 degrees (shaded as a plain emitter)"
 # Material nodes read as plain values instead (materials.material_gaps), reported the same way.
 MATERIAL_NODES = ("material nodes beyond plain colours and values (the Viewport Display "
@@ -222,6 +224,10 @@ class _Walk:
             self.stats.meshes += 1
             if not self.cache.faces_finite(mesh):  # faces, not loose verts
                 self.non_finite.add(position)
+            if mesh.uvs is not None and mesh.tangents is None and any(
+                    materials.normal_map(slot.material) is not None
+                    for slot in obj.material_slots):
+                self.skip(NO_TANGENTS, obj.name)
         self.mesh_index[key] = position
         return position
 
@@ -277,9 +283,10 @@ def update_scene(scene, index, updates, depsgraph, cache):
             lights[change.position] = light
         elif change.kind == 'MATERIAL':
             material = materials.material_from_blender(change.id, cache)
-            if (material.base_color_texture is None) != (
-                    mats[change.position].base_color_texture is None):
-                return None  # its meshes gain or lose their UVs
+            old = mats[change.position]
+            if (bool(material.images), material.normal_texture is None) != (
+                    bool(old.images), old.normal_texture is None):
+                return None  # its meshes gain or lose their UVs or tangents
             mats[change.position] = material
         else:
             world = materials.world_from_blender(depsgraph.scene_eval.world)

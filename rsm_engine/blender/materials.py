@@ -2,9 +2,10 @@
 """Materials, images and the world, read from their shading nodes.
 
 A Principled BSDF, Diffuse BSDF, Glossy BSDF, Mix Shader of a Diffuse and a Glossy BSDF or
-Emission surface is read as plain values, with an Image Texture into the base colour; anything
-else falls back to the Viewport Display colour, and ``material_gaps`` names what was not read
-(and the Principled inputs that are not modelled) so the user is told.
+Emission surface is read as plain values, with an Image Texture into the base colour and into
+a Principled BSDF's Roughness and Metallic; anything else falls back to the Viewport Display
+colour, and ``material_gaps`` names what was not read (and the Principled inputs that are not
+modelled) so the user is told.
 """
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ _PRINCIPLED_VALUES = {"Roughness": "roughness", "Metallic": "metallic", "IOR": "
 _PRINCIPLED_COLORS = {"Specular Tint": "specular_tint", "Coat Tint": "coat_tint"}
 # The surface shaders material_from_blender reads, and the inputs it reads of each.
 _READ_INPUTS = {'BSDF_PRINCIPLED': ("Base Color", "Emission Color", "Emission",
-                                    "Emission Strength", *_PRINCIPLED_VALUES,
+                                    "Emission Strength", "Alpha", *_PRINCIPLED_VALUES,
                                     *_PRINCIPLED_COLORS),
                 'BSDF_DIFFUSE': ("Color",),
                 'BSDF_GLOSSY': ("Color", "Roughness"),
@@ -36,21 +37,30 @@ _LEFT_OUT = {'BSDF_PRINCIPLED': {"Sheen Weight": 0.0, "Transmission Weight": 0.0
                                  "Diffuse Roughness": 0.0, "Thin Film Thickness": 0.0},
              'BSDF_GLOSSY': {"Anisotropy": 0.0}}
 _GGX = ('GGX', 'MULTI_GGX')  # the microfacet distributions modelled
+_NORMAL_MAPPED = ('BSDF_PRINCIPLED', 'BSDF_DIFFUSE')  # surfaces whose Normal is read
+# Principled inputs an Image Texture may drive -> the core Material's image field
+_VALUE_IMAGES = {"Roughness": "roughness_texture", "Metallic": "metallic_texture"}
 
 
 # --------------------------------------------------------------------------- node trees
 
-def _linked_node(socket):
-    """The node feeding ``socket`` through reroutes, or None when unlinked or muted."""
+def _linked_output(socket):
+    """The output socket feeding ``socket`` through reroutes, or None when unlinked or
+    muted."""
     while socket is not None and socket.is_linked:
         link = socket.links[0]
         if getattr(link, "is_muted", False) or not link.is_valid:
             return None
-        node = link.from_node
-        if node.type != 'REROUTE':
-            return node
-        socket = node.inputs[0] if node.inputs else None
+        if link.from_node.type != 'REROUTE':
+            return link.from_socket
+        socket = link.from_node.inputs[0] if link.from_node.inputs else None
     return None
+
+
+def _linked_node(socket):
+    """The node feeding ``socket`` through reroutes, or None when unlinked or muted."""
+    output = _linked_output(socket)
+    return output.node if output is not None else None
 
 
 def _output_surface(node_tree, output_type):
@@ -109,13 +119,62 @@ def base_color_image(mat):
         return None
     node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
     name = _BASE_COLOR_INPUT.get(node.type) if node is not None else None
-    src = _linked_node(node.inputs.get(name)) if name else None
+    return _image_into(node, name) if name else None
+
+
+def reads_uvs(mat) -> bool:
+    """Whether ``mat`` reads an image at the mesh's UVs (base colour, roughness, metallic,
+    normal map)."""
+    return (base_color_image(mat) is not None or bool(value_images(mat))
+            or normal_map(mat) is not None)
+
+
+def normal_map(mat):
+    """(Image Texture node, Strength, UV Map) of a tangent-space Normal Map node into the
+    surface's Normal, its Color from the image, or None. Its tangents are those of its UV
+    Map ("": the render UV map), the image is read at the render UV map, as in Cycles."""
+    if mat is None or not _uses_nodes(mat):
+        return None
+    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
+    if node is None or node.type not in _NORMAL_MAPPED:
+        return None
+    nmap = _linked_node(node.inputs.get("Normal"))
+    if nmap is None or nmap.type != 'NORMAL_MAP' or nmap.space != 'TANGENT':
+        return None
+    strength = nmap.inputs.get("Strength")
+    if strength is None or strength.is_linked:
+        return None
+    image = _image_into(nmap, "Color", "Color")
+    return None if image is None else (image, float(strength.default_value), nmap.uv_map)
+
+
+def _image_into(node, name, output=None):
+    """The Image Texture node into ``node``'s input ``name`` (from its ``output`` socket
+    where given), read at the render UV map (nothing into its Vector, flat projection), or
+    None."""
+    sock = _linked_output(node.inputs.get(name))
+    src = sock.node if sock is not None else None
     if src is None or src.type != 'TEX_IMAGE' or src.image is None:
+        return None
+    if output is not None and sock.name != output:
         return None
     vector = src.inputs.get("Vector")
     if (vector is not None and vector.is_linked) or src.projection != 'FLAT':
         return None
     return src
+
+
+def value_images(mat) -> dict:
+    """The Image Texture nodes into a Principled BSDF's Roughness and Metallic (their Color,
+    converted to gray as Blender does) and Alpha (their Alpha): {input name: node}."""
+    if mat is None or not _uses_nodes(mat):
+        return {}
+    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
+    if node is None or node.type != 'BSDF_PRINCIPLED':
+        return {}
+    found = {name: _image_into(node, name, "Color") for name in _VALUE_IMAGES}
+    found["Alpha"] = _image_into(node, "Alpha", "Alpha")  # an image's alpha: a cut-out
+    return {name: src for name, src in found.items() if src is not None}
 
 
 def _image_key(img, node):
@@ -175,16 +234,17 @@ def _read_image(node) -> ImageTexture | None:
 
 def material_from_blender(mat, cache=None) -> Material:
     """Principled BSDF / Diffuse / Glossy / Mix of Diffuse and Glossy / Emission read from
-    the node tree, else diffuse_color; an Image Texture into the base colour comes along
-    (base_color is then its mean). Images come from ``cache`` when unchanged
+    the node tree, else diffuse_color; Image Textures into the base colour, Roughness and
+    Metallic (the plain values are then their means), an image's Alpha into Alpha and a
+    Normal Map's image come along. Images come from ``cache`` when unchanged
     (image_from_blender)."""
     if mat is None:
         return DEFAULT_MATERIAL
     base = tuple(float(c) for c in mat.diffuse_color[:3])
     texture = None
-    image_node = base_color_image(mat)
-    if image_node is not None:
-        texture = image_from_blender(image_node, cache)
+    image_node_base = base_color_image(mat)
+    if image_node_base is not None:
+        texture = image_from_blender(image_node_base, cache)
         if texture is not None:  # its mean, from a few thousand texels
             step = max(1, int(np.sqrt(texture.pixels.shape[0] * texture.pixels.shape[1]
                                       / 4096)))
@@ -193,6 +253,22 @@ def material_from_blender(mat, cache=None) -> Material:
     values = dict(base_color=base)
     if node is not None:
         values = _surface_values(node, base, texture is not None)
+    for name, image_node in value_images(mat).items():
+        # the base colour's image node again (its Alpha): the same pixels, read once
+        image = texture if image_node == image_node_base else image_from_blender(image_node,
+                                                                                 cache)
+        if image is None:
+            continue
+        if name == "Alpha":  # cut out where its alpha is under 0.5
+            values["alpha_texture"] = image
+            continue
+        values[_VALUE_IMAGES[name]] = image  # the plain value (the material table's) is
+        values[_PRINCIPLED_VALUES[name]] = image.mean_gray()  # its mean
+    mapped = normal_map(mat)
+    if mapped is not None:
+        image = image_from_blender(mapped[0], cache)
+        if image is not None:
+            values.update(normal_texture=image, normal_strength=mapped[1])
     return Material(name=mat.name, base_color_texture=texture, **values)
 
 
@@ -203,6 +279,7 @@ def _surface_values(node, base, textured) -> dict:
             base_color=base if textured else _socket_color(node, ("Base Color",), base),
             emission_color=_socket_color(node, ("Emission Color", "Emission"), (0.0,) * 3),
             emission_strength=_socket_value(node, "Emission Strength", 1.0),
+            alpha=_socket_value(node, "Alpha", 1.0),
             multiscatter=getattr(node, "distribution", 'MULTI_GGX') == 'MULTI_GGX')
         defaults = Material()
         for socket, field in _PRINCIPLED_VALUES.items():
@@ -259,15 +336,36 @@ def material_gaps(mat) -> list:
         return []
     mix = _diffuse_glossy_mix(node)
     if mix is not None:
-        return _input_gaps(mix[0], None) + _input_gaps(mix[1], None)
+        return _input_gaps(mix[0], {}) + _input_gaps(mix[1], {})
     if node.type not in _READ_INPUTS:
         return [f"{node.bl_label} surface"]
-    return _input_gaps(node, base_color_image(mat))
+    images = value_images(mat)
+    base = _BASE_COLOR_INPUT.get(node.type)
+    if base_color_image(mat) is not None:
+        images[base] = base_color_image(mat)
+    gaps = _input_gaps(node, images) + _normal_gaps(mat, node)
+    alpha = _socket_value(node, "Alpha", 1.0) if "Alpha" in node.inputs else 1.0
+    if 0.0 < alpha < 1.0:  # Cycles blends it; we cut out under 0.5, keep it above
+        gaps.append("Alpha between 0 and 1 (as a cut-out at 0.5)")
+    return list(dict.fromkeys(gaps))  # one image into two inputs: named once
 
 
-def _input_gaps(node, image) -> list:
+def _normal_gaps(mat, node) -> list:
+    """What drives the surface's Normal when it is not a normal map read (normal_map)."""
+    src = _linked_node(node.inputs.get("Normal"))
+    if src is None:
+        return []
+    mapped = normal_map(mat)
+    if mapped is None:
+        return [f"{src.bl_label} into Normal"]
+    image = mapped[0].image
+    return [f"missing image '{image.name}'"] if image.size[0] * image.size[1] == 0 else []
+
+
+def _input_gaps(node, images) -> list:
     """The inputs of ``node`` that material_from_blender reads but something drives, and
-    those it does not model that are not neutral."""
+    those it does not model that are not neutral (``images``: {input: the Image Texture
+    node read into it})."""
     gaps = [f"{name} left out" for name, neutral in _LEFT_OUT.get(node.type, {}).items()
             if name in node.inputs and _socket_value(node, name, neutral) != neutral]
     distribution = getattr(node, "distribution", 'GGX')
@@ -278,7 +376,8 @@ def _input_gaps(node, image) -> list:
         src = _linked_node(sock) if sock is not None else None
         if src is None or src.type == 'RGB':
             continue
-        if src == image and name == _BASE_COLOR_INPUT.get(node.type):
+        image = (images or {}).get(name)
+        if src == image:
             if image.image.size[0] * image.image.size[1] == 0:
                 gaps.append(f"missing image '{image.image.name}'")
             continue

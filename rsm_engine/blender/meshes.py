@@ -52,11 +52,13 @@ def _cached(cache, me, name, uvs, by_identity):
 
 
 def mesh_identity(me, uvs):
-    """(pointer, session_uid, has UVs) of an evaluated mesh, or None without a session_uid.
-    Blender gives an evaluated mesh a new session_uid whenever it evaluates it again and
-    never reuses one within a session, while a pointer alone can be reused."""
+    """(pointer, session_uid, what it carries per corner) of an evaluated mesh, or None
+    without a session_uid. Blender gives an evaluated mesh a new session_uid whenever it
+    evaluates it again and never reuses one within a session, while a pointer alone can be
+    reused."""
     uid = getattr(me, "session_uid", None)
-    return (me.as_pointer(), uid, uvs is not None) if uid is not None else None
+    corner_width = None if uvs is None else uvs.shape[1]  # UVs, or UVs and tangents
+    return (me.as_pointer(), uid, corner_width) if uid is not None else None
 
 
 def content_key(me, name, uvs):
@@ -68,22 +70,46 @@ def content_key(me, name, uvs):
 
 def render_uvs(me, obj=None):
     """(corners, 2) float32 UVs of the render UV map when a material of ``me`` (or one
-    linked to ``obj``'s slots) reads an image (base_color_image), else None: other meshes
-    keep shared smooth vertices."""
+    linked to ``obj``'s slots) reads an image (materials.reads_uvs), else None: other meshes
+    keep shared smooth vertices. Where a material maps normals, (corners, 6): the UVs, then
+    the map's tangent and bitangent sign as calc_tangents (MikkTSpace) gives them."""
     mats = list(me.materials) + ([s.material for s in obj.material_slots] if obj else [])
-    if not any(materials.base_color_image(m) is not None for m in mats):
+    if not any(materials.reads_uvs(m) for m in mats):
         return None
     layer = next((uv for uv in me.uv_layers if uv.active_render), None) or me.uv_layers.active
     if layer is None:
         return None
-    return _get(layer.uv, "vector", len(me.loops), np.float32, 2)
+    uvs = _get(layer.uv, "vector", len(me.loops), np.float32, 2)
+    maps = [materials.normal_map(m) for m in mats]
+    maps = [m for m in maps if m is not None]
+    if not maps:
+        return uvs
+    named = maps[0][2]  # the Normal Map node's UV Map, if the mesh has it
+    tangents = corner_tangents(me, named if me.uv_layers.get(named) else layer.name)
+    return uvs if tangents is None else np.hstack([uvs, tangents])
+
+
+def corner_tangents(me, uv_map):
+    """(corners, 4) float32: Blender's tangents of ``uv_map`` and the bitangent signs, or
+    None where it cannot compute them (calc_tangents takes triangles and quads only)."""
+    try:
+        me.calc_tangents(uvmap=uv_map)
+    except RuntimeError:
+        return None
+    try:
+        n = len(me.loops)
+        return np.hstack([_get(me.loops, "tangent", n, np.float32, 3),
+                          _get(me.loops, "bitangent_sign", n, np.float32)[:, None]])
+    finally:
+        me.free_tangents()
 
 
 # --------------------------------------------------------------------------- geometry
 
 def mesh_from_blender(me, name="", uvs=None) -> Mesh | None:
     """An evaluated bpy Mesh -> core Mesh, or None when it has no faces; ``uvs`` per face
-    corner (render_uvs) come along, on a vertex per corner."""
+    corner (render_uvs, with the tangents after them where it has them) come along, on a
+    vertex per corner."""
     tris = me.loop_triangles
     n_tris = len(tris)
     if n_tris == 0:
@@ -106,9 +132,11 @@ def mesh_from_blender(me, name="", uvs=None) -> Mesh | None:
         normals = _get(me.corner_normals, "vector", len(me.loops), np.float32, 3)
         positions, indices = co[corner_vert], corners
     positions, normals, indices, uvs = _repair_normals(positions, normals, indices, uvs)
+    tangents = uvs[:, 2:] if uvs is not None and uvs.shape[1] > 2 else None
     return Mesh(name=name or me.name, positions=positions, normals=normals,
                 indices=indices.astype(np.uint32),
-                material_indices=tri_materials.astype(np.uint32), uvs=uvs)
+                material_indices=tri_materials.astype(np.uint32),
+                uvs=None if uvs is None else uvs[:, :2], tangents=tangents)
 
 
 def vertex_normals(me, co, corner_vert) -> np.ndarray:
@@ -157,7 +185,7 @@ def _repair_normals(positions, normals, indices, uvs=None):
                           (0.0, 0.0, 1.0))
     n_fixed = int(fix.sum())
     if uvs is not None:
-        uvs = np.concatenate([uvs, uvs[indices[fix]].reshape(-1, 2)])
+        uvs = np.concatenate([uvs, uvs[indices[fix]].reshape(-1, uvs.shape[1])])
     indices = indices.copy()
     indices[fix] = len(positions) + np.arange(3 * n_fixed).reshape(n_fixed, 3)
     positions = np.concatenate([positions, corners.reshape(-1, 3).astype(np.float32)])

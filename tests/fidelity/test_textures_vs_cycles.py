@@ -1,0 +1,70 @@
+"""Texture sets, normal maps and alpha cut-outs against Cycles itself (direct light only,
+rendered here: the scenes are 32-64 px; tests/devkit/material_scenes.py builds them)."""
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from tests.devkit import reference as R  # noqa: E402
+from tests.devkit import material_scenes as S  # noqa: E402
+
+QUARTERS = [(slice(3, 13), slice(3, 13)), (slice(3, 13), slice(19, 29)),
+            (slice(19, 29), slice(3, 13)), (slice(19, 29), slice(19, 29))]
+
+
+def rrmse(got, want):
+    return float(np.sqrt(np.mean((got - want) ** 2) / np.mean(want ** 2)))
+
+
+def both(sc, samples=64, transparent=0, **ours):
+    """(Cycles', ours) direct light; ``transparent``: Cycles' transparent bounces (the
+    references keep none, which makes cut-outs opaque to shadow and camera rays alike)."""
+    R.configure_cycles(sc, "direct", samples=samples)
+    sc.cycles.transparent_max_bounces = transparent
+    cycles, _ = R.render_to_array(sc)
+    R.configure_ours(sc, indirect_strength=0.0, **ours)
+    mine, _ = R.render_to_array(sc)
+    return cycles, mine
+
+
+def test_textured_roughness_and_metallic_match_cycles(addon):
+    """Each texel's quarter (dielectric at roughness 0.25 and 0.46, metal at 0.6 and 0.9)
+    within 0.03 rRMSE of Cycles, highlight included; the quarters differ."""
+    cycles, ours = both(S.textured_plane()[0], blur_radius=0.0, film_samples=1)
+    errors = [rrmse(ours[q], cycles[q]) for q in QUARTERS]
+    print("rRMSE per quarter", [round(e, 4) for e in errors])
+    assert max(errors) <= 0.03
+    means = [cycles[q].mean() for q in QUARTERS]
+    assert max(means) > 1.5 * min(means)
+
+
+@pytest.mark.parametrize("strength,turn", [(1.0, 0.0), (0.5, np.pi / 2)])
+def test_normal_mapped_plane_matches_cycles(addon, strength, turn):
+    """Each texel's quarter within 0.03 rRMSE of Cycles, highlight included (Cycles also
+    softens the diffuse terminator on mapped normals, which we do not: ~2% here)."""
+    sc, _, _ = S.mapped_plane(strength, turn=turn)
+    cycles, ours = both(sc, blur_radius=0.0, film_samples=1)
+    errors = [rrmse(ours[q], cycles[q]) for q in QUARTERS]
+    print("rRMSE per quarter", [round(e, 4) for e in errors])
+    assert max(errors) <= 0.03
+    means = [cycles[q].mean() for q in QUARTERS]
+    assert max(means) > 1.1 * min(means)  # the map is seen
+
+
+def dark(image):
+    """Pixels darker than half the lit floor (the frame's 90th percentile)."""
+    lum = image[..., :3].mean(axis=2)
+    lit = np.percentile(lum, 90)
+    return lum < 0.5 * lit
+
+
+def test_leaf_card_shadow_matches_cycles(addon):
+    """The leaf card's shadow on the floor, thresholded at half the lit floor, against
+    Cycles' thresholded alike: IoU >= 0.9; with the card seen too (leaf and shadow)."""
+    for visible in (False, True):
+        cycles, ours = both(S.leaf_scene(card_visible=visible)[0], samples=32, transparent=8)
+        want, got = dark(cycles), dark(ours)
+        iou = float((want & got).sum() / (want | got).sum())
+        print("card seen" if visible else "shadow", "IoU", round(iou, 3), int(want.sum()))
+        assert want.sum() > 200  # a leaf's worth of pixels
+        assert iou >= 0.9

@@ -33,7 +33,9 @@ void main() {
         dist2 = max(dot(to_p, to_p), 1e-12);
         w = to_p * inversesqrt(dist2);
     }
-    if (dot(n, w) > 0.0) n = -n;  // the side the light sees
+    float side = dot(n, w) > 0.0 ? -1.0 : 1.0;  // the side the light sees
+    vec3 mapped = side * mapped_normal(n, v_uv);  // the bounce leaves the mapped normal
+    n *= side;
     float cos_p = max(-dot(n, w), 0.0);
 
     // Incident flux on the texel's patch = intensity * texel solid angle (local lights)
@@ -50,7 +52,9 @@ void main() {
         measure = u_texel_size * u_texel_size / (r2 * sqrt(r2));
         area = measure * dist2 / max(cos_p, 0.02);
     }
-#ifdef SPECULAR
+#ifdef PIXEL_CLOSURES  // the same weight of closures set up here (images into them)
+    vec3 albedo = material_closures(v_uv, 0.5).diffuse;
+#elif defined(SPECULAR)
     // The bounce is diffuse: the diffuse closure's weight, whose view dependence is not
     // known here, taken at cos(n, v) = 0.5, within 1% of its cosine-weighted mean
     // (docs/materials.md); metal reflects nothing into it.
@@ -67,8 +71,9 @@ void main() {
     // would otherwise flash (GPU Gems 3, ch. 8).
     float bias = min(0.25 * (dx * dx + dy * dy), 1e-4);
 
+    if (cut_out(v_uv)) discard;  // leaves cast leaf-shaped shadows and bounce nothing
     out_position = vec4(v_world, area);
-    out_normal = vec4(n, 1.0);
+    out_normal = vec4(mapped, 1.0);
     out_flux = vec4(flux, 0.0);
     out_moments = vec2(d, d * d + bias);
 }

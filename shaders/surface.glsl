@@ -26,6 +26,50 @@ vec3 surface_normal(vec3 n, vec3 world) {
     return face_len > 0.0 ? face / face_len : vec3(0.0, 0.0, 1.0);
 }
 
+#ifdef ALPHA  // cut-outs: some material of the scene has an alpha under the threshold
+uniform float u_alpha;
+uniform bool u_alpha_textured;
+uniform sampler2D u_alpha_texture;
+
+// Whether the surface is cut out at uv (scene.ALPHA_CLIP): the image's alpha, else the
+// plain value. Called where discard may follow, after every derivative is taken.
+bool cut_out(vec2 uv) {
+    float image_alpha = texture(u_alpha_texture, uv).a;  // outside the uniform branch
+    return (u_alpha_textured ? image_alpha : u_alpha) < 0.5;
+}
+#else
+bool cut_out(vec2 uv) { return false; }
+#endif
+
+#ifdef NORMAL_MAP
+in vec3 v_object_normal;
+in vec4 v_tangent;
+flat in vec3 v_n0;
+flat in vec3 v_n1;
+flat in vec3 v_n2;
+uniform bool u_normal_mapped;
+uniform sampler2D u_normal_texture;  // Non-Color: the tangent-space normal as 0.5 + n / 2
+uniform float u_normal_strength;
+
+// Cycles' tangent-space Normal Map (svm_node_normal_map) of the image at uv: c = 2 texel - 1,
+// c.xy *= strength, c.z = mix(1, c.z, saturate(strength)), then c.x T + c.y B + c.z N with
+// B = sign cross(N, T) of the interpolated (unnormalised) object-space normal and tangent,
+// to world space by the normal matrix. The smooth normal n where the mesh has no tangents.
+vec3 mapped_normal(vec3 n, vec2 uv) {
+    vec3 c = 2.0 * texture(u_normal_texture, uv).rgb - 1.0;  // outside the branch below
+    if (!u_normal_mapped || dot(v_tangent.xyz, v_tangent.xyz) == 0.0) return n;
+    float strength = max(u_normal_strength, 0.0);
+    c.xy *= strength;
+    c.z = mix(1.0, c.z, min(strength, 1.0));
+    vec3 b = v_tangent.w * cross(v_object_normal, v_tangent.xyz);
+    vec3 m = mat3(v_n0, v_n1, v_n2) * (c.x * v_tangent.xyz + c.y * b + c.z * v_object_normal);
+    float len = length(m);
+    return len > 1e-20 && !isnan(len) && !isinf(len) ? m / len : n;
+}
+#else
+vec3 mapped_normal(vec3 n, vec2 uv) { return n; }
+#endif
+
 #ifdef SPECULAR
 #include "brdf.glsl"
 
@@ -44,8 +88,25 @@ uniform bool u_multiscatter;
 uniform vec3 u_glossy_color;
 uniform float u_glossy_weight;
 
+#ifdef PIXEL_CLOSURES  // images into Roughness and Metallic (closures set up per pixel)
+uniform bool u_roughness_textured;
+uniform bool u_metallic_textured;
+uniform sampler2D u_roughness_texture;
+uniform sampler2D u_metallic_texture;
+
+// Blender's Color -> Float (Cycles' linear_rgb_to_gray; scene.GRAY_WEIGHTS)
+float gray(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+
+float material_roughness(vec2 uv) {
+    return u_roughness_textured ? gray(texture(u_roughness_texture, uv).rgb) : u_roughness;
+}
+float material_metallic(vec2 uv) {
+    return u_metallic_textured ? gray(texture(u_metallic_texture, uv).rgb) : u_metallic;
+}
+#else
 float material_roughness(vec2 uv) { return u_roughness; }
 float material_metallic(vec2 uv) { return u_metallic; }
+#endif
 float material_specular_ior_level(vec2 uv) { return u_specular_ior_level; }
 float material_coat_weight(vec2 uv) { return u_coat_weight; }
 

@@ -32,6 +32,9 @@ class Mesh:
     indices: np.ndarray  # (T, 3) uint32
     material_indices: np.ndarray  # (T,) uint32, slot index into Instance.materials
     uvs: np.ndarray | None = None  # (V, 2) float32 texture coordinates, for ImageTextures
+    # (V, 4) float32: the UV map's tangent (xyz, object space) and the bitangent's sign, as
+    # Blender's calc_tangents (MikkTSpace) gives them, for normal maps
+    tangents: np.ndarray | None = None
 
     def __post_init__(self):
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float32).reshape(-1, 3)
@@ -49,6 +52,11 @@ class Mesh:
             if len(self.uvs) != len(self.positions):
                 raise ValueError(f"Mesh '{self.name}': {len(self.positions)} positions but "
                                  f"{len(self.uvs)} UVs")
+        if self.tangents is not None:
+            self.tangents = np.ascontiguousarray(self.tangents, dtype=np.float32).reshape(-1, 4)
+            if len(self.tangents) != len(self.positions):
+                raise ValueError(f"Mesh '{self.name}': {len(self.positions)} positions but "
+                                 f"{len(self.tangents)} tangents")
         if len(self.material_indices) != len(self.indices):
             raise ValueError(f"Mesh '{self.name}': {len(self.indices)} triangles but "
                              f"{len(self.material_indices)} material indices")
@@ -61,7 +69,8 @@ class ImageTexture:
     """An image a material's base colour is read from at the mesh's UVs: (H, W, 3 or 4),
     row 0 at the bottom (the order of Blender's Image.pixels). float32 pixels are linear;
     uint8 pixels are 8-bit values, sRGB-encoded when ``srgb`` (the GPU decodes them when
-    sampling, and builds the mipmaps in linear light). Alpha is not used."""
+    sampling, and builds the mipmaps in linear light). Alpha, where there is one, is linear
+    (straight, not premultiplied): a material's cut-out may read it (Material.alpha_texture)."""
 
     name: str
     pixels: np.ndarray
@@ -75,8 +84,7 @@ class ImageTexture:
             raise ValueError(f"Image '{self.name}': pixels must be (H, W, 3 or 4), "
                              f"not {px.shape}")
         if px.dtype != np.uint8:
-            px = np.nan_to_num(px[..., :3].astype(np.float32), nan=0.0, posinf=0.0,
-                               neginf=0.0)
+            px = np.nan_to_num(px.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
             self.srgb = False
         self.pixels = np.ascontiguousarray(px)
 
@@ -90,6 +98,18 @@ class ImageTexture:
                  if self.srgb else c).astype(np.float32)
         return table[px]
 
+    def mean_gray(self) -> float:
+        """The mean of gray(), from a few thousand texels: a material's plain value where an
+        image drives a float input."""
+        step = max(1, int(np.sqrt(self.pixels.shape[0] * self.pixels.shape[1] / 4096)))
+        return float(np.mean(self.linear(step) @ GRAY_WEIGHTS))
+
+
+ALPHA_CLIP = 0.5  # alpha under which a surface is cut out (surface.glsl's)
+# Blender's Color -> Float conversion (Cycles' linear_rgb_to_gray: the scene's luminance,
+# Rec.709 in Blender's configuration); surface.glsl's gray().
+GRAY_WEIGHTS = np.array([0.2126, 0.7152, 0.0722], np.float32)
+
 
 @dataclass
 class Material:
@@ -102,6 +122,19 @@ class Material:
     emission_color: tuple = (0.0, 0.0, 0.0)
     emission_strength: float = 0.0
     base_color_texture: ImageTexture | None = None  # replaces base_color where drawn
+    # Images into Roughness and Metallic (their colour's gray(), as Blender converts it):
+    # they replace the values where drawn, which then hold their means.
+    roughness_texture: ImageTexture | None = None
+    metallic_texture: ImageTexture | None = None
+    # A tangent-space Normal Map node's image (Non-Color) and Strength, on the mesh's
+    # tangents (Mesh.tangents; none: the normal is left as it is)
+    normal_texture: ImageTexture | None = None
+    normal_strength: float = 1.0
+    # Alpha: a cut-out where it is under ALPHA_CLIP (the G-buffer and the light maps leave
+    # those points out), from alpha_texture's alpha channel (an image's Alpha into the
+    # input; 1 where it has none) or else the plain value
+    alpha: float = 1.0
+    alpha_texture: ImageTexture | None = None
     # Principled BSDF (Blender's socket values)
     roughness: float = 0.5
     metallic: float = 0.0
@@ -124,6 +157,24 @@ class Material:
         return np.asarray(self.emission_color, np.float32) * np.float32(self.emission_strength)
 
     @property
+    def images(self) -> tuple:
+        """The images the material reads."""
+        return tuple(t for t in (self.base_color_texture, self.roughness_texture,
+                                 self.metallic_texture, self.normal_texture,
+                                 self.alpha_texture) if t is not None)
+
+    @property
+    def varies(self) -> bool:
+        """An image drives an input of the closures: they are set up per pixel."""
+        return self.roughness_texture is not None or self.metallic_texture is not None
+
+    @property
+    def has_cutout(self) -> bool:
+        """Some of the surface is cut out (an image's alpha, or a plain alpha under the
+        threshold: then all of it)."""
+        return self.alpha_texture is not None or self.alpha < ALPHA_CLIP
+
+    @property
     def is_glossy_bsdf(self) -> bool:
         return self.glossy_weight > 0.0
 
@@ -133,15 +184,20 @@ class Material:
         metal, coat or glossy)."""
         if self.is_glossy_bsdf:
             return True
-        if self.metallic > 1e-5 or self.coat_weight > 1e-5:
+        if self.is_metal or self.coat_weight > 1e-5:
             return True
         return self.specular_ior_level > 0.0 and self.ior != 1.0
 
     @property
     def has_metal_tint(self) -> bool:
         """A metal with Specular Tint: its F82 Fresnel needs a term of its own."""
-        return (not self.is_glossy_bsdf and self.metallic > 1e-5
+        return (not self.is_glossy_bsdf and self.is_metal
                 and any(min(float(t), 1.0) != 1.0 for t in self.specular_tint[:3]))
+
+    @property
+    def is_metal(self) -> bool:
+        """Metallic somewhere: the plain value, or an image into it."""
+        return self.metallic > 1e-5 or self.metallic_texture is not None
 
     @property
     def has_coat(self) -> bool:

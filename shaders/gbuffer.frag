@@ -13,7 +13,19 @@ in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
 
-uniform vec3 u_emission;
+uniform vec3 u_emission;  // Emission Color x Strength (with an image: unused)
+#ifdef EMISSION_MAP  // images into Emission Color: some material of the scene has one
+uniform bool u_emission_textured;
+uniform sampler2D u_emission_texture;  // decoded as the base colour's (sRGB or linear)
+uniform float u_emission_strength;
+
+vec3 material_emission(vec2 uv) {
+    vec3 texel = texture(u_emission_texture, uv).rgb;  // outside the uniform branch
+    return u_emission_textured ? texel * u_emission_strength : u_emission;
+}
+#else
+vec3 material_emission(vec2 uv) { return u_emission; }
+#endif
 uniform vec3 u_world;  // the world's uniform light, which the lobes reflect (SPECULAR)
 
 void main() {
@@ -26,7 +38,7 @@ void main() {
     s.position = v_world;
     s.depth = dot(v_world - u_camera_pos, u_camera_forward);
     s.normal = n;
-    s.emission = u_emission;
+    s.emission = material_emission(v_uv);
 #ifdef SPECULAR
     // The closures depend on the view, not on the light: set up once here for every light.
     vec3 glossy_albedo;

@@ -88,6 +88,8 @@ class Frame:
     textured: bool  # some material has an image: the program variant that reads UVs
     emission: bool  # some material emits, or the world lights lobes: the G-buffer carries
     # emission (with the world's light on the lobes, which only Combined needs, folded in)
+    emission_mapped: bool  # ... an image into Emission Color: the G-buffer reads it
+    # (EMISSION_MAP)
     specular: bool  # some material has a GGX lobe: the G-buffer carries lobes (SPECULAR)
     metal_tint: bool  # ... a metal with Specular Tint (METAL_TINT)
     coat: bool  # ... a coat (COAT)
@@ -132,6 +134,10 @@ class Frame:
 
     def emission_define(self) -> dict:
         return {"EMISSION": 1} if self.emission else {}
+
+    def emission_map_define(self) -> dict:
+        """The G-buffer's variant that reads images into Emission Color."""
+        return {"EMISSION_MAP": 1} if self.emission_mapped else {}
 
     def outputs_define(self) -> dict:
         return {"ALL_OUTPUTS": 1} if self.all_outputs else {}
@@ -208,8 +214,10 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         all_outputs=(bool(wanted & _all_outputs_passes(film)) or light_passes
                      or (aa > 1 and film is None)),
         textured=any(m.base_color_texture is not None for m in scene.materials),
-        emission=any(np.any(m.emission > 0) for m in scene.materials)
+        emission=any(m.emits for m in scene.materials)
         or (specular and any(c > 0.0 for c in scene.world.color[:3])),
+        emission_mapped=any(m.emits and m.emission_texture is not None
+                            for m in scene.materials),
         specular=specular,
         metal_tint=specular and any(m.has_metal_tint for m in scene.materials),
         coat=specular and any(m.has_coat for m in scene.materials),

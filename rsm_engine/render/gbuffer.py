@@ -171,6 +171,7 @@ def render_film_samples(device: Device, frame: Frame, geometry: Geometry,
 
 def _program(device, frame, camera, **defines):
     program = device.programs.get("scene.vert", "gbuffer.frag", **frame.emission_define(),
+                                  **frame.emission_map_define(),
                                   **frame.textures_define(), **frame.material_define(),
                                   **frame.surface_define(), **defines)
     set_uniforms(program, u_view_proj=camera["u_camera_view_proj"], u_jitter=np.zeros(2),

@@ -119,7 +119,7 @@ class Material:
 
     name: str = "Material"
     base_color: tuple = (0.8, 0.8, 0.8)  # linear albedo (with a texture: its mean)
-    emission_color: tuple = (0.0, 0.0, 0.0)
+    emission_color: tuple = (0.0, 0.0, 0.0)  # with emission_texture: the image's mean
     emission_strength: float = 0.0
     base_color_texture: ImageTexture | None = None  # replaces base_color where drawn
     # Images into Roughness and Metallic (their colour's gray(), as Blender converts it):
@@ -135,6 +135,9 @@ class Material:
     # input; 1 where it has none) or else the plain value
     alpha: float = 1.0
     alpha_texture: ImageTexture | None = None
+    # An image into Emission Color (an Emission shader's Color), times emission_strength:
+    # it replaces emission_color where drawn
+    emission_texture: ImageTexture | None = None
     # Principled BSDF (Blender's socket values)
     roughness: float = 0.5
     metallic: float = 0.0
@@ -157,11 +160,17 @@ class Material:
         return np.asarray(self.emission_color, np.float32) * np.float32(self.emission_strength)
 
     @property
+    def emits(self) -> bool:
+        return bool(np.any(self.emission > 0) or (self.emission_texture is not None
+                                                  and self.emission_strength > 0))
+
+    @property
     def images(self) -> tuple:
         """The images the material reads."""
         return tuple(t for t in (self.base_color_texture, self.roughness_texture,
                                  self.metallic_texture, self.normal_texture,
-                                 self.alpha_texture) if t is not None)
+                                 self.alpha_texture, self.emission_texture)
+                     if t is not None)
 
     @property
     def varies(self) -> bool:

@@ -38,7 +38,8 @@ def set_material(program, material, geometry, tables=None):
     """A material's uniforms for surface.glsl: its base colour (its image, from the
     GeometryCache, or the plain colour) and its Principled or Glossy BSDF values (with
     images into Roughness and Metallic for PIXEL_CLOSURES programs, the normal map's for
-    NORMAL_MAP ones, the alpha for ALPHA ones). With
+    NORMAL_MAP ones, the alpha for ALPHA ones, the emission image for EMISSION_MAP ones).
+    With
     ``tables`` (brdf_tables.brdf_textures, for SPECULAR programs) they are bound first and
     the image after them, so no two samplers share a unit."""
     image = material.base_color_texture
@@ -60,12 +61,15 @@ def set_material(program, material, geometry, tables=None):
                  u_normal_mapped=material.normal_texture is not None,
                  u_normal_strength=float(material.normal_strength),
                  u_alpha=float(material.alpha),
-                 u_alpha_textured=material.alpha_texture is not None)
+                 u_alpha_textured=material.alpha_texture is not None,
+                 u_emission_textured=material.emission_texture is not None,
+                 u_emission_strength=float(material.emission_strength))
     textures = dict(tables or {})
     for name, texture in (("u_base_texture", image), ("u_roughness_texture", roughness),
                           ("u_metallic_texture", metallic),
                           ("u_normal_texture", material.normal_texture),
-                          ("u_alpha_texture", material.alpha_texture)):
+                          ("u_alpha_texture", material.alpha_texture),
+                          ("u_emission_texture", material.emission_texture)):
         if texture is not None:
             textures[name] = geometry.image(texture)
     if textures:

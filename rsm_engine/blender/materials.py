@@ -2,23 +2,23 @@
 """Materials, images and the world, read from their shading nodes.
 
 A Principled BSDF, Diffuse BSDF, Glossy BSDF, Mix Shader of a Diffuse and a Glossy BSDF or
-Emission surface is read as plain values, with an Image Texture into the base colour and into
-a Principled BSDF's Roughness and Metallic; anything else falls back to the Viewport Display
-colour, and ``material_gaps`` names what was not read (and the Principled inputs that are not
-modelled) so the user is told.
+Emission surface is read as plain values, with an Image Texture into the base colour, into
+a Principled BSDF's Roughness and Metallic and into the Emission Color; anything else falls
+back to the Viewport Display colour, and ``material_gaps`` names what was not read (and the
+Principled inputs that are not modelled) so the user is told.
 """
 from __future__ import annotations
-
-import os
 
 import bpy
 import numpy as np
 
-from ..render.scene import ImageTexture, Material, World
+from ..render.scene import Material, World
+from .images import image_from_blender
 
 _ALWAYS_NODES = bpy.app.version >= (5, 0, 0)
 DEFAULT_MATERIAL = Material(name="Default", base_color=(0.8, 0.8, 0.8))
 _BASE_COLOR_INPUT = {'BSDF_PRINCIPLED': "Base Color", 'BSDF_DIFFUSE': "Color"}
+_EMISSION_INPUT = {'BSDF_PRINCIPLED': "Emission Color", 'EMISSION': "Color"}
 # Principled BSDF sockets -> core Material fields, read as plain values.
 _PRINCIPLED_VALUES = {"Roughness": "roughness", "Metallic": "metallic", "IOR": "ior",
                       "Specular IOR Level": "specular_ior_level", "Coat Weight": "coat_weight",
@@ -124,9 +124,20 @@ def base_color_image(mat):
 
 def reads_uvs(mat) -> bool:
     """Whether ``mat`` reads an image at the mesh's UVs (base colour, roughness, metallic,
-    normal map)."""
+    normal map, emission)."""
     return (base_color_image(mat) is not None or bool(value_images(mat))
-            or normal_map(mat) is not None)
+            or normal_map(mat) is not None or emission_image(mat) is not None)
+
+
+def emission_image(mat):
+    """(Image Texture node, the input it drives) of an image's Color into a Principled
+    BSDF's Emission Color or an Emission shader's Color, or None."""
+    if mat is None or not _uses_nodes(mat):
+        return None
+    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
+    name = _EMISSION_INPUT.get(node.type) if node is not None else None
+    image = _image_into(node, name, "Color") if name else None
+    return None if image is None else (image, name)
 
 
 def normal_map(mat):
@@ -177,66 +188,14 @@ def value_images(mat) -> dict:
     return {name: src for name, src in found.items() if src is not None}
 
 
-def _image_key(img, node):
-    """What an image's pixels depend on, or None when that cannot be told (edited in
-    Blender since it was loaded, a movie or sequence): then it is read every time."""
-    if img.is_dirty or img.source not in ('FILE', 'GENERATED'):
-        return None
-    stamp = None
-    if img.packed_file is not None:
-        stamp = ("packed", img.packed_file.size)
-    elif img.source == 'FILE':
-        try:
-            stamp = os.stat(bpy.path.abspath(img.filepath, library=img.library)).st_mtime_ns
-        except OSError:
-            return None
-    else:
-        stamp = (img.generated_type, tuple(img.generated_color), img.generated_width,
-                 img.generated_height, img.use_generated_float)
-    return (img.name, tuple(img.size), img.channels, img.is_float,
-            img.colorspace_settings.name, img.filepath_raw, stamp, node.interpolation,
-            node.extension)
-
-
-def image_from_blender(node, cache=None) -> ImageTexture | None:
-    """An Image Texture node's image, or None when it has no pixels (a missing file). Reading
-    one is the slow part (a 4K image: ~1 s of Image.pixels), so ``cache`` (a
-    scene_cache.CachePass) hands back the same ImageTexture while the image is unchanged,
-    and the renderer keeps its texture for as long as it gets that object."""
-    if cache is None:
-        return _read_image(node)
-    img = node.image
-    return cache.image(img.as_pointer(), _image_key(img, node), lambda: _read_image(node))
-
-
-def _read_image(node) -> ImageTexture | None:
-    """Byte images stay 8-bit, sRGB-encoded unless their colour space is Non-Color or
-    linear (the GPU decodes them); float images are linear already."""
-    img = node.image
-    width, height = (int(v) for v in img.size)
-    channels = int(img.channels)
-    if width * height * channels == 0:
-        return None
-    px = np.empty(width * height * channels, np.float32)
-    img.pixels.foreach_get(px)
-    px = px.reshape(height, width, channels)
-    if channels < 3:
-        px = np.repeat(px[..., :1], 3, axis=2)
-    if not img.is_float:
-        px = (px * 255.0 + 0.5).astype(np.uint8)  # what the byte buffer holds
-    return ImageTexture(
-        name=img.name, pixels=px, srgb="sRGB" in img.colorspace_settings.name,
-        interpolation="Closest" if node.interpolation == 'Closest' else "Linear",
-        extension="REPEAT" if node.extension == 'REPEAT' else "EXTEND")
-
-
 # --------------------------------------------------------------------------- materials, world
 
 def material_from_blender(mat, cache=None) -> Material:
     """Principled BSDF / Diffuse / Glossy / Mix of Diffuse and Glossy / Emission read from
     the node tree, else diffuse_color; Image Textures into the base colour, Roughness and
-    Metallic (the plain values are then their means), an image's Alpha into Alpha and a
-    Normal Map's image come along. Images come from ``cache`` when unchanged
+    Metallic (the plain values are then their means), an image's Alpha into Alpha, a
+    Normal Map's image and an image into Emission Color (or an Emission shader's Color) come
+    along. Images come from ``cache`` when unchanged
     (image_from_blender)."""
     if mat is None:
         return DEFAULT_MATERIAL
@@ -245,10 +204,8 @@ def material_from_blender(mat, cache=None) -> Material:
     image_node_base = base_color_image(mat)
     if image_node_base is not None:
         texture = image_from_blender(image_node_base, cache)
-        if texture is not None:  # its mean, from a few thousand texels
-            step = max(1, int(np.sqrt(texture.pixels.shape[0] * texture.pixels.shape[1]
-                                      / 4096)))
-            base = tuple(float(v) for v in texture.linear(step).reshape(-1, 3).mean(axis=0))
+        if texture is not None:
+            base = _image_mean(texture)
     node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL') if _uses_nodes(mat) else None
     values = dict(base_color=base)
     if node is not None:
@@ -269,7 +226,18 @@ def material_from_blender(mat, cache=None) -> Material:
         image = image_from_blender(mapped[0], cache)
         if image is not None:
             values.update(normal_texture=image, normal_strength=mapped[1])
+    glow = emission_image(mat)
+    image = None if glow is None else (texture if glow[0] == image_node_base
+                                       else image_from_blender(glow[0], cache))
+    if image is not None:  # the plain colour holds its mean (whether the material emits)
+        values.update(emission_texture=image, emission_color=_image_mean(image))
     return Material(name=mat.name, base_color_texture=texture, **values)
+
+
+def _image_mean(image) -> tuple:
+    """An image's mean linear colour, from a few thousand texels."""
+    step = max(1, int(np.sqrt(image.pixels.shape[0] * image.pixels.shape[1] / 4096)))
+    return tuple(float(v) for v in image.linear(step).reshape(-1, 3).mean(axis=0))
 
 
 def _surface_values(node, base, textured) -> dict:
@@ -343,6 +311,9 @@ def material_gaps(mat) -> list:
     base = _BASE_COLOR_INPUT.get(node.type)
     if base_color_image(mat) is not None:
         images[base] = base_color_image(mat)
+    glow = emission_image(mat)
+    if glow is not None:
+        images[glow[1]] = glow[0]
     gaps = _input_gaps(node, images) + _normal_gaps(mat, node)
     alpha = _socket_value(node, "Alpha", 1.0) if "Alpha" in node.inputs else 1.0
     if 0.0 < alpha < 1.0:  # Cycles blends it; we cut out under 0.5, keep it above

@@ -16,7 +16,7 @@ object is what saves both the extraction and the upload. A mesh is looked up in 
    change (a modifier or shape key that animates) gives another digest.
 
 An image is kept by its pointer with a key of what its pixels depend on
-(materials._image_key).
+(images._image_key).
 
 Each user (final renders, previews, each viewport) keeps what its last extraction used; the
 rest is dropped, so the cache holds at most the meshes and images of the frames on screen.

@@ -1,6 +1,6 @@
 """Image Texture nodes into a Principled BSDF's Roughness and Metallic: read as Blender
-converts their colour to a float (gray), with the base colour's UVs and image cache
-(tests/fidelity/test_textures_vs_cycles.py renders them against Cycles)."""
+converts their colour to a float (gray), with the base colour's UVs and image cache; and into
+Emission Color (tests/fidelity/test_textures_vs_cycles.py renders them against Cycles)."""
 import sys
 
 import numpy as np
@@ -9,7 +9,8 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from tests.devkit.blender import ADDON  # noqa: E402
-from tests.devkit.material_scenes import GRAY, ROUGH, textured_plane  # noqa: E402
+from tests.devkit.material_scenes import (GRAY, ROUGH, emission_plane, glow_texels,  # noqa: E402
+                                         textured_plane)
 
 
 def module(name):
@@ -41,3 +42,24 @@ def test_an_images_alpha_into_roughness_is_reported_not_read(addon):
     assert m.roughness_texture is None and m.metallic_texture is None
     assert set(mats.material_gaps(mat)) == {"Image Texture into Roughness",
                                            "Image Texture into Metallic"}
+
+
+@pytest.mark.parametrize("shader", ["PRINCIPLED", "EMISSION"])
+def test_an_image_into_emission_color_is_read(addon, shader):
+    """The image into a Principled BSDF's Emission Color or an Emission shader's Color
+    comes along (sRGB, decoded by the GPU), with Emission Strength, the plain colour its
+    mean, UVs on the mesh; nothing is reported as not read."""
+    sc, mat = emission_plane(shader, strength=2.5)
+    mats = module("materials")
+    m = mats.material_from_blender(mat)
+    assert m.emission_texture is not None and m.emission_texture.srgb
+    assert m.emission_strength == pytest.approx(2.5)
+    want = glow_texels()
+    np.testing.assert_allclose(m.emission_texture.pixels[..., :3] / 255.0, want,
+                               atol=0.51 / 255)
+    assert np.all(np.asarray(m.emission_color) > 0.05) and m.emits
+    assert m.base_color_texture is None
+    assert mats.material_gaps(mat) == []
+    dg = bpy.context.evaluated_depsgraph_get()
+    scene, _ = module("extract").extract_scene(dg, sc.camera.evaluated_get(dg), 32, 32)
+    assert all(mesh.uvs is not None for mesh in scene.meshes)

@@ -157,3 +157,51 @@ def leaf_scene(card_visible=False, size=64):
     top_view(sc, 2.4, size)
     bpy.context.view_layer.update()
     return sc, mat
+
+
+def glow_texels(n=24):
+    """A smooth periodic RGB pattern, numpy only, (n, n, 3) rows bottom-up: waves in red,
+    green and blue along different directions (every channel from 0 to 1)."""
+    j, i = np.mgrid[0:n, 0:n]
+    u, v = (i + 0.5) / n, (j + 0.5) / n
+    red = 0.5 + 0.5 * np.sin(2 * np.pi * 2 * u) * np.cos(2 * np.pi * v)
+    green = 0.5 + 0.5 * np.cos(2 * np.pi * (u + v))
+    blue = 0.5 + 0.5 * np.sin(2 * np.pi * v)
+    return np.stack([red, green, blue], axis=2)
+
+
+def emission_plane(shader="PRINCIPLED", strength=2.5, size=48, interpolation="Linear"):
+    """A 2 m plane whose Emission Color (``shader`` 'PRINCIPLED', base colour 0.3 gray) or
+    Emission shader's Color ('EMISSION') is glow_texels (8-bit sRGB, Linear: magnified 2x,
+    so no mipmap is read) times ``strength``, under a spot of radius 0; ``size`` px.
+    Returns (scene, material)."""
+    import bpy
+    reset_startup_scene(empty=True)
+    sc = bpy.context.scene
+    bpy.ops.mesh.primitive_plane_add(size=2.0)
+    plane = bpy.context.active_object
+    mat = bpy.data.materials.new("Glow")
+    tree = mat.node_tree
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = image("Glow", glow_texels(), colorspace="sRGB")
+    tex.interpolation = interpolation
+    if shader == "EMISSION":
+        node = tree.nodes.new("ShaderNodeEmission")
+        node.inputs["Strength"].default_value = strength
+        tree.links.new(node.outputs["Emission"],
+                       tree.nodes["Material Output"].inputs["Surface"])
+        tree.links.new(tex.outputs["Color"], node.inputs["Color"])
+    else:
+        node = tree.nodes["Principled BSDF"]
+        node.inputs["Base Color"].default_value = (0.3, 0.3, 0.3, 1.0)
+        node.inputs["Emission Strength"].default_value = strength
+        tree.links.new(tex.outputs["Color"], node.inputs["Emission Color"])
+    plane.data.materials.append(mat)
+    light = bpy.data.lights.new("Spot", 'SPOT')
+    light.energy, light.shadow_soft_size = 60.0, 0.0
+    light.spot_size, light.spot_blend = math.pi, 0.0
+    spot = bpy.data.objects.new("Spot", light)
+    spot.location = (0.15, 0.1, 1.2)
+    sc.collection.objects.link(spot)
+    top_view(sc, 2.0, size)
+    return sc, mat

@@ -30,7 +30,7 @@ def object_mesh(obj, cache):
     ``cache`` (a scene_cache.CachePass) when it is unchanged; None when it has no faces."""
     if obj.type == 'MESH':
         data = obj.data
-        return _cached(cache, data, data.name, render_uvs(data, obj), by_identity=True)
+        return _cached(cache, data, data.name, *render_uvs(data, obj), by_identity=True)
     try:
         me = obj.to_mesh()
     except RuntimeError:
@@ -39,53 +39,71 @@ def object_mesh(obj, cache):
         if me is None:
             return None
         # to_mesh() gives a new mesh each time: only its content can be recognized.
-        return _cached(cache, me, obj.name, render_uvs(me, obj), by_identity=False)
+        return _cached(cache, me, obj.name, *render_uvs(me, obj), by_identity=False)
     finally:
         obj.to_mesh_clear()
 
 
-def _cached(cache, me, name, uvs, by_identity):
+def _cached(cache, me, name, uvs, tangent_map, by_identity):
+    """The tangents (calc_tangents, the slow part of a normal-mapped mesh) are computed only
+    when the mesh is built, not to look it up."""
     return cache.mesh(
-        identity=mesh_identity(me, uvs) if by_identity else None,
-        content_key=lambda: content_key(me, name, uvs),
-        build=lambda: mesh_from_blender(me, name=name, uvs=uvs))
+        identity=mesh_identity(me, uvs, tangent_map) if by_identity else None,
+        content_key=lambda: content_key(me, name, uvs, tangent_map),
+        build=lambda: mesh_from_blender(me, name=name, uvs=with_tangents(me, uvs,
+                                                                         tangent_map)))
 
 
-def mesh_identity(me, uvs):
+def mesh_identity(me, uvs, tangent_map=None):
     """(pointer, session_uid, what it carries per corner) of an evaluated mesh, or None
     without a session_uid. Blender gives an evaluated mesh a new session_uid whenever it
     evaluates it again and never reuses one within a session, while a pointer alone can be
     reused."""
     uid = getattr(me, "session_uid", None)
-    corner_width = None if uvs is None else uvs.shape[1]  # UVs, or UVs and tangents
-    return (me.as_pointer(), uid, corner_width) if uid is not None else None
+    corner_width = None if uvs is None else uvs.shape[1]
+    return (me.as_pointer(), uid, corner_width, tangent_map) if uid is not None else None
 
 
-def content_key(me, name, uvs):
+def content_key(me, name, uvs, tangent_map=None):
     """What the Mesh built from ``me`` depends on: its name, its data, the UVs it carries (a
-    material that starts reading an image changes the Mesh, not the evaluated mesh)."""
+    material that starts reading an image changes the Mesh, not the evaluated mesh) and the
+    UV map its tangents follow (with that map's UVs where it is not the render map)."""
     uv_digest = None if uvs is None else hashlib.sha1(uvs.tobytes()).digest()
-    return (name, fingerprint(me), uv_digest)
+    tangents = None
+    if tangent_map is not None:
+        layer = me.uv_layers.get(tangent_map)
+        tangents = (tangent_map, None if layer is None or layer.active_render else
+                    hashlib.sha1(_get(layer.uv, "vector", len(me.loops), np.float32,
+                                      2).tobytes()).digest())
+    return (name, fingerprint(me), uv_digest, tangents)
 
 
 def render_uvs(me, obj=None):
-    """(corners, 2) float32 UVs of the render UV map when a material of ``me`` (or one
-    linked to ``obj``'s slots) reads an image (materials.reads_uvs), else None: other meshes
-    keep shared smooth vertices. Where a material maps normals, (corners, 6): the UVs, then
-    the map's tangent and bitangent sign as calc_tangents (MikkTSpace) gives them."""
+    """((corners, 2) float32 UVs of the render UV map, the UV map whose tangents a Normal Map
+    reads) when a material of ``me`` (or one linked to ``obj``'s slots) reads an image
+    (materials.reads_uvs), else (None, None): other meshes keep shared smooth vertices.
+    The tangent map is None where no material maps normals."""
     mats = list(me.materials) + ([s.material for s in obj.material_slots] if obj else [])
     if not any(materials.reads_uvs(m) for m in mats):
-        return None
+        return None, None
     layer = next((uv for uv in me.uv_layers if uv.active_render), None) or me.uv_layers.active
     if layer is None:
-        return None
+        return None, None
     uvs = _get(layer.uv, "vector", len(me.loops), np.float32, 2)
     maps = [materials.normal_map(m) for m in mats]
     maps = [m for m in maps if m is not None]
     if not maps:
-        return uvs
+        return uvs, None
     named = maps[0][2]  # the Normal Map node's UV Map, if the mesh has it
-    tangents = corner_tangents(me, named if me.uv_layers.get(named) else layer.name)
+    return uvs, named if me.uv_layers.get(named) else layer.name
+
+
+def with_tangents(me, uvs, tangent_map):
+    """The UVs with the tangent map's tangents and bitangent signs after them, (corners, 6),
+    as calc_tangents (MikkTSpace) gives them; the UVs alone where it cannot."""
+    if uvs is None or tangent_map is None:
+        return uvs
+    tangents = corner_tangents(me, tangent_map)
     return uvs if tangents is None else np.hstack([uvs, tangents])
 
 

@@ -57,3 +57,39 @@ def test_normal_maps_on_n_gons_are_reported(addon):
     scene, stats = ex.extract_scene(dg, sc.camera.evaluated_get(dg), 32, 32)
     assert scene.meshes[0].tangents is None
     assert stats.skipped.get(ex.NO_TANGENTS) == {plane.name}
+
+
+def test_tangents_are_cached_with_the_mesh(addon, monkeypatch):
+    """calc_tangents runs when the mesh is built, not to find it: a second extraction of the
+    unchanged mesh (the viewport's redraw: by identity; a second F12: by content, through a
+    new depsgraph) takes the cached Mesh and computes no tangents; an edit of the mesh
+    does, and so does a Normal Map that switches to another UV map."""
+    sc, plane, mat = mapped_plane()
+    meshes, extract = module("meshes"), module("extract")
+    cache = module("scene_cache").SceneCache()
+    calls = []
+    real = meshes.corner_tangents
+    monkeypatch.setattr(meshes, "corner_tangents",
+                        lambda me, uv_map: calls.append(uv_map) or real(me, uv_map))
+
+    def extracted(user="final"):
+        dg = bpy.context.evaluated_depsgraph_get()
+        scene, _ = extract.extract_scene(dg, sc.camera.evaluated_get(dg), 32, 32,
+                                         cache=cache.begin(user))
+        return scene.meshes[0]
+
+    first = extracted()
+    assert len(calls) == 1 and first.tangents is not None
+    assert extracted() is first and len(calls) == 1  # same evaluated mesh: identity
+    assert extracted("viewport-1") is first and len(calls) == 1  # another user: content
+    for v in plane.data.vertices:
+        v.co.x *= 1.5
+    plane.data.update()
+    edited = extracted()
+    assert edited is not first and len(calls) == 2
+    plane.data.uv_layers.new(name="Other")
+    plane.data.uv_layers["Other"].uv.foreach_set(
+        "vector", np.random.default_rng(1).random(2 * len(plane.data.loops)))
+    mat.node_tree.nodes["Normal Map"].uv_map = "Other"
+    other = extracted()
+    assert other is not edited and calls[-1] == "Other" and len(calls) == 3

@@ -28,8 +28,8 @@ _UNSUPPORTED = {'CURVES': "hair curves", 'POINTCLOUD': "point clouds", 'VOLUME':
 NON_FINITE_FACES = "faces with NaN or infinite vertex coordinates"
 NON_FINITE_OBJECTS = "objects with a NaN or infinite transform"
 NON_FINITE_LIGHTS = "lights with a NaN or infinite transform, colour or power"
-NO_TANGENTS = ("normal maps on n-gons (Blender gives their tangents for triangles and quads "
-               "only: a Triangulate modifier makes them; the mesh's own normals stand in)")
+NO_TANGENTS = ("normal maps on meshes whose tangents could not be computed (the mesh's own "
+               "normals stand in)")
 NARROW_SPREAD = "the Spread of area lights below 180 degrees (shaded as a plain emitter)"
 # Material nodes read as plain values instead (materials.material_gaps), reported the same way.
 MATERIAL_NODES = ("material nodes beyond plain colours and values (the Viewport Display "

@@ -109,17 +109,68 @@ def with_tangents(me, uvs, tangent_map):
 
 def corner_tangents(me, uv_map):
     """(corners, 4) float32: Blender's tangents of ``uv_map`` and the bitangent signs, or
-    None where it cannot compute them (calc_tangents takes triangles and quads only)."""
+    None where it cannot compute them. calc_tangents takes triangles and quads only: a mesh
+    with n-gons gets tangents built alike from its loop triangles (_triangulated_tangents).
+    """
     try:
         me.calc_tangents(uvmap=uv_map)
     except RuntimeError:
-        return None
+        return _triangulated_tangents(me, uv_map)
     try:
-        n = len(me.loops)
-        return np.hstack([_get(me.loops, "tangent", n, np.float32, 3),
-                          _get(me.loops, "bitangent_sign", n, np.float32)[:, None]])
+        return _read_tangents(me)
     finally:
         me.free_tangents()
+
+
+def _read_tangents(me):
+    n = len(me.loops)
+    return np.hstack([_get(me.loops, "tangent", n, np.float32, 3),
+                      _get(me.loops, "bitangent_sign", n, np.float32)[:, None]])
+
+
+def _triangulated_tangents(me, uv_map):
+    """corner_tangents of a mesh with n-gons, from its loop triangles (the triangles Cycles
+    shades), as MikkTSpace builds them: each triangle's dP/du (normalised; the bitangent's
+    sign its UV orientation), projected on a corner's normal and weighted by the corner's
+    angle, summed over the corners that share a vertex, UV, normal and orientation. Not
+    bit-exact MikkTSpace (which also splits and merges groups by angle)."""
+    layer = me.uv_layers.get(uv_map)
+    if layer is None or not len(me.loop_triangles):
+        return None
+    n = len(me.loops)
+    tris = _get(me.loop_triangles, "loops", len(me.loop_triangles), np.int32, 3)
+    corner_vert = _get(me.loops, "vertex_index", n, np.int32)
+    co = _get(me.vertices, "co", len(me.vertices), np.float32, 3).astype(np.float64)
+    uv = _get(layer.uv, "vector", n, np.float32, 2)
+    normal = _get(me.corner_normals, "vector", n, np.float32, 3)
+    p, t = co[corner_vert[tris]], uv[tris].astype(np.float64)  # (T, 3, 3), (T, 3, 2)
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    tangent = e1 * d2[:, 1:] - e2 * d1[:, 1:]  # dP/du x det
+    length = np.linalg.norm(tangent, axis=1, keepdims=True)
+    tangent = np.where(length > 0, tangent / np.where(length > 0, length, 1.0), 0.0)
+    tangent *= np.where(det < 0, -1.0, 1.0)[:, None]
+    sign = np.where(det < 0, -1.0, 1.0)
+    sums = np.zeros((n, 3))
+    for k in range(3):  # each corner of each triangle
+        c = tris[:, k]
+        a, b = p[:, (k + 1) % 3] - p[:, k], p[:, (k + 2) % 3] - p[:, k]
+        cos = np.einsum("ij,ij->i", a, b) / np.maximum(
+            np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
+        nc = normal[c].astype(np.float64)
+        along = tangent - nc * np.einsum("ij,ij->i", tangent, nc)[:, None]
+        np.add.at(sums, c, along * np.arccos(np.clip(cos, -1.0, 1.0))[:, None])
+    signs = np.ones(n, np.float32)
+    signs[tris.ravel()] = np.repeat(sign, 3)
+    # corners of one vertex with the same UV, normal and orientation share their tangent
+    keys = np.hstack([corner_vert[:, None].astype(np.float32), uv, normal, signs[:, None]])
+    _, group = np.unique(keys, axis=0, return_inverse=True)
+    group = group.ravel()
+    summed = np.stack([np.bincount(group, sums[:, i]) for i in range(3)], axis=1)[group]
+    length = np.linalg.norm(summed, axis=1, keepdims=True)
+    summed = np.where(length > 0, summed / np.where(length > 0, length, 1.0), 0.0)
+    return np.hstack([summed, signs[:, None]]).astype(np.float32)
 
 
 # --------------------------------------------------------------------------- geometry

@@ -43,20 +43,42 @@ def test_an_unread_normal_input_is_reported(addon):
     assert module("materials").material_gaps(mat) == ["Normal Map into Normal"]
 
 
-def test_normal_maps_on_n_gons_are_reported(addon):
-    """calc_tangents refuses n-gons: the object keeps its own normals and is named."""
-    sc, plane, _ = mapped_plane()
-    bpy.ops.object.mode_set(mode='EDIT')
-    bpy.ops.mesh.select_all(action='SELECT')
-    bpy.ops.mesh.subdivide(number_cuts=1)
-    bpy.ops.mesh.dissolve_faces()  # one face of 8 corners
-    bpy.ops.object.mode_set(mode='OBJECT')
+def test_normal_maps_on_n_gons_get_tangents(addon):
+    """calc_tangents refuses n-gons: their tangents are built from the loop triangles
+    instead ((1, 0, 0), sign +1 on the flat plane, as calc_tangents gives on its quad), and
+    nothing is reported."""
+    sc, plane, _ = mapped_plane(ngon=True)  # one face of 8 corners
     assert max(len(p.vertices) for p in plane.data.polygons) > 4
     ex = module("extract")
     dg = bpy.context.evaluated_depsgraph_get()
     scene, stats = ex.extract_scene(dg, sc.camera.evaluated_get(dg), 32, 32)
-    assert scene.meshes[0].tangents is None
-    assert stats.skipped.get(ex.NO_TANGENTS) == {plane.name}
+    tangents = scene.meshes[0].tangents
+    assert tangents is not None
+    np.testing.assert_allclose(tangents, np.tile((1.0, 0.0, 0.0, 1.0), (len(tangents), 1)),
+                               atol=1e-6)
+    assert ex.NO_TANGENTS not in stats.skipped
+
+
+def test_loop_triangle_tangents_follow_calc_tangents(addon):
+    """The n-gons' tangents, built from loop triangles, against calc_tangents where both
+    work: the same on a UV sphere (every corner: cos >= 1 - 1e-6), and cos >= 0.95 for 99%
+    of Suzanne's corners (MikkTSpace merges its groups by angle, which this does not;
+    measured: median 0.99975, 1st percentile 0.966, worst 0.885)."""
+    meshes = module("meshes")
+    for prim, median, p1, worst in (("uv_sphere", 1.0 - 1e-6, 1.0 - 1e-6, 1.0 - 1e-6),
+                                    ("monkey", 0.999, 0.95, 0.8)):
+        mapped_plane()
+        getattr(bpy.ops.mesh, f"primitive_{prim}_add")()
+        bpy.ops.object.shade_smooth()
+        obj = bpy.context.active_object
+        me = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+        name = me.uv_layers.active.name
+        want = meshes.corner_tangents(me, name)
+        got = meshes._triangulated_tangents(me, name)
+        cos = np.einsum("ij,ij->i", got[:, :3], want[:, :3])
+        assert np.median(cos) >= median and np.percentile(cos, 1) >= p1, prim
+        assert cos.min() >= worst, prim
+        assert np.all(got[:, 3] == want[:, 3])
 
 
 def test_tangents_are_cached_with_the_mesh(addon, monkeypatch):

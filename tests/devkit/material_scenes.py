@@ -75,15 +75,22 @@ def textured_plane(output="Color"):
     return sc, mat
 
 
-def mapped_plane(strength=1.0, node_input="Color", turn=0.0):
-    """A 2 m plane (turned ``turn`` about z: a quarter turn keeps it framed) with NORMALS
-    (Closest) through a Normal Map node (its ``node_input``) into a Principled BSDF of
-    roughness 0.4, under an oblique sun; 32 px. Returns (scene, plane, material)."""
+def mapped_plane(strength=1.0, node_input="Color", turn=0.0, ngon=False):
+    """A 2 m plane (turned ``turn`` about z: a quarter turn keeps it framed; with ``ngon``
+    one face of 8 corners) with NORMALS (Closest) through a Normal Map node (its
+    ``node_input``) into a Principled BSDF of roughness 0.4, under an oblique sun; 32 px.
+    Returns (scene, plane, material)."""
     import bpy
     reset_startup_scene(empty=True)
     sc = bpy.context.scene
     bpy.ops.mesh.primitive_plane_add(size=2.0)
     plane = bpy.context.active_object
+    if ngon:
+        bpy.ops.object.mode_set(mode='EDIT')
+        bpy.ops.mesh.select_all(action='SELECT')
+        bpy.ops.mesh.subdivide(number_cuts=1)
+        bpy.ops.mesh.dissolve_faces()
+        bpy.ops.object.mode_set(mode='OBJECT')
     plane.rotation_euler = (0.0, 0.0, turn)
     mat = bpy.data.materials.new("Mapped")
     tree = mat.node_tree

@@ -38,11 +38,13 @@ def test_textured_roughness_and_metallic_match_cycles(addon):
     assert max(means) > 1.5 * min(means)
 
 
-@pytest.mark.parametrize("strength,turn", [(1.0, 0.0), (0.5, np.pi / 2)])
-def test_normal_mapped_plane_matches_cycles(addon, strength, turn):
+@pytest.mark.parametrize("strength,turn,ngon", [(1.0, 0.0, False), (0.5, np.pi / 2, False),
+                                               (0.5, 0.0, True)])
+def test_normal_mapped_plane_matches_cycles(addon, strength, turn, ngon):
     """Each texel's quarter within 0.03 rRMSE of Cycles, highlight included (Cycles also
-    softens the diffuse terminator on mapped normals, which we do not: ~2% here)."""
-    sc, _, _ = S.mapped_plane(strength, turn=turn)
+    softens the diffuse terminator on mapped normals, which we do not: ~2% here); on one
+    face of 8 corners too (its tangents from the loop triangles)."""
+    sc, _, _ = S.mapped_plane(strength, turn=turn, ngon=ngon)
     cycles, ours = both(sc, blur_radius=0.0, film_samples=1)
     errors = [rrmse(ours[q], cycles[q]) for q in QUARTERS]
     print("rRMSE per quarter", [round(e, 4) for e in errors])

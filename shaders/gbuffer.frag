@@ -33,6 +33,7 @@ void main() {
     vec3 view = u_camera_ortho ? -u_camera_forward : u_camera_pos - v_world;
     // Blender shades both sides: the side the smooth normal faces, the mapped one with it
     n = (dot(n, view) < 0.0 ? -1.0 : 1.0) * mapped_normal(n, v_uv);
+    n = bumped_normal(n, v_world, v_uv);
     SurfaceSample s;
     s.hit = true;
     s.position = v_world;

@@ -34,7 +34,8 @@ void main() {
         w = to_p * inversesqrt(dist2);
     }
     float side = dot(n, w) > 0.0 ? -1.0 : 1.0;  // the side the light sees
-    vec3 mapped = side * mapped_normal(n, v_uv);  // the bounce leaves the mapped normal
+    // the bounce leaves the mapped (and bumped) normal
+    vec3 mapped = bumped_normal(side * mapped_normal(n, v_uv), v_world, v_uv);
     n *= side;
     float cos_p = max(-dot(n, w), 0.0);
 

@@ -3,6 +3,9 @@
 // TEXTURES: some material of the scene has one) and, with SPECULAR, the Principled BSDF's
 // other inputs and the closures Cycles builds of them (brdf.glsl).
 uniform vec3 u_albedo;
+
+// Blender's Color -> Float (Cycles' linear_rgb_to_gray; scene.GRAY_WEIGHTS)
+float gray(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 #ifdef TEXTURES
 uniform bool u_textured;
 uniform sampler2D u_base_texture;
@@ -70,6 +73,67 @@ vec3 mapped_normal(vec3 n, vec2 uv) {
 vec3 mapped_normal(vec3 n, vec2 uv) { return n; }
 #endif
 
+#ifdef BUMP  // Bump nodes on images: some material of the scene has one
+uniform bool u_bumped;
+uniform sampler2D u_bump_texture;  // the height: its colour's gray()
+uniform bool u_bump_closest;  // the image's Interpolation: Closest, else Linear
+uniform bool u_bump_repeat;  // its Extension: Repeat, else Extend
+uniform float u_bump_strength;
+uniform float u_bump_distance;  // negative with Invert
+uniform float u_bump_filter_width;
+
+ivec2 bump_texel(ivec2 t, ivec2 size) {
+    return u_bump_repeat ? (t % size + size) % size : clamp(t, ivec2(0), size - 1);
+}
+
+// The height at uv as Cycles reads an image without mipmaps: its texels at full precision,
+// interpolated with float weights (a sampler's filtering has 8-bit weights on many GPUs,
+// too coarse for differences over a tenth of a pixel).
+float bump_height(vec2 uv) {
+    ivec2 size = textureSize(u_bump_texture, 0);
+    vec2 p = uv * vec2(size);
+    if (u_bump_closest)
+        return gray(texelFetch(u_bump_texture, bump_texel(ivec2(floor(p)), size), 0).rgb);
+    p -= 0.5;
+    ivec2 t = ivec2(floor(p));
+    vec2 f = p - floor(p);
+    float h00 = gray(texelFetch(u_bump_texture, bump_texel(t, size), 0).rgb);
+    float h10 = gray(texelFetch(u_bump_texture, bump_texel(t + ivec2(1, 0), size), 0).rgb);
+    float h01 = gray(texelFetch(u_bump_texture, bump_texel(t + ivec2(0, 1), size), 0).rgb);
+    float h11 = gray(texelFetch(u_bump_texture, bump_texel(t + ivec2(1, 1), size), 0).rgb);
+    return mix(mix(h00, h10, f.x), mix(h01, h11, f.x), f.y);
+}
+
+// Cycles' Bump node (svm_node_set_bump) on the image's height at uv, from the normal n (the
+// smooth one facing the viewer, or a Normal Map's): the height at the point and at
+// Filter Width pixels along each screen axis (Cycles' ray differentials, here the
+// derivatives of the world position and of the UVs), N' = normalize(fw |det| n -
+// distance sign(det) ((h_x - h_c) R_x + (h_y - h_c) R_y)), R_x = dPdy x n, R_y = n x dPdx,
+// det = dPdx . R_x; then mixed with n by Strength. Derivatives first: every pixel takes them.
+vec3 bumped_normal(vec3 n, vec3 world, vec2 uv) {
+    vec3 dpdx = dFdx(world);
+    vec3 dpdy = dFdy(world);
+    vec2 duvdx = dFdx(uv);
+    vec2 duvdy = dFdy(uv);
+    if (!u_bumped) return n;
+    float fw = u_bump_filter_width;
+    float h_c = bump_height(uv);
+    float h_x = bump_height(uv + fw * duvdx);
+    float h_y = bump_height(uv + fw * duvdy);
+    vec3 rx = cross(dpdy, n);
+    vec3 ry = cross(n, dpdx);
+    float det = dot(dpdx, rx);
+    vec3 m = fw * abs(det) * n - u_bump_distance * sign(det) * ((h_x - h_c) * rx
+                                                                + (h_y - h_c) * ry);
+    float len = length(m);
+    if (!(len > 0.0) || isinf(len)) return n;
+    float strength = max(u_bump_strength, 0.0);
+    return normalize(strength * (m / len) + (1.0 - strength) * n);
+}
+#else
+vec3 bumped_normal(vec3 n, vec3 world, vec2 uv) { return n; }
+#endif
+
 #ifdef SPECULAR
 #include "brdf.glsl"
 
@@ -93,9 +157,6 @@ uniform bool u_roughness_textured;
 uniform bool u_metallic_textured;
 uniform sampler2D u_roughness_texture;
 uniform sampler2D u_metallic_texture;
-
-// Blender's Color -> Float (Cycles' linear_rgb_to_gray; scene.GRAY_WEIGHTS)
-float gray(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 
 float material_roughness(vec2 uv) {
     return u_roughness_textured ? gray(texture(u_roughness_texture, uv).rgb) : u_roughness;

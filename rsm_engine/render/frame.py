@@ -97,6 +97,7 @@ class Frame:
     # light maps leave those points out
     normal_mapped: bool  # some material has a normal map: the G-buffer's and the light maps'
     # normal follow it (NORMAL_MAP)
+    bumped: bool  # some material has a Bump node on an image (BUMP)
     pixel_closures: bool  # ... an image into Roughness or Metallic: the G-buffer and the
     # light maps set the closures up per pixel (PIXEL_CLOSURES), not from the material table
     light_passes: bool  # Diffuse/Glossy Direct/Color wanted: the composite writes them
@@ -157,9 +158,10 @@ class Frame:
 
     def surface_define(self) -> dict:
         """The G-buffer's and the light maps' variants with closures set up per pixel, with
-        normal maps and with alpha cut-outs."""
+        normal maps, bump maps and alpha cut-outs."""
         return {**({"PIXEL_CLOSURES": 1} if self.pixel_closures else {}),
                 **({"NORMAL_MAP": 1} if self.normal_mapped else {}),
+                **({"BUMP": 1} if self.bumped else {}),
                 **({"ALPHA": 1} if self.cutout else {})}
 
     @property
@@ -223,6 +225,7 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         coat=specular and any(m.has_coat for m in scene.materials),
         pixel_closures=specular and any(m.varies for m in scene.materials),
         normal_mapped=any(m.normal_texture is not None for m in scene.materials),
+        bumped=any(m.bump_texture is not None for m in scene.materials),
         cutout=any(m.has_cutout for m in scene.materials),
         light_passes=light_passes,
         lights=(), indirect=indirect, film=film,

@@ -135,6 +135,13 @@ class Material:
     # input; 1 where it has none) or else the plain value
     alpha: float = 1.0
     alpha_texture: ImageTexture | None = None
+    # A Bump node on an image's height (its colour's gray()) into the Normal (after the
+    # normal map where it feeds the Bump's Normal): Strength, Distance (negative: Invert)
+    # and Filter Width (pixels) as Blender's sockets
+    bump_texture: ImageTexture | None = None
+    bump_strength: float = 1.0
+    bump_distance: float = 0.001
+    bump_filter_width: float = 0.1
     # An image into Emission Color (an Emission shader's Color), times emission_strength:
     # it replaces emission_color where drawn
     emission_texture: ImageTexture | None = None
@@ -169,7 +176,8 @@ class Material:
         """The images the material reads."""
         return tuple(t for t in (self.base_color_texture, self.roughness_texture,
                                  self.metallic_texture, self.normal_texture,
-                                 self.alpha_texture, self.emission_texture)
+                                 self.alpha_texture, self.emission_texture,
+                                 self.bump_texture)
                      if t is not None)
 
     @property

@@ -38,7 +38,8 @@ def set_material(program, material, geometry, tables=None):
     """A material's uniforms for surface.glsl: its base colour (its image, from the
     GeometryCache, or the plain colour) and its Principled or Glossy BSDF values (with
     images into Roughness and Metallic for PIXEL_CLOSURES programs, the normal map's for
-    NORMAL_MAP ones, the alpha for ALPHA ones, the emission image for EMISSION_MAP ones).
+    NORMAL_MAP ones, the alpha for ALPHA ones, the emission image for EMISSION_MAP ones,
+    the bump's for BUMP ones).
     With
     ``tables`` (brdf_tables.brdf_textures, for SPECULAR programs) they are bound first and
     the image after them, so no two samplers share a unit."""
@@ -63,13 +64,20 @@ def set_material(program, material, geometry, tables=None):
                  u_alpha=float(material.alpha),
                  u_alpha_textured=material.alpha_texture is not None,
                  u_emission_textured=material.emission_texture is not None,
-                 u_emission_strength=float(material.emission_strength))
+                 u_emission_strength=float(material.emission_strength),
+                 u_bumped=material.bump_texture is not None,
+                 u_bump_closest=getattr(material.bump_texture, "interpolation", "") == "Closest",
+                 u_bump_repeat=getattr(material.bump_texture, "extension", "") == "REPEAT",
+                 u_bump_strength=float(material.bump_strength),
+                 u_bump_distance=float(material.bump_distance),
+                 u_bump_filter_width=float(material.bump_filter_width))
     textures = dict(tables or {})
     for name, texture in (("u_base_texture", image), ("u_roughness_texture", roughness),
                           ("u_metallic_texture", metallic),
                           ("u_normal_texture", material.normal_texture),
                           ("u_alpha_texture", material.alpha_texture),
-                          ("u_emission_texture", material.emission_texture)):
+                          ("u_emission_texture", material.emission_texture),
+                          ("u_bump_texture", material.bump_texture)):
         if texture is not None:
             textures[name] = geometry.image(texture)
     if textures:

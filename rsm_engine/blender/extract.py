@@ -16,7 +16,7 @@ from typing import NamedTuple
 import bpy
 
 from ..render.scene import Scene
-from . import materials, meshes, objects, scene_cache
+from . import materials, meshes, node_inputs, objects, scene_cache
 from .errors import ExtractError
 
 # Object types whose evaluated geometry we read through Object.to_mesh().
@@ -225,7 +225,7 @@ class _Walk:
             if not self.cache.faces_finite(mesh):  # faces, not loose verts
                 self.non_finite.add(position)
             if mesh.uvs is not None and mesh.tangents is None and any(
-                    materials.normal_map(slot.material) is not None
+                    node_inputs.normal_map(slot.material) is not None
                     for slot in obj.material_slots):
                 self.skip(NO_TANGENTS, obj.name)
         self.mesh_index[key] = position

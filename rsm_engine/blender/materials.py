@@ -9,16 +9,15 @@ Principled inputs that are not modelled) so the user is told.
 """
 from __future__ import annotations
 
-import bpy
 import numpy as np
 
 from ..render.scene import Material, World
 from .images import image_from_blender
+from .node_inputs import (BASE_COLOR_INPUT, base_color_image, bump_map, emission_image,
+                          linked_node, normal_map, output_surface, socket_color, socket_value,
+                          uses_nodes, value_images)
 
-_ALWAYS_NODES = bpy.app.version >= (5, 0, 0)
 DEFAULT_MATERIAL = Material(name="Default", base_color=(0.8, 0.8, 0.8))
-_BASE_COLOR_INPUT = {'BSDF_PRINCIPLED': "Base Color", 'BSDF_DIFFUSE': "Color"}
-_EMISSION_INPUT = {'BSDF_PRINCIPLED': "Emission Color", 'EMISSION': "Color"}
 # Principled BSDF sockets -> core Material fields, read as plain values.
 _PRINCIPLED_VALUES = {"Roughness": "roughness", "Metallic": "metallic", "IOR": "ior",
                       "Specular IOR Level": "specular_ior_level", "Coat Weight": "coat_weight",
@@ -37,155 +36,8 @@ _LEFT_OUT = {'BSDF_PRINCIPLED': {"Sheen Weight": 0.0, "Transmission Weight": 0.0
                                  "Diffuse Roughness": 0.0, "Thin Film Thickness": 0.0},
              'BSDF_GLOSSY': {"Anisotropy": 0.0}}
 _GGX = ('GGX', 'MULTI_GGX')  # the microfacet distributions modelled
-_NORMAL_MAPPED = ('BSDF_PRINCIPLED', 'BSDF_DIFFUSE')  # surfaces whose Normal is read
 # Principled inputs an Image Texture may drive -> the core Material's image field
 _VALUE_IMAGES = {"Roughness": "roughness_texture", "Metallic": "metallic_texture"}
-
-
-# --------------------------------------------------------------------------- node trees
-
-def _linked_output(socket):
-    """The output socket feeding ``socket`` through reroutes, or None when unlinked or
-    muted."""
-    while socket is not None and socket.is_linked:
-        link = socket.links[0]
-        if getattr(link, "is_muted", False) or not link.is_valid:
-            return None
-        if link.from_node.type != 'REROUTE':
-            return link.from_socket
-        socket = link.from_node.inputs[0] if link.from_node.inputs else None
-    return None
-
-
-def _linked_node(socket):
-    """The node feeding ``socket`` through reroutes, or None when unlinked or muted."""
-    output = _linked_output(socket)
-    return output.node if output is not None else None
-
-
-def _output_surface(node_tree, output_type):
-    """The node into the Surface of the tree's active output (EEVEE's, else All)."""
-    if node_tree is None:
-        return None
-    out = None
-    for target in ('EEVEE', 'ALL'):
-        try:
-            out = node_tree.get_output_node(target)
-        except (AttributeError, TypeError):
-            out = None
-        if out is not None:
-            break
-    if out is None:
-        out = next((n for n in node_tree.nodes if n.type == output_type), None)
-    if out is None or "Surface" not in out.inputs:
-        return None
-    return _linked_node(out.inputs["Surface"])
-
-
-def _socket_color(node, names, fallback):
-    for name in names:
-        sock = node.inputs.get(name)
-        if sock is None:
-            continue
-        if not sock.is_linked:
-            return tuple(float(c) for c in sock.default_value[:3])
-        src = _linked_node(sock)
-        if src is not None and src.type == 'RGB':
-            return tuple(float(c) for c in src.outputs[0].default_value[:3])
-        return fallback
-    return fallback
-
-
-def _socket_value(node, name, fallback):
-    sock = node.inputs.get(name)
-    if sock is None or sock.is_linked:
-        return fallback
-    return float(sock.default_value)
-
-
-def _uses_nodes(idblock):
-    if idblock.node_tree is None:
-        return False
-    # Blender 5.0 always uses the node tree (use_nodes is deprecated and always True).
-    return _ALWAYS_NODES or getattr(idblock, "use_nodes", True)
-
-
-# --------------------------------------------------------------------------- images
-
-def base_color_image(mat):
-    """The Image Texture node that gives ``mat`` its base colour, read at the render UV map
-    (nothing into its Vector input, flat projection), or None."""
-    if mat is None or not _uses_nodes(mat):
-        return None
-    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
-    name = _BASE_COLOR_INPUT.get(node.type) if node is not None else None
-    return _image_into(node, name) if name else None
-
-
-def reads_uvs(mat) -> bool:
-    """Whether ``mat`` reads an image at the mesh's UVs (base colour, roughness, metallic,
-    normal map, emission)."""
-    return (base_color_image(mat) is not None or bool(value_images(mat))
-            or normal_map(mat) is not None or emission_image(mat) is not None)
-
-
-def emission_image(mat):
-    """(Image Texture node, the input it drives) of an image's Color into a Principled
-    BSDF's Emission Color or an Emission shader's Color, or None."""
-    if mat is None or not _uses_nodes(mat):
-        return None
-    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
-    name = _EMISSION_INPUT.get(node.type) if node is not None else None
-    image = _image_into(node, name, "Color") if name else None
-    return None if image is None else (image, name)
-
-
-def normal_map(mat):
-    """(Image Texture node, Strength, UV Map) of a tangent-space Normal Map node into the
-    surface's Normal, its Color from the image, or None. Its tangents are those of its UV
-    Map ("": the render UV map), the image is read at the render UV map, as in Cycles."""
-    if mat is None or not _uses_nodes(mat):
-        return None
-    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
-    if node is None or node.type not in _NORMAL_MAPPED:
-        return None
-    nmap = _linked_node(node.inputs.get("Normal"))
-    if nmap is None or nmap.type != 'NORMAL_MAP' or nmap.space != 'TANGENT':
-        return None
-    strength = nmap.inputs.get("Strength")
-    if strength is None or strength.is_linked:
-        return None
-    image = _image_into(nmap, "Color", "Color")
-    return None if image is None else (image, float(strength.default_value), nmap.uv_map)
-
-
-def _image_into(node, name, output=None):
-    """The Image Texture node into ``node``'s input ``name`` (from its ``output`` socket
-    where given), read at the render UV map (nothing into its Vector, flat projection), or
-    None."""
-    sock = _linked_output(node.inputs.get(name))
-    src = sock.node if sock is not None else None
-    if src is None or src.type != 'TEX_IMAGE' or src.image is None:
-        return None
-    if output is not None and sock.name != output:
-        return None
-    vector = src.inputs.get("Vector")
-    if (vector is not None and vector.is_linked) or src.projection != 'FLAT':
-        return None
-    return src
-
-
-def value_images(mat) -> dict:
-    """The Image Texture nodes into a Principled BSDF's Roughness and Metallic (their Color,
-    converted to gray as Blender does) and Alpha (their Alpha): {input name: node}."""
-    if mat is None or not _uses_nodes(mat):
-        return {}
-    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
-    if node is None or node.type != 'BSDF_PRINCIPLED':
-        return {}
-    found = {name: _image_into(node, name, "Color") for name in _VALUE_IMAGES}
-    found["Alpha"] = _image_into(node, "Alpha", "Alpha")  # an image's alpha: a cut-out
-    return {name: src for name, src in found.items() if src is not None}
 
 
 # --------------------------------------------------------------------------- materials, world
@@ -206,7 +58,7 @@ def material_from_blender(mat, cache=None) -> Material:
         texture = image_from_blender(image_node_base, cache)
         if texture is not None:
             base = _image_mean(texture)
-    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL') if _uses_nodes(mat) else None
+    node = output_surface(mat.node_tree, 'OUTPUT_MATERIAL') if uses_nodes(mat) else None
     values = dict(base_color=base)
     if node is not None:
         values = _surface_values(node, base, texture is not None)
@@ -226,6 +78,11 @@ def material_from_blender(mat, cache=None) -> Material:
         image = image_from_blender(mapped[0], cache)
         if image is not None:
             values.update(normal_texture=image, normal_strength=mapped[1])
+    bump = bump_map(mat)
+    image = None if bump is None else image_from_blender(bump[0], cache)
+    if image is not None:
+        values.update(bump_texture=image, bump_strength=bump[1], bump_distance=bump[2],
+                      bump_filter_width=bump[3])
     glow = emission_image(mat)
     image = None if glow is None else (texture if glow[0] == image_node_base
                                        else image_from_blender(glow[0], cache))
@@ -244,37 +101,37 @@ def _surface_values(node, base, textured) -> dict:
     """The core Material fields a surface node gives (base: the fallback base colour)."""
     if node.type == 'BSDF_PRINCIPLED':
         values = dict(
-            base_color=base if textured else _socket_color(node, ("Base Color",), base),
-            emission_color=_socket_color(node, ("Emission Color", "Emission"), (0.0,) * 3),
-            emission_strength=_socket_value(node, "Emission Strength", 1.0),
-            alpha=_socket_value(node, "Alpha", 1.0),
+            base_color=base if textured else socket_color(node, ("Base Color",), base),
+            emission_color=socket_color(node, ("Emission Color", "Emission"), (0.0,) * 3),
+            emission_strength=socket_value(node, "Emission Strength", 1.0),
+            alpha=socket_value(node, "Alpha", 1.0),
             multiscatter=getattr(node, "distribution", 'MULTI_GGX') == 'MULTI_GGX')
         defaults = Material()
         for socket, field in _PRINCIPLED_VALUES.items():
-            values[field] = _socket_value(node, socket, getattr(defaults, field))
+            values[field] = socket_value(node, socket, getattr(defaults, field))
         for socket, field in _PRINCIPLED_COLORS.items():
-            values[field] = _socket_color(node, (socket,), getattr(defaults, field))
+            values[field] = socket_color(node, (socket,), getattr(defaults, field))
         return values
     if node.type == 'BSDF_DIFFUSE':
-        return dict(base_color=base if textured else _socket_color(node, ("Color",), base))
+        return dict(base_color=base if textured else socket_color(node, ("Color",), base))
     if node.type == 'BSDF_GLOSSY':
         return dict(base_color=(0.0, 0.0, 0.0), **_glossy_values(node, 1.0))
     if node.type == 'EMISSION':
         return dict(base_color=(0.0, 0.0, 0.0),
-                    emission_color=_socket_color(node, ("Color",), (1.0, 1.0, 1.0)),
-                    emission_strength=_socket_value(node, "Strength", 1.0))
+                    emission_color=socket_color(node, ("Color",), (1.0, 1.0, 1.0)),
+                    emission_strength=socket_value(node, "Strength", 1.0))
     mix = _diffuse_glossy_mix(node)
     if mix is not None:
         diffuse, glossy, fac = mix
-        color = _socket_color(diffuse, ("Color",), base)
+        color = socket_color(diffuse, ("Color",), base)
         return dict(base_color=tuple((1.0 - fac) * c for c in color),
                     **_glossy_values(glossy, fac))
     return dict(base_color=base)
 
 
 def _glossy_values(node, weight) -> dict:
-    return dict(glossy_color=_socket_color(node, ("Color",), (0.8, 0.8, 0.8)),
-                roughness=_socket_value(node, "Roughness", 0.5), glossy_weight=float(weight),
+    return dict(glossy_color=socket_color(node, ("Color",), (0.8, 0.8, 0.8)),
+                roughness=socket_value(node, "Roughness", 0.5), glossy_weight=float(weight),
                 multiscatter=getattr(node, "distribution", 'MULTI_GGX') == 'MULTI_GGX')
 
 
@@ -283,7 +140,7 @@ def _diffuse_glossy_mix(node):
     plain factor, in either order; else None."""
     if node.type != 'MIX_SHADER' or len(node.inputs) < 3 or node.inputs[0].is_linked:
         return None
-    first, second = _linked_node(node.inputs[1]), _linked_node(node.inputs[2])
+    first, second = linked_node(node.inputs[1]), linked_node(node.inputs[2])
     fac = min(max(float(node.inputs[0].default_value), 0.0), 1.0)
     kinds = (getattr(first, "type", None), getattr(second, "type", None))
     if kinds == ('BSDF_DIFFUSE', 'BSDF_GLOSSY'):
@@ -297,9 +154,9 @@ def material_gaps(mat) -> list:
     """What material_from_blender cannot read of ``mat``: "<node> into <input>" where a
     texture or another node drives an input it reads, "<shader> surface" for a surface it
     does not read, and "<input> left out" for a Principled input it does not model."""
-    if mat is None or not _uses_nodes(mat):
+    if mat is None or not uses_nodes(mat):
         return []
-    node = _output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
+    node = output_surface(mat.node_tree, 'OUTPUT_MATERIAL')
     if node is None:
         return []
     mix = _diffuse_glossy_mix(node)
@@ -308,29 +165,41 @@ def material_gaps(mat) -> list:
     if node.type not in _READ_INPUTS:
         return [f"{node.bl_label} surface"]
     images = value_images(mat)
-    base = _BASE_COLOR_INPUT.get(node.type)
+    base = BASE_COLOR_INPUT.get(node.type)
     if base_color_image(mat) is not None:
         images[base] = base_color_image(mat)
     glow = emission_image(mat)
     if glow is not None:
         images[glow[1]] = glow[0]
     gaps = _input_gaps(node, images) + _normal_gaps(mat, node)
-    alpha = _socket_value(node, "Alpha", 1.0) if "Alpha" in node.inputs else 1.0
+    alpha = socket_value(node, "Alpha", 1.0) if "Alpha" in node.inputs else 1.0
     if 0.0 < alpha < 1.0:  # Cycles blends it; we cut out under 0.5, keep it above
         gaps.append("Alpha between 0 and 1 (as a cut-out at 0.5)")
     return list(dict.fromkeys(gaps))  # one image into two inputs: named once
 
 
 def _normal_gaps(mat, node) -> list:
-    """What drives the surface's Normal when it is not a normal map read (normal_map)."""
-    src = _linked_node(node.inputs.get("Normal"))
+    """What drives the surface's Normal when it is not a normal map or a bump map read
+    (normal_map, bump_map)."""
+    src = linked_node(node.inputs.get("Normal"))
     if src is None:
         return []
-    mapped = normal_map(mat)
-    if mapped is None:
-        return [f"{src.bl_label} into Normal"]
-    image = mapped[0].image
-    return [f"missing image '{image.name}'"] if image.size[0] * image.size[1] == 0 else []
+    found = []
+    if src.type == 'BUMP':
+        bump = bump_map(mat)
+        if bump is None:
+            return [f"{src.bl_label} into Normal"]
+        found.append(bump[0].image)
+        src = linked_node(src.inputs.get("Normal"))
+    gaps = []
+    if src is not None:
+        mapped = normal_map(mat)
+        if mapped is None:
+            gaps.append(f"{src.bl_label} into Normal")
+        else:
+            found.append(mapped[0].image)
+    return gaps + [f"missing image '{image.name}'" for image in found
+                   if image.size[0] * image.size[1] == 0]
 
 
 def _input_gaps(node, images) -> list:
@@ -338,13 +207,13 @@ def _input_gaps(node, images) -> list:
     those it does not model that are not neutral (``images``: {input: the Image Texture
     node read into it})."""
     gaps = [f"{name} left out" for name, neutral in _LEFT_OUT.get(node.type, {}).items()
-            if name in node.inputs and _socket_value(node, name, neutral) != neutral]
+            if name in node.inputs and socket_value(node, name, neutral) != neutral]
     distribution = getattr(node, "distribution", 'GGX')
     if node.type in _LEFT_OUT and distribution not in _GGX:
         gaps.append(f"{distribution.replace('_', ' ').title()} distribution (as GGX)")
     for name in _READ_INPUTS.get(node.type, ()):
         sock = node.inputs.get(name)
-        src = _linked_node(sock) if sock is not None else None
+        src = linked_node(sock) if sock is not None else None
         if src is None or src.type == 'RGB':
             continue
         image = (images or {}).get(name)
@@ -361,9 +230,9 @@ def world_from_blender(world) -> World:
     if world is None:
         return World(color=(0.0, 0.0, 0.0))
     color = tuple(float(c) for c in world.color[:3])
-    node = _output_surface(world.node_tree, 'OUTPUT_WORLD') if _uses_nodes(world) else None
+    node = output_surface(world.node_tree, 'OUTPUT_WORLD') if uses_nodes(world) else None
     if node is not None and node.type == 'BACKGROUND':
-        background = _socket_color(node, ("Color",), color)
-        strength = _socket_value(node, "Strength", 1.0)
+        background = socket_color(node, ("Color",), color)
+        strength = socket_value(node, "Strength", 1.0)
         color = tuple(x * strength for x in background)
     return World(color=color)

@@ -13,7 +13,7 @@ import hashlib
 import numpy as np
 
 from ..render.scene import Mesh
-from . import materials
+from . import node_inputs
 
 
 def _get(collection, attr, n, dtype, width=1):
@@ -81,16 +81,16 @@ def content_key(me, name, uvs, tangent_map=None):
 def render_uvs(me, obj=None):
     """((corners, 2) float32 UVs of the render UV map, the UV map whose tangents a Normal Map
     reads) when a material of ``me`` (or one linked to ``obj``'s slots) reads an image
-    (materials.reads_uvs), else (None, None): other meshes keep shared smooth vertices.
+    (node_inputs.reads_uvs), else (None, None): other meshes keep shared smooth vertices.
     The tangent map is None where no material maps normals."""
     mats = list(me.materials) + ([s.material for s in obj.material_slots] if obj else [])
-    if not any(materials.reads_uvs(m) for m in mats):
+    if not any(node_inputs.reads_uvs(m) for m in mats):
         return None, None
     layer = next((uv for uv in me.uv_layers if uv.active_render), None) or me.uv_layers.active
     if layer is None:
         return None, None
     uvs = _get(layer.uv, "vector", len(me.loops), np.float32, 2)
-    maps = [materials.normal_map(m) for m in mats]
+    maps = [node_inputs.normal_map(m) for m in mats]
     maps = [m for m in maps if m is not None]
     if not maps:
         return uvs, None

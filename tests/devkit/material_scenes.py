@@ -212,3 +212,38 @@ def emission_plane(shader="PRINCIPLED", strength=2.5, size=48, interpolation="Li
     sc.collection.objects.link(spot)
     top_view(sc, 2.0, size)
     return sc, mat
+
+
+def height_texels(n=16):
+    """A smooth periodic height field, numpy only, (n, n, 3) gray rows bottom-up, 0 to 1."""
+    j, i = np.mgrid[0:n, 0:n]
+    u, v = (i + 0.5) / n, (j + 0.5) / n
+    h = 0.5 + 0.5 * np.sin(2 * np.pi * 2 * u) * np.sin(2 * np.pi * v)
+    return np.repeat(h[..., None], 3, axis=2)
+
+
+def bumped_plane(distance=0.1, strength=1.0, invert=False, chained=False, size=64):
+    """A 2 m plane with height_texels (Non-Color, Linear: 4 px a texel) into a Bump node
+    (Distance, Strength, Invert) into a Principled BSDF's Normal of roughness 0.4 (with
+    ``chained`` a Normal Map of NORMALS at strength 0.5 into the Bump's Normal), under the
+    oblique sun of mapped_plane; ``size`` px. Returns (scene, plane, material)."""
+    import bpy
+    sc, plane, mat = mapped_plane(0.5)
+    sc.render.resolution_x = sc.render.resolution_y = size
+    tree = mat.node_tree
+    bsdf = tree.nodes["Principled BSDF"]
+    nmap = tree.nodes["Normal Map"]
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = image("Height", height_texels())
+    bump = tree.nodes.new("ShaderNodeBump")
+    bump.inputs["Distance"].default_value = distance
+    bump.inputs["Strength"].default_value = strength
+    bump.invert = invert
+    tree.links.new(tex.outputs["Color"], bump.inputs["Height"])
+    tree.links.new(bump.outputs["Normal"], bsdf.inputs["Normal"])
+    if chained:
+        tree.links.new(nmap.outputs["Normal"], bump.inputs["Normal"])
+    else:
+        tree.nodes.remove(nmap)
+    bpy.context.view_layer.update()
+    return sc, plane, mat

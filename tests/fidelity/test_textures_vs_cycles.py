@@ -86,3 +86,19 @@ def test_emission_image_matches_cycles(addon, shader, interpolation, limit):
     print(shader, interpolation, "rRMSE", round(error, 4))
     assert error <= limit
     assert cycles.mean() > 0.8  # 2.5 x the image's mean linear colour: it is what is compared
+
+
+@pytest.mark.parametrize("distance,strength,invert,chained", [
+    (0.1, 1.0, False, False), (0.2, 0.5, True, False), (0.1, 1.0, False, True)],
+    ids=["bump", "half, inverted", "over a normal map"])
+def test_bumped_plane_matches_cycles(addon, distance, strength, invert, chained):
+    """A smooth height image through a Bump node (over a Normal Map too), under an oblique
+    sun: the frame within 0.03 rRMSE of Cycles, point-sampled, highlight included; the bumps
+    are seen (the frame's spread against the flat plane's)."""
+    sc, _, _ = S.bumped_plane(distance, strength, invert, chained)
+    cycles, ours = both(sc, blur_radius=0.0, film_samples=1)
+    error = rrmse(ours, cycles)
+    print("bump", distance, strength, invert, chained, "rRMSE", round(error, 4),
+          "spread", round(float(cycles.std() / cycles.mean()), 3))
+    assert error <= 0.03
+    assert cycles.std() > 0.1 * cycles.mean()

@@ -63,3 +63,20 @@ def test_an_image_into_emission_color_is_read(addon, shader):
     dg = bpy.context.evaluated_depsgraph_get()
     scene, _ = module("extract").extract_scene(dg, sc.camera.evaluated_get(dg), 32, 32)
     assert all(mesh.uvs is not None for mesh in scene.meshes)
+
+
+def test_emission_inputs_not_read_are_named(addon):
+    """An image into Emission Strength, or one into Emission Color through a Mapping (its
+    Vector linked), is not read: the one unread-nodes warning names each."""
+    _, mat = emission_plane()
+    tree = mat.node_tree
+    bsdf, tex = tree.nodes["Principled BSDF"], tree.nodes["Image Texture"]
+    tree.links.new(tex.outputs["Alpha"], bsdf.inputs["Emission Strength"])
+    mats = module("materials")
+    assert mats.material_gaps(mat) == ["Image Texture into Emission Strength"]
+    tree.links.remove(bsdf.inputs["Emission Strength"].links[0])
+    mapping = tree.nodes.new("ShaderNodeMapping")
+    tree.links.new(mapping.outputs["Vector"], tex.inputs["Vector"])
+    m = mats.material_from_blender(mat)
+    assert m.emission_texture is None
+    assert mats.material_gaps(mat) == ["Image Texture into Emission Color"]

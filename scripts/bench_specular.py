@@ -4,10 +4,12 @@ its Lambertian materials (SPECULAR compiled out), with Blender's default Princip
 (Specular IOR Level 0.5, roughness 0.5: SPECULAR), and with a metal and a coat among them
 (METAL_TINT, COAT), under a spot and under a 0.5 m square area light. The variants alternate
 in one process; the table is the median per stage in ms and the frame's ratio to the
-Lambertian frame under the same light.
+Lambertian frame under the same light (for textured_emission, textured_bump: to the
+textured frame).
 
     .venv/bin/python scripts/bench_specular.py [--size 1920x1080] [--repeat 5]
         [--root TREE] [--variants lambert,principled,metal_coat] [--lights SPOT,AREA]
+        (variants also: textured, textured_emission, textured_bump)
 
 --root imports rsm_engine from another checkout (for instance `git archive main` unpacked):
 run it with --variants lambert to time the same Lambertian frame on that tree, alternating
@@ -38,10 +40,34 @@ def parse_args(argv):
     return ap.parse_args(argv)
 
 
+def textured(scene, bump, emission):
+    """The demo scene with planar UVs (1 m a tile) and a numpy 256^2 base colour image on
+    every material; with ``bump`` a height image through a Bump node on every material
+    (BUMP), with ``emission`` an emission image (strength 2) on the second (EMISSION_MAP)."""
+    from rsm_engine.render.scene import ImageTexture
+    j, i = np.mgrid[0:256, 0:256] / 256.0
+    wave = 0.5 + 0.5 * np.sin(2 * np.pi * 4 * i) * np.sin(2 * np.pi * 4 * j)
+    base = ImageTexture("Base", (np.stack([wave, 1 - wave, 0.5 * wave], 2) * 255).astype(
+        np.uint8), srgb=True)
+    height = ImageTexture("Height", (np.repeat(wave[..., None], 3, 2) * 255).astype(np.uint8))
+    meshes = [replace(m, uvs=m.positions[:, [0, 2]] + m.positions[:, 1:2]) for m in scene.meshes]
+    materials = []
+    for k, m in enumerate(scene.materials):
+        extra = dict(bump_texture=height, bump_distance=0.02) if bump else {}
+        if emission and k == 1:
+            extra.update(emission_texture=base, emission_color=(0.5, 0.5, 0.5),
+                         emission_strength=2.0)
+        materials.append(replace(m, base_color_texture=base, **extra))
+    return replace(scene, meshes=meshes, materials=materials)
+
+
 def with_variant(scene, variant):
-    """The demo scene's materials as Lambert, default Principled, or with a metal and a coat."""
+    """The demo scene's materials as Lambert, default Principled, or with a metal and a coat;
+    or textured (textured()), with bump and emission images too."""
     if variant == "lambert":
         return scene
+    if variant.startswith("textured"):
+        return textured(scene, "bump" in variant, "emission" in variant)
     materials = []
     for i, m in enumerate(scene.materials):
         m = replace(m, specular_ior_level=0.5, roughness=0.5)
@@ -100,11 +126,11 @@ def main(argv=None):
     names = list(STAGE_GROUPS) + sorted({k for _, runs, _ in cases.values() for r in runs
                                          for k in r} - set(STAGE_GROUPS))  # the film's
     stages = [s for s in names if any(r.get(s) for _, runs, _ in cases.values() for r in runs)]
-    print("| light | materials | " + " | ".join(stages) + " | frame ms | vs Lambert |")
+    print("| light | materials | " + " | ".join(stages) + " | frame ms | ratio |")
     print("|---|---|" + "---:|" * (len(stages) + 2))
     for (kind, variant), (_, runs, totals) in cases.items():
         frame = statistics.median(totals)
-        base = cases.get((kind, "lambert"))
+        base = cases.get((kind, "textured" if variant.startswith("textured_") else "lambert"))
         ratio = frame / statistics.median(base[2]) if base else float("nan")
         cells = [f"{statistics.median(r.get(s, 0.0) for r in runs) * 1000:.0f}"
                  for s in stages]

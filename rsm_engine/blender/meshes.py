@@ -164,7 +164,7 @@ def _triangulated_tangents(me, uv_map):
     signs = np.ones(n, np.float32)
     signs[tris.ravel()] = np.repeat(sign, 3)
     # corners of one vertex with the same UV, normal and orientation share their tangent
-    keys = np.hstack([corner_vert[:, None].astype(np.float32), uv, normal, signs[:, None]])
+    keys = np.hstack([corner_vert[:, None], uv, normal, signs[:, None]]).astype(np.float64)
     _, group = np.unique(keys, axis=0, return_inverse=True)
     group = group.ravel()
     summed = np.stack([np.bincount(group, sums[:, i]) for i in range(3)], axis=1)[group]

@@ -13,7 +13,7 @@ import hashlib
 import numpy as np
 
 from ..render.scene import Mesh
-from . import materials
+from . import node_inputs
 
 
 def _get(collection, attr, n, dtype, width=1):
@@ -30,7 +30,7 @@ def object_mesh(obj, cache):
     ``cache`` (a scene_cache.CachePass) when it is unchanged; None when it has no faces."""
     if obj.type == 'MESH':
         data = obj.data
-        return _cached(cache, data, data.name, render_uvs(data, obj), by_identity=True)
+        return _cached(cache, data, data.name, *render_uvs(data, obj), by_identity=True)
     try:
         me = obj.to_mesh()
     except RuntimeError:
@@ -39,69 +39,138 @@ def object_mesh(obj, cache):
         if me is None:
             return None
         # to_mesh() gives a new mesh each time: only its content can be recognized.
-        return _cached(cache, me, obj.name, render_uvs(me, obj), by_identity=False)
+        return _cached(cache, me, obj.name, *render_uvs(me, obj), by_identity=False)
     finally:
         obj.to_mesh_clear()
 
 
-def _cached(cache, me, name, uvs, by_identity):
+def _cached(cache, me, name, uvs, tangent_map, by_identity):
+    """The tangents (calc_tangents, the slow part of a normal-mapped mesh) are computed only
+    when the mesh is built, not to look it up."""
     return cache.mesh(
-        identity=mesh_identity(me, uvs) if by_identity else None,
-        content_key=lambda: content_key(me, name, uvs),
-        build=lambda: mesh_from_blender(me, name=name, uvs=uvs))
+        identity=mesh_identity(me, uvs, tangent_map) if by_identity else None,
+        content_key=lambda: content_key(me, name, uvs, tangent_map),
+        build=lambda: mesh_from_blender(me, name=name, uvs=with_tangents(me, uvs,
+                                                                         tangent_map)))
 
 
-def mesh_identity(me, uvs):
+def mesh_identity(me, uvs, tangent_map=None):
     """(pointer, session_uid, what it carries per corner) of an evaluated mesh, or None
     without a session_uid. Blender gives an evaluated mesh a new session_uid whenever it
     evaluates it again and never reuses one within a session, while a pointer alone can be
     reused."""
     uid = getattr(me, "session_uid", None)
-    corner_width = None if uvs is None else uvs.shape[1]  # UVs, or UVs and tangents
-    return (me.as_pointer(), uid, corner_width) if uid is not None else None
+    corner_width = None if uvs is None else uvs.shape[1]
+    return (me.as_pointer(), uid, corner_width, tangent_map) if uid is not None else None
 
 
-def content_key(me, name, uvs):
+def content_key(me, name, uvs, tangent_map=None):
     """What the Mesh built from ``me`` depends on: its name, its data, the UVs it carries (a
-    material that starts reading an image changes the Mesh, not the evaluated mesh)."""
+    material that starts reading an image changes the Mesh, not the evaluated mesh) and the
+    UV map its tangents follow (with that map's UVs where it is not the render map)."""
     uv_digest = None if uvs is None else hashlib.sha1(uvs.tobytes()).digest()
-    return (name, fingerprint(me), uv_digest)
+    tangents = None
+    if tangent_map is not None:
+        layer = me.uv_layers.get(tangent_map)
+        tangents = (tangent_map, None if layer is None or layer.active_render else
+                    hashlib.sha1(_get(layer.uv, "vector", len(me.loops), np.float32,
+                                      2).tobytes()).digest())
+    return (name, fingerprint(me), uv_digest, tangents)
 
 
 def render_uvs(me, obj=None):
-    """(corners, 2) float32 UVs of the render UV map when a material of ``me`` (or one
-    linked to ``obj``'s slots) reads an image (materials.reads_uvs), else None: other meshes
-    keep shared smooth vertices. Where a material maps normals, (corners, 6): the UVs, then
-    the map's tangent and bitangent sign as calc_tangents (MikkTSpace) gives them."""
+    """((corners, 2) float32 UVs of the render UV map, the UV map whose tangents a Normal Map
+    reads) when a material of ``me`` (or one linked to ``obj``'s slots) reads an image
+    (node_inputs.reads_uvs), else (None, None): other meshes keep shared smooth vertices.
+    The tangent map is None where no material maps normals."""
     mats = list(me.materials) + ([s.material for s in obj.material_slots] if obj else [])
-    if not any(materials.reads_uvs(m) for m in mats):
-        return None
+    if not any(node_inputs.reads_uvs(m) for m in mats):
+        return None, None
     layer = next((uv for uv in me.uv_layers if uv.active_render), None) or me.uv_layers.active
     if layer is None:
-        return None
+        return None, None
     uvs = _get(layer.uv, "vector", len(me.loops), np.float32, 2)
-    maps = [materials.normal_map(m) for m in mats]
+    maps = [node_inputs.normal_map(m) for m in mats]
     maps = [m for m in maps if m is not None]
     if not maps:
-        return uvs
+        return uvs, None
     named = maps[0][2]  # the Normal Map node's UV Map, if the mesh has it
-    tangents = corner_tangents(me, named if me.uv_layers.get(named) else layer.name)
+    return uvs, named if me.uv_layers.get(named) else layer.name
+
+
+def with_tangents(me, uvs, tangent_map):
+    """The UVs with the tangent map's tangents and bitangent signs after them, (corners, 6),
+    as calc_tangents (MikkTSpace) gives them; the UVs alone where it cannot."""
+    if uvs is None or tangent_map is None:
+        return uvs
+    tangents = corner_tangents(me, tangent_map)
     return uvs if tangents is None else np.hstack([uvs, tangents])
 
 
 def corner_tangents(me, uv_map):
     """(corners, 4) float32: Blender's tangents of ``uv_map`` and the bitangent signs, or
-    None where it cannot compute them (calc_tangents takes triangles and quads only)."""
+    None where it cannot compute them. calc_tangents takes triangles and quads only: a mesh
+    with n-gons gets tangents built alike from its loop triangles (_triangulated_tangents).
+    """
     try:
         me.calc_tangents(uvmap=uv_map)
     except RuntimeError:
-        return None
+        return _triangulated_tangents(me, uv_map)
     try:
-        n = len(me.loops)
-        return np.hstack([_get(me.loops, "tangent", n, np.float32, 3),
-                          _get(me.loops, "bitangent_sign", n, np.float32)[:, None]])
+        return _read_tangents(me)
     finally:
         me.free_tangents()
+
+
+def _read_tangents(me):
+    n = len(me.loops)
+    return np.hstack([_get(me.loops, "tangent", n, np.float32, 3),
+                      _get(me.loops, "bitangent_sign", n, np.float32)[:, None]])
+
+
+def _triangulated_tangents(me, uv_map):
+    """corner_tangents of a mesh with n-gons, from its loop triangles (the triangles Cycles
+    shades), as MikkTSpace builds them: each triangle's dP/du (normalised; the bitangent's
+    sign its UV orientation), projected on a corner's normal and weighted by the corner's
+    angle, summed over the corners that share a vertex, UV, normal and orientation. Not
+    bit-exact MikkTSpace (which also splits and merges groups by angle)."""
+    layer = me.uv_layers.get(uv_map)
+    if layer is None or not len(me.loop_triangles):
+        return None
+    n = len(me.loops)
+    tris = _get(me.loop_triangles, "loops", len(me.loop_triangles), np.int32, 3)
+    corner_vert = _get(me.loops, "vertex_index", n, np.int32)
+    co = _get(me.vertices, "co", len(me.vertices), np.float32, 3).astype(np.float64)
+    uv = _get(layer.uv, "vector", n, np.float32, 2)
+    normal = _get(me.corner_normals, "vector", n, np.float32, 3)
+    p, t = co[corner_vert[tris]], uv[tris].astype(np.float64)  # (T, 3, 3), (T, 3, 2)
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    tangent = e1 * d2[:, 1:] - e2 * d1[:, 1:]  # dP/du x det
+    length = np.linalg.norm(tangent, axis=1, keepdims=True)
+    tangent = np.where(length > 0, tangent / np.where(length > 0, length, 1.0), 0.0)
+    tangent *= np.where(det < 0, -1.0, 1.0)[:, None]
+    sign = np.where(det < 0, -1.0, 1.0)
+    sums = np.zeros((n, 3))
+    for k in range(3):  # each corner of each triangle
+        c = tris[:, k]
+        a, b = p[:, (k + 1) % 3] - p[:, k], p[:, (k + 2) % 3] - p[:, k]
+        cos = np.einsum("ij,ij->i", a, b) / np.maximum(
+            np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
+        nc = normal[c].astype(np.float64)
+        along = tangent - nc * np.einsum("ij,ij->i", tangent, nc)[:, None]
+        np.add.at(sums, c, along * np.arccos(np.clip(cos, -1.0, 1.0))[:, None])
+    signs = np.ones(n, np.float32)
+    signs[tris.ravel()] = np.repeat(sign, 3)
+    # corners of one vertex with the same UV, normal and orientation share their tangent
+    keys = np.hstack([corner_vert[:, None], uv, normal, signs[:, None]]).astype(np.float64)
+    _, group = np.unique(keys, axis=0, return_inverse=True)
+    group = group.ravel()
+    summed = np.stack([np.bincount(group, sums[:, i]) for i in range(3)], axis=1)[group]
+    length = np.linalg.norm(summed, axis=1, keepdims=True)
+    summed = np.where(length > 0, summed / np.where(length > 0, length, 1.0), 0.0)
+    return np.hstack([summed, signs[:, None]]).astype(np.float32)
 
 
 # --------------------------------------------------------------------------- geometry

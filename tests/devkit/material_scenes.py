@@ -75,15 +75,22 @@ def textured_plane(output="Color"):
     return sc, mat
 
 
-def mapped_plane(strength=1.0, node_input="Color", turn=0.0):
-    """A 2 m plane (turned ``turn`` about z: a quarter turn keeps it framed) with NORMALS
-    (Closest) through a Normal Map node (its ``node_input``) into a Principled BSDF of
-    roughness 0.4, under an oblique sun; 32 px. Returns (scene, plane, material)."""
+def mapped_plane(strength=1.0, node_input="Color", turn=0.0, ngon=False):
+    """A 2 m plane (turned ``turn`` about z: a quarter turn keeps it framed; with ``ngon``
+    one face of 8 corners) with NORMALS (Closest) through a Normal Map node (its
+    ``node_input``) into a Principled BSDF of roughness 0.4, under an oblique sun; 32 px.
+    Returns (scene, plane, material)."""
     import bpy
     reset_startup_scene(empty=True)
     sc = bpy.context.scene
     bpy.ops.mesh.primitive_plane_add(size=2.0)
     plane = bpy.context.active_object
+    if ngon:
+        bpy.ops.object.mode_set(mode='EDIT')
+        bpy.ops.mesh.select_all(action='SELECT')
+        bpy.ops.mesh.subdivide(number_cuts=1)
+        bpy.ops.mesh.dissolve_faces()
+        bpy.ops.object.mode_set(mode='OBJECT')
     plane.rotation_euler = (0.0, 0.0, turn)
     mat = bpy.data.materials.new("Mapped")
     tree = mat.node_tree
@@ -157,3 +164,86 @@ def leaf_scene(card_visible=False, size=64):
     top_view(sc, 2.4, size)
     bpy.context.view_layer.update()
     return sc, mat
+
+
+def glow_texels(n=24):
+    """A smooth periodic RGB pattern, numpy only, (n, n, 3) rows bottom-up: waves in red,
+    green and blue along different directions (every channel from 0 to 1)."""
+    j, i = np.mgrid[0:n, 0:n]
+    u, v = (i + 0.5) / n, (j + 0.5) / n
+    red = 0.5 + 0.5 * np.sin(2 * np.pi * 2 * u) * np.cos(2 * np.pi * v)
+    green = 0.5 + 0.5 * np.cos(2 * np.pi * (u + v))
+    blue = 0.5 + 0.5 * np.sin(2 * np.pi * v)
+    return np.stack([red, green, blue], axis=2)
+
+
+def emission_plane(shader="PRINCIPLED", strength=2.5, size=48, interpolation="Linear"):
+    """A 2 m plane whose Emission Color (``shader`` 'PRINCIPLED', base colour 0.3 gray) or
+    Emission shader's Color ('EMISSION') is glow_texels (8-bit sRGB, Linear: magnified 2x,
+    so no mipmap is read) times ``strength``, under a spot of radius 0; ``size`` px.
+    Returns (scene, material)."""
+    import bpy
+    reset_startup_scene(empty=True)
+    sc = bpy.context.scene
+    bpy.ops.mesh.primitive_plane_add(size=2.0)
+    plane = bpy.context.active_object
+    mat = bpy.data.materials.new("Glow")
+    tree = mat.node_tree
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = image("Glow", glow_texels(), colorspace="sRGB")
+    tex.interpolation = interpolation
+    if shader == "EMISSION":
+        node = tree.nodes.new("ShaderNodeEmission")
+        node.inputs["Strength"].default_value = strength
+        tree.links.new(node.outputs["Emission"],
+                       tree.nodes["Material Output"].inputs["Surface"])
+        tree.links.new(tex.outputs["Color"], node.inputs["Color"])
+    else:
+        node = tree.nodes["Principled BSDF"]
+        node.inputs["Base Color"].default_value = (0.3, 0.3, 0.3, 1.0)
+        node.inputs["Emission Strength"].default_value = strength
+        tree.links.new(tex.outputs["Color"], node.inputs["Emission Color"])
+    plane.data.materials.append(mat)
+    light = bpy.data.lights.new("Spot", 'SPOT')
+    light.energy, light.shadow_soft_size = 60.0, 0.0
+    light.spot_size, light.spot_blend = math.pi, 0.0
+    spot = bpy.data.objects.new("Spot", light)
+    spot.location = (0.15, 0.1, 1.2)
+    sc.collection.objects.link(spot)
+    top_view(sc, 2.0, size)
+    return sc, mat
+
+
+def height_texels(n=16):
+    """A smooth periodic height field, numpy only, (n, n, 3) gray rows bottom-up, 0 to 1."""
+    j, i = np.mgrid[0:n, 0:n]
+    u, v = (i + 0.5) / n, (j + 0.5) / n
+    h = 0.5 + 0.5 * np.sin(2 * np.pi * 2 * u) * np.sin(2 * np.pi * v)
+    return np.repeat(h[..., None], 3, axis=2)
+
+
+def bumped_plane(distance=0.1, strength=1.0, invert=False, chained=False, size=64):
+    """A 2 m plane with height_texels (Non-Color, Linear: 4 px a texel) into a Bump node
+    (Distance, Strength, Invert) into a Principled BSDF's Normal of roughness 0.4 (with
+    ``chained`` a Normal Map of NORMALS at strength 0.5 into the Bump's Normal), under the
+    oblique sun of mapped_plane; ``size`` px. Returns (scene, plane, material)."""
+    import bpy
+    sc, plane, mat = mapped_plane(0.5)
+    sc.render.resolution_x = sc.render.resolution_y = size
+    tree = mat.node_tree
+    bsdf = tree.nodes["Principled BSDF"]
+    nmap = tree.nodes["Normal Map"]
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = image("Height", height_texels())
+    bump = tree.nodes.new("ShaderNodeBump")
+    bump.inputs["Distance"].default_value = distance
+    bump.inputs["Strength"].default_value = strength
+    bump.invert = invert
+    tree.links.new(tex.outputs["Color"], bump.inputs["Height"])
+    tree.links.new(bump.outputs["Normal"], bsdf.inputs["Normal"])
+    if chained:
+        tree.links.new(nmap.outputs["Normal"], bump.inputs["Normal"])
+    else:
+        tree.nodes.remove(nmap)
+    bpy.context.view_layer.update()
+    return sc, plane, mat

@@ -38,11 +38,13 @@ def test_textured_roughness_and_metallic_match_cycles(addon):
     assert max(means) > 1.5 * min(means)
 
 
-@pytest.mark.parametrize("strength,turn", [(1.0, 0.0), (0.5, np.pi / 2)])
-def test_normal_mapped_plane_matches_cycles(addon, strength, turn):
+@pytest.mark.parametrize("strength,turn,ngon", [(1.0, 0.0, False), (0.5, np.pi / 2, False),
+                                               (0.5, 0.0, True)])
+def test_normal_mapped_plane_matches_cycles(addon, strength, turn, ngon):
     """Each texel's quarter within 0.03 rRMSE of Cycles, highlight included (Cycles also
-    softens the diffuse terminator on mapped normals, which we do not: ~2% here)."""
-    sc, _, _ = S.mapped_plane(strength, turn=turn)
+    softens the diffuse terminator on mapped normals, which we do not: ~2% here); on one
+    face of 8 corners too (its tangents from the loop triangles)."""
+    sc, _, _ = S.mapped_plane(strength, turn=turn, ngon=ngon)
     cycles, ours = both(sc, blur_radius=0.0, film_samples=1)
     errors = [rrmse(ours[q], cycles[q]) for q in QUARTERS]
     print("rRMSE per quarter", [round(e, 4) for e in errors])
@@ -68,3 +70,35 @@ def test_leaf_card_shadow_matches_cycles(addon):
         print("card seen" if visible else "shadow", "IoU", round(iou, 3), int(want.sum()))
         assert want.sum() > 200  # a leaf's worth of pixels
         assert iou >= 0.9
+
+
+@pytest.mark.parametrize("shader", ["PRINCIPLED", "EMISSION"])
+@pytest.mark.parametrize("interpolation,limit", [("Linear", 0.03), ("Closest", 0.005)])
+def test_emission_image_matches_cycles(addon, shader, interpolation, limit):
+    """A plane whose Emission Color (a Principled BSDF's, over its light from a spot; or an
+    Emission shader's) is a smooth sRGB image x 2.5, magnified 2x: the frame within 0.03
+    rRMSE of Cycles, point-sampled (measured 0.008-0.010: Cycles interpolates the 8-bit sRGB
+    values and decodes after, the GPU decodes each texel first, ~1% brighter between
+    texels), and within 0.005 with Closest texels (measured 0.0013: the emission itself)."""
+    sc, _ = S.emission_plane(shader, interpolation=interpolation)
+    cycles, ours = both(sc, samples=16, blur_radius=0.0, film_samples=1)
+    error = rrmse(ours, cycles)
+    print(shader, interpolation, "rRMSE", round(error, 4))
+    assert error <= limit
+    assert cycles.mean() > 0.8  # 2.5 x the image's mean linear colour: it is what is compared
+
+
+@pytest.mark.parametrize("distance,strength,invert,chained", [
+    (0.1, 1.0, False, False), (0.2, 0.5, True, False), (0.1, 1.0, False, True)],
+    ids=["bump", "half, inverted", "over a normal map"])
+def test_bumped_plane_matches_cycles(addon, distance, strength, invert, chained):
+    """A smooth height image through a Bump node (over a Normal Map too), under an oblique
+    sun: the frame within 0.03 rRMSE of Cycles, point-sampled, highlight included; the bumps
+    are seen (the frame's spread against the flat plane's)."""
+    sc, _, _ = S.bumped_plane(distance, strength, invert, chained)
+    cycles, ours = both(sc, blur_radius=0.0, film_samples=1)
+    error = rrmse(ours, cycles)
+    print("bump", distance, strength, invert, chained, "rRMSE", round(error, 4),
+          "spread", round(float(cycles.std() / cycles.mean()), 3))
+    assert error <= 0.03
+    assert cycles.std() > 0.1 * cycles.mean()

@@ -14,7 +14,8 @@
 //
 // With VISIBILITY (voxel occlusion) the gathers also hold their marched samples' light, all
 // and visible (indirect.frag); the window sums both over the same taps, and the result is
-// the window's irradiance times the visible share of all its pixels' marched samples.
+// the window's irradiance times the visible share of all its pixels' marched samples; with
+// SHARE_FILTERED (the coarse grid) the share comes from share_filter.frag's wider window.
 #include "same_surface.glsl"
 uniform sampler2D u_source;   // irradiance; alpha > 0 where a gather ran
 uniform sampler2D g_position;
@@ -137,6 +138,9 @@ void main() {
             total = wide_total;
         }
     }
+#ifdef SHARE_FILTERED
+    seen = texelFetch(u_visibility, p, 0).xy;  // share_filter.frag's wider window
+#endif
     float visible = seen.x > 0.0 ? seen.y / seen.x : 1.0;
     out_irradiance = vec4(visible * sum / total, centre.a);
 }

@@ -252,6 +252,9 @@ void main() {
     vec2 shift = pixel_shift(pattern_px);
 #ifdef VOXELS
     seed = uint(px.x) * 1973u + uint(px.y) * 9277u + 26699u;
+#ifdef MARCH_SEED  // scripts/study_march_noise.py: the same frame with other marches
+    seed += uint(MARCH_SEED) * 104729u;
+#endif
     group_left = u_group;
 #endif
     float texels = u_local_map_size * u_local_map_size;

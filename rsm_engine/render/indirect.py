@@ -26,6 +26,11 @@ if TYPE_CHECKING:
 
 GRID_WIDE_PERIOD = 6  # the coarse grid's wider denoise window, 7x7 cells (denoise.frag) ...
 GRID_WIDE_SHARE = 0.05  # ... used where it lies within this share of the frame height
+# The visible share's wider window on the grid (share_filter.frag): a Gaussian of radius
+# SHARE_RADIUS_SHARE of the grid's rows (sigma half that), 3 to 8 cells (docs/design.md).
+SHARE_FILTER = True  # off only where a test or script measures the share without it
+SHARE_RADIUS_SHARE = 0.06
+MIN_SHARE_RADIUS, MAX_SHARE_RADIUS = 3, 8
 SET_SHIFTS = set_shifts().astype(np.float32).tobytes()
 # Voxel occlusion (indirect.frag, voxel_trace.glsl): one segment marched per group of
 # samples (Frame.march_groups), its ends pushed VOXEL_PUSH voxels off their surfaces along
@@ -183,7 +188,10 @@ def denoise(device: Device, frame: Frame, gbuffer: GBuffer, source: Target, name
     visibility = source.textures[1] if len(source.textures) > 1 else None
     if visibility is not None:
         defines["VISIBILITY"] = 1
-    program = device.programs.get("fullscreen.vert", "denoise.frag", **defines)
+        if pixel_list is None and SHARE_FILTER:
+            visibility = _filter_share(device, frame, gbuffer, source, scale)
+            defines["SHARE_FILTERED"] = 1
+    program = device.programs.get("fullscreen.vert", "denoise.frag", **defines, **STUDY_DEFINES)
     set_uniforms(program, u_scale=scale, u_period=period(scale),
                  u_wide_period=GRID_WIDE_PERIOD if scale > 1 else 0,
                  u_wide_share=GRID_WIDE_SHARE, **footprint(frame))
@@ -192,6 +200,30 @@ def denoise(device: Device, frame: Frame, gbuffer: GBuffer, source: Target, name
         g_position=gbuffer.position, g_normal=gbuffer.normal,
         u_pixel_list=pixel_list.slots.textures[0] if pixel_list is not None else None)
     return out
+
+
+def share_radius(rows: int) -> int:
+    """The visible share's filter radius in cells (share_filter.frag) for a grid of
+    ``rows``: SHARE_RADIUS_SHARE of them, within [MIN, MAX]_SHARE_RADIUS."""
+    return int(min(max(round(SHARE_RADIUS_SHARE * rows), MIN_SHARE_RADIUS), MAX_SHARE_RADIUS))
+
+
+def _filter_share(device, frame, gbuffer, source: Target, scale):
+    """The marched samples' light (all, visible) of ``source`` averaged over the share's
+    wider window, along x and then y; returns the texture."""
+    program = device.programs.get("fullscreen.vert", "share_filter.frag")
+    radius = share_radius(source.size[1])
+    set_uniforms(program, u_scale=scale, u_radius=radius,
+                 u_reach=GRID_WIDE_SHARE * frame.size[1] * radius / 3.0, **footprint(frame))
+    marched = source.textures[1]
+    for axis, name in (((1, 0), "share_x"), ((0, 1), "share_xy")):
+        out = device.targets.target(name, source.size, [(4, "f4")])
+        set_uniforms(program, u_axis=axis)
+        device.targets.draw_fullscreen(program, out, u_source=source.textures[0],
+                                       u_marched=marched, g_position=gbuffer.position,
+                                       g_normal=gbuffer.normal)
+        marched = out.textures[0]
+    return marched
 
 
 def period(scale):

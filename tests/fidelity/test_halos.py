@@ -3,11 +3,12 @@
 box's base against Cycles' (one-bounce minus direct). Light that passes through a box
 shows there. With the screen-space test of before they were 1.59 / 1.93 / 1.40 x Cycles'
 (boxes A / B / C): bounce light reached the floor through the boxes. Through the voxel
-grid (the default) they are within 10% (0.93 / 0.94 / 0.98).
+grid (the default) they were within 10% (0.93 / 0.94 / 0.98), and with the visible share's
+own wider filter (share_filter.frag) within 3% (0.97 / 1.00 / 1.02).
 
 The room's indirect-only rRMSE against Cycles' is guarded here too (its references are
 point-sampled): 0.041 through the voxels (0.123 with the screen-space test, before the
-film), plus ~10%."""
+film; 0.029 with the share's filter against the filtered ones), plus ~10%."""
 import pytest
 
 bpy = pytest.importorskip("bpy")
@@ -18,7 +19,7 @@ from tests.devkit import metrics as M  # noqa: E402
 from tests.devkit import reference as R  # noqa: E402
 
 RES = 128
-TOLERANCE = 0.10
+TOLERANCE = 0.06
 INDIRECT_MAX = 0.045
 
 

@@ -53,7 +53,7 @@ bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
     vec4 e = texelFetch(u_source, q, 0);
     if (e.a <= 0.0) return false;
     ivec2 gq = min(q * u_scale + u_scale / 2, gsize - 1);
-    vec3 nq = texelFetch(g_normal, gq, 0).xyz;
+    vec3 nq = tested_normal(texelFetch(g_normal, gq, 0));
     vec3 delta = texelFetch(g_position, gq, 0).xyz - x;
     if (!same_surface(nq, n, delta, tolerance, true)) return false;
     value = e.rgb;
@@ -90,7 +90,7 @@ void main() {
     ivec2 gp = min(p * u_scale + u_scale / 2, gsize - 1);
     vec4 x4 = texelFetch(g_position, gp, 0);
     x = x4.xyz;
-    n = texelFetch(g_normal, gp, 0).xyz;
+    n = tested_normal(texelFetch(g_normal, gp, 0));
     float pixel = pixel_size(x4.w);  // world size of a pixel at x
     tolerance = 0.5 * float(u_scale) * pixel;
 

@@ -32,9 +32,11 @@ void main() {
     vec3 n = surface_normal(v_normal, v_world);
     vec3 view = u_camera_ortho ? -u_camera_forward : u_camera_pos - v_world;
     // Blender shades both sides: the side the smooth normal faces, the mapped one with it
-    n = (dot(n, view) < 0.0 ? -1.0 : 1.0) * mapped_normal(n, v_uv);
-    n = bumped_normal(n, v_world, v_uv);
+    float facing = dot(n, view) < 0.0 ? -1.0 : 1.0;
     SurfaceSample s;
+    s.surface_normal = facing * n;
+    n = facing * mapped_normal(n, v_uv);
+    n = bumped_normal(n, v_world, v_uv);
     s.hit = true;
     s.position = v_world;
     s.depth = dot(v_world - u_camera_pos, u_camera_forward);

@@ -23,7 +23,7 @@ void main() {
     out_weights = vec4(0.0);
     if (n4.w == 0.0) return;  // background: nothing to gather
     vec4 p4 = texelFetch(g_position, px, 0);
-    vec3 n = n4.xyz;
+    vec3 n = tested_normal(n4);
     float spacing = float(u_scale) * pixel_size(p4.w);
 
     // Low-resolution sample i sits on full-resolution pixel i * scale + scale / 2.
@@ -39,7 +39,8 @@ void main() {
         ivec2 cpx = min(c * u_scale + u_scale / 2, gsize - 1);
         vec4 cn = texelFetch(g_normal, cpx, 0);
         vec3 delta = texelFetch(g_position, cpx, 0).xyz - p4.xyz;
-        bool usable = cn.w > 0.0 && same_surface(cn.xyz, n, delta, 0.5 * spacing, false)
+        bool usable = cn.w > 0.0
+            && same_surface(tested_normal(cn), n, delta, 0.5 * spacing, false)
             && length(delta) < 8.0 * spacing;
         if (usable) {
             valid += 1;

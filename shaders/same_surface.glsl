@@ -1,7 +1,10 @@
 // The same-surface test that the interpolation mask and the denoise share: a G-buffer
 // sample at offset delta from a pixel's point x, with normal nq, lies on x's surface
 // (normal n) when the normals are within about 26 degrees and the sample lies within
-// `tolerance` of x's tangent plane. Both take half the spacing of their grid at x.
+// `tolerance` of x's tangent plane. Both take half the spacing of their grid at x. They
+// compare the smooth normals where normal or bump maps perturb the shading ones
+// (tested_normal): a bumpy floor is one surface to the bounce, as it is lit as one.
+#include "normal_code.glsl"
 uniform float u_footprint;  // world size of one G-buffer pixel at depth 1 (perspective)
 uniform bool u_ortho;       // then u_footprint is the pixel size itself
 

@@ -28,7 +28,7 @@ void main() {
     }
     ivec2 gp = min(p * u_scale + u_scale / 2, gsize - 1);
     vec4 x4 = texelFetch(g_position, gp, 0);
-    vec3 n = texelFetch(g_normal, gp, 0).xyz;
+    vec3 n = tested_normal(texelFetch(g_normal, gp, 0));
     float pixel = pixel_size(x4.w);
     float tolerance = 0.5 * float(u_scale) * pixel;
     float reach = u_reach * pixel;
@@ -41,7 +41,8 @@ void main() {
         ivec2 gq = min(q * u_scale + u_scale / 2, gsize - 1);
         vec3 delta = texelFetch(g_position, gq, 0).xyz - x4.xyz;
         if (length(delta) > reach
-            || !same_surface(texelFetch(g_normal, gq, 0).xyz, n, delta, tolerance, true))
+            || !same_surface(tested_normal(texelFetch(g_normal, gq, 0)), n, delta, tolerance,
+                             true))
             continue;
         sum += exp(falloff * float(k * k)) * texelFetch(u_marched, q, 0).xy;
     }

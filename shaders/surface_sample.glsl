@@ -5,7 +5,8 @@
 // A new attribute goes into SurfaceSample, both writers and both readers below, and the
 // targets' formats (gbuffer.py gbuffer_layout and film_sample_formats).
 //   centres:  g_position (xyz world, w planar view depth), g_normal (xyz world facing the
-//             viewer, w 1 on geometry, 0 on the background), g_albedo (rgb the diffuse
+//             viewer, w 0 on the background, else 1, or 1 + the smooth normal's code where
+//             a normal or bump map perturbs xyz: normal_code.glsl), g_albedo (rgb the diffuse
 //             closure's weight, w the coat's IOR with COAT);
 //   samples:  f_geometry (view depth, packed normal; depth 0: the background), f_albedo
 //             (sqrt of the diffuse weight; half floats with the coat's IOR in w with COAT);
@@ -26,6 +27,7 @@ struct SurfaceSample {
     vec3 position;  // world
     float depth;    // planar view depth
     vec3 normal;    // unit, facing the viewer
+    vec3 surface_normal;  // the smooth normal, facing the viewer: where maps perturb `normal`
     vec3 albedo;    // the diffuse closure's weight (the base colour without SPECULAR)
     vec3 emission;
 #ifdef SPECULAR
@@ -66,31 +68,7 @@ Lobes unpack_lobes(vec4 p0, vec4 p1, vec4 p2, vec4 p3, float coat_eta) {
 }
 #endif
 
-// -- the octahedral normal of the film's samples (two 12-bit integers in one float, exact)
-vec2 octahedral(vec3 n) {
-    n /= abs(n.x) + abs(n.y) + abs(n.z);
-    vec2 e = n.xy;
-    if (n.z < 0.0) e = (1.0 - abs(e.yx)) * vec2(e.x >= 0.0 ? 1.0 : -1.0, e.y >= 0.0 ? 1.0 : -1.0);
-    return e;
-}
-
-vec3 from_octahedral(vec2 e) {
-    vec3 n = vec3(e, 1.0 - abs(e.x) - abs(e.y));
-    if (n.z < 0.0) {
-        n.xy = (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
-    }
-    return normalize(n);
-}
-
-float pack_normal(vec3 n) {
-    vec2 e = floor(clamp(octahedral(n) * 0.5 + 0.5, 0.0, 1.0) * 4095.0 + 0.5);
-    return e.x + 4096.0 * e.y;
-}
-
-vec3 unpack_normal(float code) {
-    vec2 e = vec2(mod(code, 4096.0), floor(code / 4096.0));
-    return from_octahedral(e / 4095.0 * 2.0 - 1.0);
-}
+#include "normal_code.glsl"
 
 #ifndef GBUFFER_WRITER
 // -- the pixel centres -----------------------------------------------------------------------
@@ -118,6 +96,7 @@ SurfaceSample centre_sample(ivec2 px) {
     s.position = p4.xyz;
     s.depth = p4.w;
     s.normal = n4.xyz;
+    s.surface_normal = tested_normal(n4);
     s.albedo = albedo.rgb;
 #ifdef EMISSION
     s.emission = texelFetch(g_emission, px, 0).rgb;
@@ -246,7 +225,7 @@ void write_sample(SurfaceSample s) {
     out_albedo = vec4(sqrt(clamp(s.albedo, 0.0, 1.0)), coat_eta);
 #else
     out_position = vec4(s.position, s.depth);
-    out_normal = vec4(s.normal, 1.0);
+    out_normal = vec4(s.normal, surface_code(s.normal, s.surface_normal));
     out_albedo = vec4(s.albedo, coat_eta);
 #endif
 #ifdef EMISSION

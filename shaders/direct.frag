@@ -131,7 +131,11 @@ float blocker_distance(MAP_COORD c, float t, float radius) {
     return share > 0.0 ? (sum / share + 1.0) * u_depth_range : -1.0;
 }
 
-float soft_visibility(MAP_COORD c, float t) {
+#ifdef SOFT_VIEWS
+#include "emitter_views.glsl"
+#endif
+
+float soft_visibility(MAP_COORD c, float t, vec3 x, vec3 n) {
     vec2 own = textureLod(u_moments, c, 0.0).xy;
 #ifndef SOFT
     return chebyshev(own, t);
@@ -139,8 +143,17 @@ float soft_visibility(MAP_COORD c, float t) {
     // The blockers are searched for over the region that a blocker halfway to the light
     // would shade; the penumbra they cast sets the filter's width.
     float dr = (t + 1.0) * u_depth_range;
+#ifdef SOFT_VIEWS
+    float db = blocker_distance(c, t, 0.5 * penumbra_texels(dr, SEARCH_NEAR * dr));
+#else
     float db = blocker_distance(c, t, 0.5 * penumbra_texels(dr, 0.5 * dr));
+#endif
     if (db < 0.0) return chebyshev(own, t);
+#ifdef SOFT_VIEWS
+    // Near a blocker: the views over the emitter, where they all see x.
+    float seen = emitter_visibility(x, n, clamp(db, 0.01 * dr, dr));
+    if (seen >= 0.0) return seen;
+#endif
     float width = penumbra_texels(dr, clamp(db, 0.01 * dr, dr));
     // The blur is in every mip level already: only what it lacks is added.
     width = sqrt(max(width * width - u_blur_width * u_blur_width, 0.0));
@@ -151,17 +164,17 @@ float soft_visibility(MAP_COORD c, float t) {
 #endif
 }
 
-float visibility(vec3 x) {
+float visibility(vec3 x, vec3 n) {
     if (!u_shadowed) return 1.0;
     float t = moment_depth(x);
 #ifdef CUBE
-    return soft_visibility(x - u_light_pos, t);
+    return soft_visibility(x - u_light_pos, t, x, n);
 #else
     vec4 clip = u_light_view_proj * vec4(x, 1.0);
     vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
     if (clip.w <= 0.0 || any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))))
         return 1.0;  // outside the map: outside the cone or the fitted scene bounds
-    return soft_visibility(uv, t);
+    return soft_visibility(uv, t, x, n);
 #endif
 }
 
@@ -262,7 +275,7 @@ vec3 shade(SurfaceSample s, out vec3 unshadowed, out vec3 glossy) {
     unshadowed = radiance;
     // Unlit (facing away, outside the cone): no shadow lookup, the soft one is not cheap.
     bool lit = any(greaterThan(radiance, vec3(0.0)));
-    float shadow = lit ? visibility(s.position) : 1.0;
+    float shadow = lit ? visibility(s.position, s.normal) : 1.0;
     glossy *= shadow;
     return radiance * shadow;
 }

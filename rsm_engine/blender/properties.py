@@ -159,6 +159,14 @@ def _frame_and_shadow_properties():
                         "Radius of point and spot lights, the Size of area lights, the "
                         "Angle of the sun. Shadows stay sharp where objects touch. Off: "
                         "only the Softness blur"),
+        "soft_shadow_samples": IntProperty(
+            name="Soft Shadow Samples", default=_DEFAULTS.soft_shadow_samples, min=1, max=16,
+            description="Shadow maps rendered from this many points spread over each area "
+                        "light, and each spot light with a Radius, and averaged, as Cycles "
+                        "samples the light: penumbrae and contact shadows follow the light's "
+                        "real size (4, 9 or 16; other values round down). 1: one map from the "
+                        "light's centre, its filter widened by an estimated penumbra (faster; "
+                        "contacts under large lights come out too bright)"),
         "light_bleed_reduction": FloatProperty(
             name="Light Bleed Reduction", default=_DEFAULTS.light_bleed_reduction, min=0.0,
             max=0.99, subtype='FACTOR',

@@ -101,6 +101,9 @@ class RSMVSM_RENDER_PT_shadows(RSMVSMButtonsPanel, Panel):
         col.prop(settings, "shadow_map_size", text="Map Size")
         col.prop(settings, "blur_radius")
         col.prop(settings, "soft_shadows")
+        sub = col.column()
+        sub.active = settings.soft_shadows
+        sub.prop(settings, "soft_shadow_samples", text="Samples")
         col = layout.column(align=True)
         col.prop(settings, "light_bleed_reduction", text="Light Bleed Reduction")
         col.prop(settings, "min_variance")

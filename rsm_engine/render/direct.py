@@ -30,10 +30,12 @@ def _program(device, frame, shadow: ShadowMap, **defines):
     own, so that hard lights do not pay for them."""
     view, settings = shadow.view, frame.settings
     size = penumbra_size(view, settings)
+    views = shadow.views if size else None
     program = device.programs.get("fullscreen.vert", "direct.frag", **cube_define(view),
                                   **frame.emission_define(), **frame.material_define(),
                                   **emitter_define(view.light), **defines,
-                                  **({"SOFT": 1} if size else {}))
+                                  **({"SOFT": 1} if size else {}),
+                                  **({"SOFT_VIEWS": views.grid} if views else {}))
     set_uniforms(program, **light_uniforms(view, settings), **emitter_uniforms(view.light),
                  u_shadowed=view.light.cast_shadow,
                  u_light_view_proj=None if view.cube else view.view_proj(),
@@ -41,7 +43,16 @@ def _program(device, frame, shadow: ShadowMap, **defines):
                  u_texel=math.sqrt(view.texel_size * view.texel_height),
                  u_max_lod=float(math.log2(view.size)),
                  u_blur_width=BLUR_PENUMBRA * blur_radius(view.light, settings))
+    if views is not None:
+        set_uniforms(program, u_view_proj_k=views.view_proj, u_view_eye=views.eyes,
+                     u_view_texel=views.texel, u_view_spacing=views.spacing)
     return program
+
+
+def _shadow_textures(shadow: ShadowMap) -> dict:
+    """The light's moments, and its views over the emitter where it has them."""
+    views = shadow.views.atlas if shadow.views is not None else None
+    return dict(u_moments=shadow.moments, u_views=views)
 
 
 def render_direct(device: Device, frame: Frame, gbuffer: GBuffer, shadow: ShadowMap,
@@ -54,7 +65,7 @@ def render_direct(device: Device, frame: Frame, gbuffer: GBuffer, shadow: Shadow
     set_uniforms(program, **gbuffer.camera)
     textures = {name: t for name, t in gbuffer.textures().items() if name != "g_emission"}
     with additive(device.ctx):
-        device.targets.draw_fullscreen(program, into, **textures, u_moments=shadow.moments,
+        device.targets.draw_fullscreen(program, into, **textures, **_shadow_textures(shadow),
                                        **_tables(device, frame))
 
 
@@ -75,7 +86,7 @@ def render_direct_samples(device: Device, frame: Frame, gbuffer: GBuffer,
             with edges.tile(edges.direct, k):
                 device.targets.draw_fullscreen(
                     program, edges.direct, u_pixel_list=edges.pixels.slots.textures[0],
-                    u_moments=shadow.moments, **textures, **_tables(device, frame))
+                    **_shadow_textures(shadow), **textures, **_tables(device, frame))
 
 
 def _tables(device, frame) -> dict:

@@ -17,6 +17,7 @@ from .targets import set_uniforms
 from .uniforms import light_uniforms, set_material
 
 if TYPE_CHECKING:
+    from .emitter_views import EmitterViews
     from .frame import Device, Frame, Geometry
     from .targets import Cube, Target
 
@@ -45,6 +46,7 @@ class ShadowMap:
 
     view: LightView
     moments: object  # 2D texture or cube map
+    views: EmitterViews | None = None  # the depth maps over the emitter (emitter_views.py)
 
 
 @dataclass(frozen=True)

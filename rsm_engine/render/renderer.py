@@ -24,6 +24,8 @@ import moderngl
 
 from . import composite, direct, film_resolve, gl, indirect
 from .edges import edge_list
+from .emitter_views import PREFIX as EMITTER_PREFIX
+from .emitter_views import render_emitter_views, uses_emitter_views
 from .errors import RenderCancelled, RenderError
 from .frame import (DEBUG_VIEWS, MAX_SAMPLES, PASS_NAMES, Device, Frame, Geometry,
                     clear_accumulators, plan_frame)
@@ -257,12 +259,17 @@ class _FrameRun:
             maps = render_light_maps(device, frame, geometry, light, keep)
         with self.stage(f"Blur: {label}", base + 0.3 * span):
             maps = blur_moments(device, frame, maps, keep)
-            kept.add(index, maps, keep)
+        shadow = maps.shadow
+        if uses_emitter_views(maps.view, frame.settings):
+            with self.stage(f"Emitter views: {label}", base + 0.35 * span):
+                shadow = replace(shadow, views=render_emitter_views(
+                    device, frame, geometry, maps.view, keep))
+        kept.add(index, maps, shadow, keep)
         for name in self.debug_views() if debug else ():
             view = composite.flux_view if name == "RSM" else composite.shadow_depth_view
             self.result.passes[name] = view(frame, maps)
         with self.stage(f"Direct: {label}", base + 0.45 * span):
-            direct.render_direct(device, frame, gbuffer, maps.shadow, accumulators.direct)
+            direct.render_direct(device, frame, gbuffer, shadow, accumulators.direct)
         if frame.indirect:
             with self.stage(f"Indirect: {label}", base + span):
                 indirect.gather(device, frame, gbuffer, maps, accumulators, interpolation,
@@ -278,6 +285,9 @@ class _FrameRun:
                 if shadow is None:
                     maps = render_light_maps(device, frame, geometry, light)
                     shadow = blur_moments(device, frame, maps).shadow
+                    if uses_emitter_views(shadow.view, frame.settings):
+                        shadow = replace(shadow, views=render_emitter_views(
+                            device, frame, geometry, shadow.view))
                 direct.render_direct_samples(device, frame, gbuffer, samples, edges, shadow)
 
 
@@ -302,11 +312,14 @@ class _KeptShadows:
         self.bytes += size
         return str(index)
 
-    def add(self, index, maps, keep):
+    def add(self, index, maps, shadow, keep):
         if keep:
-            self.shadows[index] = maps.shadow
+            self.shadows[index] = shadow
             self.names.add(kept_name(maps.view, keep))
+            if shadow.views is not None:
+                self.names.add(EMITTER_PREFIX + keep)
 
     def release_unused(self):
         self.device.targets.release_where(
-            lambda name: name.startswith(KEPT_PREFIX) and name not in self.names)
+            lambda name: (name.startswith(KEPT_PREFIX) or name.startswith(EMITTER_PREFIX))
+            and name not in self.names and name != EMITTER_PREFIX + "frame")

@@ -301,6 +301,9 @@ class Settings:
     # map, flux kept); the global samples read one 4x coarser (light_maps.GLOBAL_MAP_DIVISOR)
     blur_radius: float = 1.0  # VSM Gaussian blur radius in shadow-map texels
     soft_shadows: bool = True  # penumbrae from each light's size (direct.frag), on the blur
+    # area lights and spot lights with a radius: depth maps from this many points over the
+    # emitter (a square number, up to 16), whose tests are averaged; 1: one map (PCSS)
+    soft_shadow_samples: int = 16
     light_bleed_reduction: float = 0.2
     min_variance: float = 1e-6
     film_samples: int = 8  # samples a pixel where edges are (film.py); 1: the centre only,

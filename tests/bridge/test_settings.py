@@ -11,7 +11,7 @@ from tests.devkit.blender import ADDON, reset_startup_scene  # noqa: E402
 
 SETTINGS = ("samples", "sample_radius", "indirect_strength", "indirect_downscale",
             "shadow_map_size", "bounce_map_size", "blur_radius", "light_bleed_reduction",
-            "min_variance", "film_samples", "voxel_resolution")
+            "min_variance", "film_samples", "voxel_resolution", "soft_shadow_samples")
 
 
 def mod(name):

@@ -13,7 +13,9 @@ uniform vec3 u_view_eye[VIEWS];
 uniform float u_view_texel;    // a tile's texel at unit distance, radians
 uniform float u_view_spacing;  // the strata's spacing on the emitter, m
 const float MAX_VIEW_FILTER = 24.0;  // texels
-const float SEARCH_NEAR = 0.25;
+const float NORMAL_OFFSET = 0.15;  // texels
+const float SLOPE_OFFSET = 0.6;
+const float SEARCH_NEAR = 0.25;  // the blocker search's nearest blocker, in receiver distances
 
 // The share of view k's box of `width` texels around x that is lit: 1 + 4 bilinear
 // comparisons, inside its tile; negative when x is outside the view.
@@ -51,8 +53,10 @@ float emitter_visibility(vec3 x, vec3 n, float db) {
         float d2 = max(dot(to_eye, to_eye), 1e-12);
         vec3 l = to_eye * inversesqrt(d2);
         float side = dot(n, l) >= 0.0 ? 1.0 : -1.0;
-        // a texel's width at x along the normal: the receiver's own depth test stays lit
-        vec3 offset = side * n * (1.5 * u_view_texel * sqrt(d2));
+        // along the normal, a share of a texel's width at x growing with the slope to the
+        // view (normal offset): the receiver's own depth test stays lit
+        float sin_l = sqrt(max(1.0 - dot(n, l) * dot(n, l), 0.0));
+        vec3 offset = side * n * ((NORMAL_OFFSET + SLOPE_OFFSET * sin_l) * u_view_texel * sqrt(d2));
         float v = view_lit(k, x + offset, width);
         if (v < 0.0) return -1.0;
         float w = max(dot(n, l), 0.0) / d2;

@@ -12,6 +12,7 @@ uniform mat4 u_view_proj_k[VIEWS];
 uniform vec3 u_view_eye[VIEWS];
 uniform float u_view_texel;    // a tile's texel at unit distance, radians
 uniform float u_view_spacing;  // the strata's spacing on the emitter, m
+uniform int u_view_probe[4];   // the outermost strata, tested first
 const float MAX_VIEW_FILTER = 24.0;  // texels
 const float NORMAL_OFFSET = 0.15;  // texels
 const float SLOPE_OFFSET = 0.6;
@@ -39,12 +40,33 @@ float view_lit(int k, vec3 x, float width) {
     return 0.25 * sum;
 }
 
+// Along the normal, a share of a texel's width at x growing with the slope to view k
+// (normal offset): the receiver's own depth test stays lit.
+vec3 view_offset(int k, vec3 x, vec3 n) {
+    vec3 to_eye = u_view_eye[k] - x;
+    float d = max(length(to_eye), 1e-6);
+    float cos_l = dot(n, to_eye) / d;
+    float sin_l = sqrt(max(1.0 - cos_l * cos_l, 0.0));
+    return (cos_l >= 0.0 ? n : -n) * ((NORMAL_OFFSET + SLOPE_OFFSET * sin_l) * u_view_texel * d);
+}
+
 // The visibility of the emitter from x (normal n) with blockers at distance db from the
 // light; negative where some view does not see x (outside its frustum).
 float emitter_visibility(vec3 x, vec3 n, float db) {
     float dr = length(x - u_light_pos);
     float width = min(u_view_spacing * max(1.0 / db - 1.0 / dr, 0.0) / u_view_texel,
                       MAX_VIEW_FILTER);
+    // The outermost strata first, one bilinear test each: where all four agree the
+    // receiver is lit (or in the umbra) from the whole emitter, as a rule.
+    float probes = 0.0;
+    for (int i = 0; i < 4; ++i) {
+        int k = u_view_probe[i];
+        float v = view_lit(k, x + view_offset(k, x, n), 0.0);
+        if (v < 0.0) return -1.0;
+        probes += v;
+    }
+    if (probes >= 3.996) return 1.0;
+    if (probes <= 0.004) return 0.0;
     float lit = 0.0;
     float total = 0.0;
     float plain = 0.0;
@@ -52,12 +74,7 @@ float emitter_visibility(vec3 x, vec3 n, float db) {
         vec3 to_eye = u_view_eye[k] - x;
         float d2 = max(dot(to_eye, to_eye), 1e-12);
         vec3 l = to_eye * inversesqrt(d2);
-        float side = dot(n, l) >= 0.0 ? 1.0 : -1.0;
-        // along the normal, a share of a texel's width at x growing with the slope to the
-        // view (normal offset): the receiver's own depth test stays lit
-        float sin_l = sqrt(max(1.0 - dot(n, l) * dot(n, l), 0.0));
-        vec3 offset = side * n * ((NORMAL_OFFSET + SLOPE_OFFSET * sin_l) * u_view_texel * sqrt(d2));
-        float v = view_lit(k, x + offset, width);
+        float v = view_lit(k, x + view_offset(k, x, n), width);
         if (v < 0.0) return -1.0;
         float w = max(dot(n, l), 0.0) / d2;
         if (u_light_type == LIGHT_AREA) w *= max(-dot(l, u_light_dir), 0.0);

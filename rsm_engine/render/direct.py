@@ -45,7 +45,8 @@ def _program(device, frame, shadow: ShadowMap, **defines):
                  u_blur_width=BLUR_PENUMBRA * blur_radius(view.light, settings))
     if views is not None:
         set_uniforms(program, u_view_proj_k=views.view_proj, u_view_eye=views.eyes,
-                     u_view_texel=views.texel, u_view_spacing=views.spacing)
+                     u_view_texel=views.texel, u_view_spacing=views.spacing,
+                     u_view_probe=views.probes)
     return program
 
 

@@ -40,6 +40,7 @@ class EmitterViews:
     texel: float  # a tile's texel at unit distance along its axis, radians
     spacing: float  # the strata's spacing on the emitter, m
     grid: int  # strata per side
+    probes: bytes  # int[4]: the outermost strata, which direct.frag tests first
 
 def view_grid(settings) -> int:
     """Strata per side of the emitter: the square root of Soft Shadow Samples, 1 to 4."""
@@ -164,7 +165,16 @@ def render_emitter_views(device: Device, frame: Frame, geometry: Geometry, view:
     atlas.filter = (moderngl.LINEAR, moderngl.LINEAR)
     packed = np.ascontiguousarray(np.stack([m.T for m in matrices]), np.float32)
     return EmitterViews(atlas, packed.tobytes(), eyes.astype(np.float32).tobytes(),
-                        2.0 * tan_half / tile, _spacing(light) / n, n)
+                        2.0 * tan_half / tile, _spacing(light) / n, n, _probes(light, n))
+
+
+def _probes(light, n: int) -> bytes:
+    """The four outermost strata: a rectangle's (or disk's) corners, a ball's outer ring."""
+    if light.type == "AREA":
+        probes = (0, n - 1, n * (n - 1), n * n - 1)
+    else:
+        probes = tuple(int(round(i * n / 4.0)) % (n * n) for i in range(4))
+    return np.array(probes, np.int32).tobytes()
 
 
 def _spacing(light) -> float:

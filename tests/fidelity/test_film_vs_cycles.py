@@ -122,9 +122,10 @@ CONTACT_UMBRA = 0.3  # ... where Cycles' floor gets less than this share of the 
 
 def test_contact_shadow_under_the_resting_sphere_is_nearly_as_dark_as_cycles(addon):
     """Under a 0.8 m area light, the floor's contact shadow beside and behind the sphere
-    (where Cycles' floor gets under 30% of the lit floor's light) is at least 90% as dark
-    as Cycles' (measured 93%, with 1.8 times its light). The final filter of PCSS one
-    trilinear fetch over +-w, twice the penumbra, left it 86% as dark (2.6 times)."""
+    (where Cycles' floor gets under 30% of the lit floor's light) is as dark as Cycles'
+    within 3%, with at most 1.15 times its light (measured 0.996 and 1.04x with the 16
+    shadow views over the emitter). PCSS alone (Soft Shadow Samples 1) left it 93% as dark
+    with 1.8 times the light; before its box filter, 86% (2.6 times)."""
     ref = R.reference("area_mesh", RES, "direct_aa")
     ours = direct_only("area_mesh")
     ground, floor = ground_points(), R.object_mask(["Floor"], erode=1)
@@ -137,4 +138,5 @@ def test_contact_shadow_under_the_resting_sphere_is_nearly_as_dark_as_cycles(add
     print(f"contact: {contact.sum()} px, darkness ours / Cycles {darkness:.3f}, radiance "
           f"{y[contact].mean() / y_ref[contact].mean():.2f}x")
     assert contact.sum() >= 40
-    assert darkness >= 0.9
+    assert darkness == pytest.approx(1.0, abs=0.03)
+    assert y[contact].mean() <= 1.15 * y_ref[contact].mean()

@@ -35,6 +35,8 @@ def _upgrade(scene, version):
         scene.rsm_vsm.occlusion_method = 'SCREEN'
     if version < 9:  # the viewport variants were the refined frame's; now the first frame's
         _first_frame_from_refined(scene.rsm_vsm)
+    if version < 10:  # one shadow map from the light's centre (PCSS): keep their look
+        scene.rsm_vsm.soft_shadow_samples = 1
     return properties.SETTINGS_VERSION
 
 

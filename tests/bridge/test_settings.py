@@ -170,6 +170,15 @@ def test_version_update_upgrades_old_settings(addon):
     vu.do_versions(None)
     assert s.blur_radius == 3.5 and s.settings_version == props.SETTINGS_VERSION
     assert s.bl_rna.properties["blur_radius"].default == 1.0  # new scenes: 1 texel
+    # Up to version 9 the shadows of area and spot lights came from one map at the light's
+    # centre (PCSS): such files keep it; new scenes take 16 views over the emitter.
+    assert s.bl_rna.properties["soft_shadow_samples"].default == 16
+    s.soft_shadow_samples, s.settings_version = 16, 9
+    vu.do_versions(None)
+    assert s.soft_shadow_samples == 1 and s.settings_version == props.SETTINGS_VERSION
+    s.soft_shadow_samples = 9
+    vu.do_versions(None)  # a current file keeps its count
+    assert s.soft_shadow_samples == 9
 
 
 def test_blender_panels_shown_for_our_engine(addon):

@@ -191,6 +191,26 @@ vec3 facing_disc_glossy(Lobes lobes, vec3 n, vec3 v, vec3 l, float dist, float r
 }
 #endif
 
+#ifdef CONE_EMITTER
+// The spot's cone mask averaged over the disc of the emitter seen from the receiver, as
+// Cycles evaluates it per light sample (the direction from the sampled point): the
+// directions spread by +-asin(r / d) across the cone's edge with a semicircle's density,
+// 4 Gauss-Chebyshev nodes. soft_light's cone edge was a sharp ring against Cycles' soft
+// one (0.7 of its direct error on flat pixels).
+float spot_mask_over_disc(float cos_angle, float spread) {
+    float theta = acos(clamp(cos_angle, -1.0, 1.0));
+    float alpha = asin(clamp(spread, 0.0, 1.0));
+    const vec2 NODES = vec2(0.809017, 0.309017);
+    const vec2 WEIGHTS = vec2(0.138197, 0.361803);
+    float m = 0.0;
+    for (int i = 0; i < 2; ++i) {
+        m += WEIGHTS[i] * (spot_mask(cos(theta + NODES[i] * alpha))
+                           + spot_mask(cos(theta - NODES[i] * alpha)));
+    }
+    return m;
+}
+#endif
+
 // The unshadowed radiance this light sends from the surface sample s towards v (unit, to
 // the viewer), as its diffuse and glossy parts (glossy: 0 without SPECULAR).
 void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
@@ -233,14 +253,21 @@ void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
         vec3 w = to_x * inversesqrt(d2);
         l = -w;
         dist = sqrt(d2);
-        incident = light_intensity(w) / (d2 + u_radius2);
-        irradiance = light_intensity(w) * max(-dot(n, w), 0.0) / (d2 + u_radius2);
+#ifdef CONE_EMITTER
+        vec3 intensity = u_light_type == LIGHT_SPOT
+            ? u_light_intensity * spot_mask_over_disc(dot(w, u_light_dir), r * inversesqrt(d2))
+            : light_intensity(w);
+#else
+        vec3 intensity = light_intensity(w);
+#endif
+        incident = intensity / (d2 + u_radius2);
+        irradiance = intensity * max(-dot(n, w), 0.0) / (d2 + u_radius2);
         if (u_emitter == EMITTER_SPHERE) sin2 = d2 > r * r ? r * r / d2 : 1.0;
         else sin2 = r * r / (d2 + r * r);
     }
 #ifdef CONE_EMITTER
     vec3 radiance = u_emitter_radiance;  // of the emitter's surface, in this direction
-    if (u_light_type == LIGHT_SPOT) radiance *= spot_mask(dot(-l, u_light_dir));
+    if (u_light_type == LIGHT_SPOT) radiance *= spot_mask_over_disc(dot(-l, u_light_dir), r / dist);
     float cos_l = dot(n, l);
     // Above the horizon the cone's light is a point's (the formula above, exactly); where
     // it straddles the horizon, the part above it.

@@ -119,7 +119,7 @@ def view_tan(view: LightView) -> float:
 
 def tile_edge(view: LightView) -> int:
     """A tile's edge: a quarter of the light's shadow map (a cube face's half) edge."""
-    edge = view.size * (2 if view.cube else 1) // MAX_VIEW_GRID
+    edge = view.size * (2 if view.cube else 1) // 2
     return int(min(max(edge, MIN_TILE), MAX_TILE))
 
 

@@ -14,13 +14,32 @@ uniform float u_view_texel;    // a tile's texel at unit distance, radians
 uniform float u_view_spacing;  // the strata's spacing on the emitter, m
 uniform int u_view_probe[4];   // the outermost strata, tested first
 const float MAX_VIEW_FILTER = 24.0;  // texels
+const float MIN_VIEW_FILTER = 1.0;   // texels: no texel steps where a shadow is hard
 const float NORMAL_OFFSET = 0.15;  // texels
 const float SLOPE_OFFSET = 0.6;
+const float GRAZING_LO = 0.0;  // cos(n, l): below it a view's test is ignored
+const float GRAZING_HI = 0.15;  // above it, fully used
 const float SEARCH_NEAR = 0.25;  // the blocker search's nearest blocker, in receiver distances
 
-// The share of view k's box of `width` texels around x that is lit: 1 + 4 bilinear
-// comparisons, inside its tile; negative when x is outside the view.
-float view_lit(int k, vec3 x, float width) {
+// The receiver's plane in view k's tile: d(depth)/d(uv) of the plane through x with
+// normal n (receiver-plane depth bias, as in Isidoro 2006): a wide box's taps test the
+// receiver's own surface at their own depth, not at x's, on slanted receivers.
+vec2 plane_slope(int k, vec3 x, vec3 n, vec3 p, float step) {
+    vec3 t1 = normalize(cross(n, abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+    vec3 t2 = cross(n, t1);
+    vec4 c1 = u_view_proj_k[k] * vec4(x + step * t1, 1.0);
+    vec4 c2 = u_view_proj_k[k] * vec4(x + step * t2, 1.0);
+    vec3 d1 = c1.xyz / c1.w * 0.5 + 0.5 - p;
+    vec3 d2 = c2.xyz / c2.w * 0.5 + 0.5 - p;
+    float det = d1.x * d2.y - d2.x * d1.y;
+    if (abs(det) < 1e-12) return vec2(0.0);
+    // solve [d1.xy d2.xy]^T g = (d1.z, d2.z)
+    return vec2(d1.z * d2.y - d2.z * d1.y, d2.z * d1.x - d1.z * d2.x) / det;
+}
+
+// The share of view k's box of `width` texels around x (normal n) that is lit: 1 or 4
+// bilinear comparisons, inside its tile; negative when x is outside the view.
+float view_lit(int k, vec3 x, vec3 n, float width) {
     vec4 clip = u_view_proj_k[k] * vec4(x, 1.0);
     if (clip.w <= 0.0) return -1.0;
     vec3 p = clip.xyz / clip.w * 0.5 + 0.5;
@@ -31,11 +50,12 @@ float view_lit(int k, vec3 x, float width) {
     if (width < 1.0)
         return texture(u_views, vec3((corner + clamp(p.xy, lo, hi)) / float(VIEW_GRID), p.z));
     float q = 0.25 * width / tile;
+    vec2 slope = plane_slope(k, x, n, p, u_view_texel * length(u_view_eye[k] - x));
     float sum = 0.0;
     for (int i = 0; i < 4; ++i) {
         vec2 o = vec2((i & 1) == 0 ? -q : q, i < 2 ? -q : q);
         vec2 uv = (corner + clamp(p.xy + o, lo, hi)) / float(VIEW_GRID);
-        sum += texture(u_views, vec3(uv, p.z));
+        sum += texture(u_views, vec3(uv, p.z + dot(slope, o)));  // the plane's depth there
     }
     return 0.25 * sum;
 }
@@ -47,26 +67,37 @@ vec3 view_offset(int k, vec3 x, vec3 n) {
     float d = max(length(to_eye), 1e-6);
     float cos_l = dot(n, to_eye) / d;
     float sin_l = sqrt(max(1.0 - cos_l * cos_l, 0.0));
-    return (cos_l >= 0.0 ? n : -n) * ((NORMAL_OFFSET + SLOPE_OFFSET * sin_l) * u_view_texel * d);
+    float slope = sin_l;
+    return (cos_l >= 0.0 ? n : -n) * ((NORMAL_OFFSET + SLOPE_OFFSET * slope) * u_view_texel * d);
+}
+
+// View k's test at x: its depth test, faded out where the view grazes the receiver's
+// surface, whose own facets it would test against (curved surfaces got hard bands at
+// each view's terminator; the shading's horizon already takes the light away there).
+float view_test(int k, vec3 x, vec3 n, float width) {
+    float v = view_lit(k, x + view_offset(k, x, n), n, width);
+    if (v < 0.0) return v;
+    float cos_l = abs(dot(n, normalize(u_view_eye[k] - x)));
+    return mix(1.0, v, smoothstep(GRAZING_LO, GRAZING_HI, cos_l));
 }
 
 // The visibility of the emitter from x (normal n) with blockers at distance db from the
 // light; negative where some view does not see x (outside its frustum).
 float emitter_visibility(vec3 x, vec3 n, float db) {
     float dr = length(x - u_light_pos);
-    float width = min(u_view_spacing * max(1.0 / db - 1.0 / dr, 0.0) / u_view_texel,
-                      MAX_VIEW_FILTER);
-    // The outermost strata first, one bilinear test each: where all four agree the
-    // receiver is lit (or in the umbra) from the whole emitter, as a rule.
+    float width = clamp(u_view_spacing * max(1.0 / db - 1.0 / dr, 0.0) / u_view_texel,
+                        MIN_VIEW_FILTER, MAX_VIEW_FILTER);
+    // The outermost strata first, one bilinear test each: where all four see x, it is lit
+    // from the whole emitter, as a rule. (Their agreeing on the umbra is not taken: their
+    // unfiltered tests drew its edge in texel steps.)
     float probes = 0.0;
     for (int i = 0; i < 4; ++i) {
         int k = u_view_probe[i];
-        float v = view_lit(k, x + view_offset(k, x, n), 0.0);
+        float v = view_test(k, x, n, 0.0);
         if (v < 0.0) return -1.0;
         probes += v;
     }
     if (probes >= 3.996) return 1.0;
-    if (probes <= 0.004) return 0.0;
     float lit = 0.0;
     float total = 0.0;
     float plain = 0.0;
@@ -74,7 +105,7 @@ float emitter_visibility(vec3 x, vec3 n, float db) {
         vec3 to_eye = u_view_eye[k] - x;
         float d2 = max(dot(to_eye, to_eye), 1e-12);
         vec3 l = to_eye * inversesqrt(d2);
-        float v = view_lit(k, x + view_offset(k, x, n), width);
+        float v = view_test(k, x, n, width);
         if (v < 0.0) return -1.0;
         float w = max(dot(n, l), 0.0) / d2;
         if (u_light_type == LIGHT_AREA) w *= max(-dot(l, u_light_dir), 0.0);

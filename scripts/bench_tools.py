@@ -10,7 +10,7 @@ from pathlib import Path
 
 # The core's stages in frame order (RenderResult.timings; a stage that did not run is absent).
 STAGES = ("Geometry", "Voxels", "G-buffer", "Film samples", "Interpolation", "Light maps",
-          "Blur", "Direct", "Indirect", "Denoise", "Edges", "Film direct", "Composite",
+          "Blur", "Emitter views", "Direct", "Indirect", "Denoise", "Edges", "Film direct", "Composite",
           "Readback")
 
 

@@ -10,8 +10,8 @@ from pathlib import Path
 
 # The core's stages in frame order (RenderResult.timings; a stage that did not run is absent).
 STAGES = ("Geometry", "Voxels", "G-buffer", "Film samples", "Interpolation", "Light maps",
-          "Blur", "Emitter views", "Direct", "Indirect", "Denoise", "Edges", "Film direct", "Composite",
-          "Readback")
+          "Blur", "Emitter views", "Direct", "Indirect", "Denoise", "Edges", "Film direct",
+          "Composite", "Readback")
 
 
 def parse_sizes(text):

@@ -131,9 +131,7 @@ float blocker_distance(MAP_COORD c, float t, float radius) {
     return share > 0.0 ? (sum / share + 1.0) * u_depth_range : -1.0;
 }
 
-#ifdef SOFT_VIEWS
 #include "emitter_views.glsl"
-#endif
 
 float soft_visibility(MAP_COORD c, float t, vec3 x, vec3 n) {
     vec2 own = textureLod(u_moments, c, 0.0).xy;

@@ -5,6 +5,9 @@
 // hard shadows are blended into one penumbra by filtering each over the distance that its
 // shadow edge moves from one stratum to the next, (spacing)(1/db - 1/dr) at the blocker
 // depth db that PCSS's search found.
+// Included unconditionally, guarded here: an #include inside a false #ifdef would skip
+// the #line marker gl.py puts after it, and compile errors would name the wrong line.
+#ifdef SOFT_VIEWS
 const int VIEW_GRID = SOFT_VIEWS;  // strata per side
 const int VIEWS = VIEW_GRID * VIEW_GRID;
 uniform sampler2DShadow u_views;
@@ -115,3 +118,4 @@ float emitter_visibility(vec3 x, vec3 n, float db) {
     }
     return total > 0.0 ? lit / total : plain / float(VIEWS);
 }
+#endif

@@ -18,8 +18,8 @@ uniform float u_view_spacing;  // the strata's spacing on the emitter, m
 uniform int u_view_probe[4];   // the outermost strata, tested first
 const float MAX_VIEW_FILTER = 24.0;  // texels
 const float MIN_VIEW_FILTER = 1.0;   // texels: no texel steps where a shadow is hard
-const float NORMAL_OFFSET = 0.15;  // texels
-const float SLOPE_OFFSET = 0.6;
+const float NORMAL_OFFSET = 0.05;  // texels
+const float SLOPE_OFFSET = 0.3;
 const float GRAZING_LO = 0.0;  // cos(n, l): below it a view's test is ignored
 const float GRAZING_HI = 0.15;  // above it, fully used
 const float SEARCH_NEAR = 0.25;  // the blocker search's nearest blocker, in receiver distances

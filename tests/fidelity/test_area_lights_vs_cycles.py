@@ -35,8 +35,8 @@ def test_disk_light_near_a_wall_matches_cycles(addon, kind, settings, limit):
 # -- penumbrae under a large light (issue 13): the shadow views over the emitter ----------
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 PENUMBRA_RADIUS = 1.2  # m around the sphere's foot: its shadow's penumbra on the floor
-PENUMBRA_MAX = 0.025  # mean |visibility ours - Cycles'| over it; measured 0.013
-PENUMBRA_BIAS = 0.015  # mean signed; measured +0.004
+PENUMBRA_MAX = 0.02  # mean |visibility ours - Cycles'| over it; measured 0.008
+PENUMBRA_BIAS = 0.01  # mean signed; measured +0.001
 
 
 def _floor_ground():
@@ -57,7 +57,7 @@ def test_penumbra_under_a_large_area_light_follows_cycles(addon, samples=None):
     both) is between 0.05 and 0.95 (the sphere's and Suzanne's penumbrae, 367 px), our
     default frame's visibility differs from Cycles' by at most PENUMBRA_MAX on average
     and is not brighter on average by more than PENUMBRA_BIAS. Measured with the 16
-    shadow views over the emitter: mean |diff| 0.013, mean +0.004; PCSS alone (Soft
+    shadow views over the emitter: mean |diff| 0.008, mean +0.001; PCSS alone (Soft
     Shadow Samples 1): 0.078 and +0.065 (too bright in the penumbrae's outer half)."""
     ref = R.reference("area_mesh", RES, "direct_aa")
     scenes.build("area_mesh", RES)

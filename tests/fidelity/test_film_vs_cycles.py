@@ -123,7 +123,7 @@ CONTACT_UMBRA = 0.3  # ... where Cycles' floor gets less than this share of the 
 def test_contact_shadow_under_the_resting_sphere_is_nearly_as_dark_as_cycles(addon):
     """Under a 0.8 m area light, the floor's contact shadow beside and behind the sphere
     (where Cycles' floor gets under 30% of the lit floor's light) is as dark as Cycles'
-    within 3%, with at most 1.15 times its light (measured 1.003 and 0.97x with the 16
+    within 3%, with at most 1.15 times its light (measured 1.001 and 0.98x with the 16
     shadow views over the emitter). PCSS alone (Soft Shadow Samples 1) left it 93% as dark
     with 1.8 times the light; before its box filter, 86% (2.6 times)."""
     ref = R.reference("area_mesh", RES, "direct_aa")

@@ -131,7 +131,9 @@ float blocker_distance(MAP_COORD c, float t, float radius) {
     return share > 0.0 ? (sum / share + 1.0) * u_depth_range : -1.0;
 }
 
-float soft_visibility(MAP_COORD c, float t) {
+#include "emitter_views.glsl"
+
+float soft_visibility(MAP_COORD c, float t, vec3 x, vec3 n) {
     vec2 own = textureLod(u_moments, c, 0.0).xy;
 #ifndef SOFT
     return chebyshev(own, t);
@@ -139,8 +141,17 @@ float soft_visibility(MAP_COORD c, float t) {
     // The blockers are searched for over the region that a blocker halfway to the light
     // would shade; the penumbra they cast sets the filter's width.
     float dr = (t + 1.0) * u_depth_range;
+#ifdef SOFT_VIEWS
+    float db = blocker_distance(c, t, 0.5 * penumbra_texels(dr, SEARCH_NEAR * dr));
+#else
     float db = blocker_distance(c, t, 0.5 * penumbra_texels(dr, 0.5 * dr));
+#endif
     if (db < 0.0) return chebyshev(own, t);
+#ifdef SOFT_VIEWS
+    // Near a blocker: the views over the emitter, where they all see x.
+    float seen = emitter_visibility(x, n, clamp(db, 0.01 * dr, dr));
+    if (seen >= 0.0) return seen;
+#endif
     float width = penumbra_texels(dr, clamp(db, 0.01 * dr, dr));
     // The blur is in every mip level already: only what it lacks is added.
     width = sqrt(max(width * width - u_blur_width * u_blur_width, 0.0));
@@ -151,17 +162,17 @@ float soft_visibility(MAP_COORD c, float t) {
 #endif
 }
 
-float visibility(vec3 x) {
+float visibility(vec3 x, vec3 n) {
     if (!u_shadowed) return 1.0;
     float t = moment_depth(x);
 #ifdef CUBE
-    return soft_visibility(x - u_light_pos, t);
+    return soft_visibility(x - u_light_pos, t, x, n);
 #else
     vec4 clip = u_light_view_proj * vec4(x, 1.0);
     vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
     if (clip.w <= 0.0 || any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))))
         return 1.0;  // outside the map: outside the cone or the fitted scene bounds
-    return soft_visibility(uv, t);
+    return soft_visibility(uv, t, x, n);
 #endif
 }
 
@@ -175,6 +186,26 @@ const int GLOSSY_SIDES = POLYGON_EMITTER == 4 ? 4 : 8;  // a disk's octagon for 
 vec3 facing_disc_glossy(Lobes lobes, vec3 n, vec3 v, vec3 l, float dist, float r) {
     vec3 u = normalize(cross(l, abs(l.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
     return lobes_emitter(lobes, n, v, l * dist, u * r, cross(l, u) * r, 8);
+}
+#endif
+
+#ifdef CONE_EMITTER
+// The spot's cone mask averaged over the disc of the emitter seen from the receiver, as
+// Cycles evaluates it per light sample (the direction from the sampled point): the
+// directions spread by +-asin(r / d) across the cone's edge with a semicircle's density,
+// 4 Gauss-Chebyshev nodes. soft_light's cone edge was a sharp ring against Cycles' soft
+// one (0.7 of its direct error on flat pixels).
+float spot_mask_over_disc(float cos_angle, float spread) {
+    float theta = acos(clamp(cos_angle, -1.0, 1.0));
+    float alpha = asin(clamp(spread, 0.0, 1.0));
+    const vec2 NODES = vec2(0.809017, 0.309017);
+    const vec2 WEIGHTS = vec2(0.138197, 0.361803);
+    float m = 0.0;
+    for (int i = 0; i < 2; ++i) {
+        m += WEIGHTS[i] * (spot_mask(cos(theta + NODES[i] * alpha))
+                           + spot_mask(cos(theta - NODES[i] * alpha)));
+    }
+    return m;
 }
 #endif
 
@@ -220,14 +251,21 @@ void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
         vec3 w = to_x * inversesqrt(d2);
         l = -w;
         dist = sqrt(d2);
-        incident = light_intensity(w) / (d2 + u_radius2);
-        irradiance = light_intensity(w) * max(-dot(n, w), 0.0) / (d2 + u_radius2);
+#ifdef CONE_EMITTER
+        vec3 intensity = u_light_type == LIGHT_SPOT
+            ? u_light_intensity * spot_mask_over_disc(dot(w, u_light_dir), r * inversesqrt(d2))
+            : light_intensity(w);
+#else
+        vec3 intensity = light_intensity(w);
+#endif
+        incident = intensity / (d2 + u_radius2);
+        irradiance = intensity * max(-dot(n, w), 0.0) / (d2 + u_radius2);
         if (u_emitter == EMITTER_SPHERE) sin2 = d2 > r * r ? r * r / d2 : 1.0;
         else sin2 = r * r / (d2 + r * r);
     }
 #ifdef CONE_EMITTER
     vec3 radiance = u_emitter_radiance;  // of the emitter's surface, in this direction
-    if (u_light_type == LIGHT_SPOT) radiance *= spot_mask(dot(-l, u_light_dir));
+    if (u_light_type == LIGHT_SPOT) radiance *= spot_mask_over_disc(dot(-l, u_light_dir), r / dist);
     float cos_l = dot(n, l);
     // Above the horizon the cone's light is a point's (the formula above, exactly); where
     // it straddles the horizon, the part above it.
@@ -262,7 +300,7 @@ vec3 shade(SurfaceSample s, out vec3 unshadowed, out vec3 glossy) {
     unshadowed = radiance;
     // Unlit (facing away, outside the cone): no shadow lookup, the soft one is not cheap.
     bool lit = any(greaterThan(radiance, vec3(0.0)));
-    float shadow = lit ? visibility(s.position) : 1.0;
+    float shadow = lit ? visibility(s.position, s.normal) : 1.0;
     glossy *= shadow;
     return radiance * shadow;
 }

@@ -12,12 +12,13 @@ from ..render.scene import Settings
 ADDON_PACKAGE = __package__.rpartition(".rsm_engine.blender")[0]
 
 # Bumped whenever a setting is renamed or changes meaning; see version_update.py.
-SETTINGS_VERSION = 9  # 2: the Direct, Indirect and Shadow passes became optional;
+SETTINGS_VERSION = 10  # 2: the Direct, Indirect and Shadow passes became optional;
 # 3: soft shadows from the lights' sizes; 4: indirect_resolution renamed indirect_downscale;
 # 5: the film's anti-aliasing samples (8) and a 1-texel default shadow blur;
 # 6: the bounce's occlusion through a voxel grid (occlusion_method);
 # 9: the viewport variants set the first frame after a change (the viewport refines to
-# the render settings at rest)
+# the render settings at rest); 10: shadows of area and spot lights from 16 views over the
+# emitter (soft_shadow_samples)
 
 _DEFAULTS = Settings()
 # Viewport variants of render settings, for the Rendered viewport's first frame after a
@@ -159,6 +160,14 @@ def _frame_and_shadow_properties():
                         "Radius of point and spot lights, the Size of area lights, the "
                         "Angle of the sun. Shadows stay sharp where objects touch. Off: "
                         "only the Softness blur"),
+        "soft_shadow_samples": IntProperty(
+            name="Soft Shadow Samples", default=_DEFAULTS.soft_shadow_samples, min=1, max=16,
+            description="Shadow maps rendered from this many points spread over each area "
+                        "light, and each spot light with a Radius, and averaged, as Cycles "
+                        "samples the light: penumbrae and contact shadows follow the light's "
+                        "real size (4, 9 or 16; other values round down). 1: one map from the "
+                        "light's centre, its filter widened by an estimated penumbra (faster; "
+                        "contacts under large lights come out too bright)"),
         "light_bleed_reduction": FloatProperty(
             name="Light Bleed Reduction", default=_DEFAULTS.light_bleed_reduction, min=0.0,
             max=0.99, subtype='FACTOR',

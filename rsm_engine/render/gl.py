@@ -66,6 +66,10 @@ def create_context():
 
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
+# A #line marker inside a group the preprocessor skips is skipped too, so the one that
+# follows an include in a false #ifdef is lost: the marker is repeated after each line that
+# closes or switches a group, where the preprocessor reads it again.
+_GROUP_END = re.compile(r'^\s*#\s*(endif|else|elif)\b')
 
 
 def load_source(name: str, defines: dict | None = None) -> tuple[str, list[str]]:
@@ -91,6 +95,8 @@ def load_source(name: str, defines: dict | None = None) -> tuple[str, list[str]]
                 out.append(f"#line {lineno + 1} {index}")
             else:
                 out.append(line)
+                if _GROUP_END.match(line):
+                    out.append(f"#line {lineno + 1} {index}")
         return out
 
     head = [GLSL_VERSION] + [f"#define {k} {v}" for k, v in sorted((defines or {}).items())]

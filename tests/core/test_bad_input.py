@@ -195,3 +195,21 @@ def test_the_frame_size_limit_counts_the_specular_lobes():
     scene.materials = [replace(m, specular_ior_level=0.5) for m in scene.materials]
     with pytest.raises(RenderError, match="GB of render targets"):
         plan_frame(scene, settings, 16384, 8192, [])
+
+
+def test_shader_error_after_an_include_in_a_false_ifdef_names_its_line(monkeypatch, tmp_path):
+    """The #line marker after an include inside a skipped group is skipped with it; the one
+    repeated after #endif puts the error on its line again."""
+    (tmp_path / "piece.glsl").write_text("float piece() {\n    return 1.0;\n}\n")
+    (tmp_path / "broken.frag").write_text(
+        "out vec4 colour;\n#ifdef NOT_DEFINED\n#include \"piece.glsl\"\n#endif\n"
+        "void main() {\n    this is not glsl;\n}\n")
+    shutil.copy(gl.SHADER_DIR / "fullscreen.vert", tmp_path)
+    monkeypatch.setattr(gl, "SHADER_DIR", tmp_path)
+    ctx = gl.create_context()
+    try:
+        with pytest.raises(ShaderCompileError) as err:
+            gl.Programs(ctx).get("fullscreen.vert", "broken.frag")
+    finally:
+        ctx.release()
+    assert "broken.frag:6" in str(err.value), str(err.value)

@@ -8,6 +8,9 @@
 #include "area_lights.glsl"
 #endif
 #include "surface_sample.glsl"
+#ifdef MAPPED_NORMALS  // some material has a normal or bump map: Cycles' terminator term
+#include "brdf.glsl"
+#endif
 
 #ifdef CUBE
 uniform samplerCube u_moments;
@@ -209,6 +212,18 @@ float spot_mask_over_disc(float cos_angle, float spread) {
 }
 #endif
 
+// Cycles' bump shadowing of the diffuse closure (Bump Map Correction, on by default) where a
+// normal or bump map tilted the sample's normal off the smooth one, for light from the unit
+// direction l (an area light's centre). 1 elsewhere, and at the film's extra samples, which
+// keep no smooth normal (edges only).
+float terminator(SurfaceSample s, vec3 l) {
+#ifdef MAPPED_NORMALS
+    return bump_shadowing(s.surface_normal, s.normal, l);
+#else
+    return 1.0;
+#endif
+}
+
 // The unshadowed radiance this light sends from the surface sample s towards v (unit, to
 // the viewer), as its diffuse and glossy parts (glossy: 0 without SPECULAR).
 void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
@@ -227,7 +242,8 @@ void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
     else
         projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
                                          u_emitter_v, DIFFUSE_SIDES);
-    diffuse = s.albedo / PI * u_emitter_radiance * projected;
+    diffuse = s.albedo / PI * u_emitter_radiance * projected
+            * terminator(s, normalize(to_light));
 #ifdef SPECULAR
     if (dot(to_light, u_light_dir) < 0.0)  // in front of the emitting side
         glossy = u_emitter_radiance * lobes_emitter(s.lobes, n, v, to_light, u_emitter_u,
@@ -275,7 +291,7 @@ void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
         irradiance = radiance * projected;
     }
 #endif
-    diffuse = s.albedo / PI * irradiance;
+    diffuse = s.albedo / PI * irradiance * terminator(s, l);
 #ifdef SPECULAR
 #ifdef CONE_EMITTER
     if (sin2 < 1.0) {  // the disc that subtends the cone, at the light

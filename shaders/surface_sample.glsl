@@ -148,6 +148,7 @@ SurfaceSample film_sample(ivec2 px, vec2 offset) {
     s.depth = geometry.x;
     s.position = s.hit ? camera_point(vec2(px) + 0.5 + offset, s.depth) : vec3(0.0);
     s.normal = unpack_normal(geometry.y);
+    s.surface_normal = s.normal;  // not kept: the terminator term is 1 at the samples
     s.albedo = albedo.rgb * albedo.rgb;
 #ifdef EMISSION
     s.emission = texelFetch(f_emission, px, 0).rgb;

@@ -35,6 +35,8 @@ def _program(device, frame, shadow: ShadowMap, **defines):
                                   **frame.emission_define(), **frame.material_define(),
                                   **emitter_define(view.light), **defines,
                                   **({"SOFT": 1} if size else {}),
+                                  **({"MAPPED_NORMALS": 1} if frame.normal_mapped
+                                     or frame.bumped else {}),
                                   **({"SOFT_VIEWS": views.grid} if views else {}))
     set_uniforms(program, **light_uniforms(view, settings), **emitter_uniforms(view.light),
                  u_shadowed=view.light.cast_shadow,

@@ -10,6 +10,7 @@ from rsm_engine.render.frame import plan_frame
 from rsm_engine.render.geometry import instance_data
 
 from tests.core.helpers import fast_settings, sun, top_camera
+from tests.devkit import principled as P
 from tests.core.test_textures import quadrant_means
 
 # 2 x 2 texels, rows bottom-up, as 8-bit Non-Color values
@@ -55,7 +56,8 @@ def cofactor(matrix):
 @pytest.mark.parametrize("strength,sign", [(1.0, 1.0), (0.5, 1.0), (1.0, -1.0)])
 def test_direct_light_follows_cycles_normal_map(renderer, strength, sign):
     """Each texel's quarter is lit as Lambert on the normal Cycles' formula gives (tangent
-    turned 30 degrees, both bitangent signs, half strength)."""
+    turned 30 degrees, both bitangent signs, half strength), times Cycles' terminator
+    softening of mapped normals (bump_shadowing against the smooth normal)."""
     res = renderer.render(scene(strength, mesh=plane(sign=sign)),
                           fast_settings(resolution=(32, 32), indirect_strength=0.0))
     means = quadrant_means(res.passes["Direct"][..., :3])
@@ -64,6 +66,7 @@ def test_direct_light_follows_cycles_normal_map(renderer, strength, sign):
     for where, texel in zip(QUARTERS, TEXELS.reshape(-1, 3)):
         shading = mapped(texel, strength, t, sign, n, np.eye(3))
         want = ALBEDO / math.pi * SUN_E * max(float(shading @ TO_SUN), 0.0)
+        want *= float(P.bump_shadowing(n, shading, TO_SUN))  # Cycles' terminator softening
         np.testing.assert_allclose(means[where], want, rtol=2e-3, err_msg=where)
     flat = ALBEDO / math.pi * SUN_E * TO_SUN[2]
     # the map changes the light

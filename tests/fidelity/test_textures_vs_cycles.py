@@ -41,14 +41,15 @@ def test_textured_roughness_and_metallic_match_cycles(addon):
 @pytest.mark.parametrize("strength,turn,ngon", [(1.0, 0.0, False), (0.5, np.pi / 2, False),
                                                (0.5, 0.0, True)])
 def test_normal_mapped_plane_matches_cycles(addon, strength, turn, ngon):
-    """Each texel's quarter within 0.03 rRMSE of Cycles, highlight included (Cycles also
-    softens the diffuse terminator on mapped normals, which we do not: ~2% here); on one
-    face of 8 corners too (its tangents from the loop triangles)."""
+    """Each texel's quarter within 0.005 rRMSE of Cycles, highlight included (issue 15 asks
+    0.03), Cycles' softened diffuse terminator on mapped normals with it (bump_shadowing on
+    the smooth normal the G-buffer keeps: the worst quarter 0.0184 without it, 0.0016 with);
+    on one face of 8 corners too (its tangents from the loop triangles)."""
     sc, _, _ = S.mapped_plane(strength, turn=turn, ngon=ngon)
     cycles, ours = both(sc, blur_radius=0.0, film_samples=1)
     errors = [rrmse(ours[q], cycles[q]) for q in QUARTERS]
     print("rRMSE per quarter", [round(e, 4) for e in errors])
-    assert max(errors) <= 0.03
+    assert max(errors) <= 0.005
     means = [cycles[q].mean() for q in QUARTERS]
     assert max(means) > 1.1 * min(means)  # the map is seen
 
@@ -93,12 +94,13 @@ def test_emission_image_matches_cycles(addon, shader, interpolation, limit):
     ids=["bump", "half, inverted", "over a normal map"])
 def test_bumped_plane_matches_cycles(addon, distance, strength, invert, chained):
     """A smooth height image through a Bump node (over a Normal Map too), under an oblique
-    sun: the frame within 0.03 rRMSE of Cycles, point-sampled, highlight included; the bumps
-    are seen (the frame's spread against the flat plane's)."""
+    sun: the frame within 0.005 rRMSE of Cycles (issue 15 asks 0.03), point-sampled,
+    highlight included, the terminator term with it (0.0011-0.0014; 0.0015-0.0043 without);
+    the bumps are seen (the frame's spread against the flat plane's)."""
     sc, _, _ = S.bumped_plane(distance, strength, invert, chained)
     cycles, ours = both(sc, blur_radius=0.0, film_samples=1)
     error = rrmse(ours, cycles)
     print("bump", distance, strength, invert, chained, "rRMSE", round(error, 4),
           "spread", round(float(cycles.std() / cycles.mean()), 3))
-    assert error <= 0.03
+    assert error <= 0.005
     assert cycles.std() > 0.1 * cycles.mean()

@@ -26,9 +26,11 @@ _DEFAULTS = Settings()
 VIEWPORT_SETTINGS = {"viewport_samples": "samples",
                      "viewport_indirect_downscale": "indirect_downscale",
                      "viewport_film_samples": "film_samples",
-                     "viewport_voxel_resolution": "voxel_resolution"}
+                     "viewport_voxel_resolution": "voxel_resolution",
+                     "viewport_soft_shadow_samples": "soft_shadow_samples"}
 VIEWPORT_DEFAULTS = {"viewport_samples": 25, "viewport_indirect_downscale": 8,
-                     "viewport_film_samples": 1, "viewport_voxel_resolution": 128}
+                     "viewport_film_samples": 1, "viewport_voxel_resolution": 128,
+                     "viewport_soft_shadow_samples": 1}
 OCCLUSION_METHODS = [  # Settings.occlusion_method, as EEVEE names its ray-tracing methods
     ('VOXELS', "Voxels", "Test each path of bounced light against a voxel grid of the "
                          "shadow-casting objects: objects off screen and behind others "
@@ -121,6 +123,13 @@ def _viewport_properties():
                         "shading shows after a change. At rest the viewport refines to "
                         "the render Voxel Resolution (both grids are kept while no "
                         "object moves)"),
+        "viewport_soft_shadow_samples": IntProperty(
+            name="Viewport Soft Shadow Samples",
+            default=VIEWPORT_DEFAULTS["viewport_soft_shadow_samples"], min=1, max=16,
+            description="Soft Shadow Samples of the first frame the 3D viewport's Rendered "
+                        "shading shows after a change; 1: one shadow map from each light's "
+                        "centre, the quickest. At rest the viewport refines to the render "
+                        "Soft Shadow Samples"),
     }
 
 

@@ -103,7 +103,9 @@ class RSMVSM_RENDER_PT_shadows(RSMVSMButtonsPanel, Panel):
         col.prop(settings, "soft_shadows")
         sub = col.column()
         sub.active = settings.soft_shadows
-        sub.prop(settings, "soft_shadow_samples", text="Samples")
+        samples = sub.column(align=True)
+        samples.prop(settings, "soft_shadow_samples", text="Samples Render")
+        samples.prop(settings, "viewport_soft_shadow_samples", text="Viewport")
         col = layout.column(align=True)
         col.prop(settings, "light_bleed_reduction", text="Light Bleed Reduction")
         col.prop(settings, "min_variance")

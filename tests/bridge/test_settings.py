@@ -38,7 +38,8 @@ def test_settings_have_bounds_tooltips_and_core_defaults(addon):
     core = sys.modules[ADDON + ".rsm_engine.render.scene"].Settings()
     rna = bpy.types.Scene.bl_rna.properties["rsm_vsm"].fixed_type.properties
     for name in SETTINGS + ("debug_rsm", "debug_shadow_depth", "debug_interpolation",
-                            "occlusion_method", "viewport_voxel_resolution"):
+                            "occlusion_method", "viewport_voxel_resolution",
+                            "viewport_soft_shadow_samples"):
         assert len(rna[name].description) > 20, name
     # The occlusion method's items are the core's, its default the core's.
     methods = sys.modules[ADDON + ".rsm_engine.render.scene"].OCCLUSION_METHODS
@@ -74,6 +75,10 @@ def test_to_settings_maps_scene_and_caps_previews(addon):
     st = to_settings(s, scene.render, 30, 20)
     vp = to_settings(s, scene.render, 30, 20, viewport=True)
     assert (st.filter_size, st.film_samples, vp.film_samples) == (2.25, 5, 3)
+    # The shadow views: 16 in F12, the viewport's first frame one map from the centre.
+    assert (st.soft_shadow_samples, vp.soft_shadow_samples) == (16, 1)
+    s.viewport_soft_shadow_samples = 4
+    assert to_settings(s, scene.render, 30, 20, viewport=True).soft_shadow_samples == 4
 
 
 def test_new_scenes_take_preference_defaults(prefs):

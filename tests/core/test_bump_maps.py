@@ -9,6 +9,7 @@ import pytest
 from rsm_engine.render import ImageTexture, Instance, Material, Scene, Settings
 
 from tests.core.helpers import fast_settings, sun, top_camera
+from tests.devkit import principled as P
 from tests.core.test_textures import textured_quad
 
 N = 16  # texels: h = u exactly between the first and last texel centres (Linear, EXTEND)
@@ -55,11 +56,14 @@ def test_bumped_normal_on_a_linear_ramp(renderer, distance, strength, film):
 
 
 def test_bumped_floor_is_lit_as_its_bumped_normal(renderer):
-    """Under a sun from +x, the bumped floor's Direct light is E cos(n', l) albedo / pi."""
+    """Under a sun from +x, the bumped floor's Direct light is E cos(n', l) albedo / pi,
+    times Cycles' terminator softening of the bumped normal against the smooth one."""
     light = sun(direction=(-0.6, 0.0, -0.8), strength=3.0, cast_shadow=False)
     scene = bumped_floor(light, bump_distance=2.0)
     direct = renderer.render(scene, fast_settings(indirect_strength=0.0,
                                                   passes=["Direct"])).passes["Direct"]
     n = expected(2.0)
-    want = 3.0 * max(float(n @ np.array([0.6, 0.0, 0.8])), 0.0) * 0.8 / np.pi
+    l = np.array([0.6, 0.0, 0.8])
+    want = 3.0 * max(float(n @ l), 0.0) * 0.8 / np.pi
+    want *= float(P.bump_shadowing(np.array([0.0, 0.0, 1.0]), n, l))
     np.testing.assert_allclose(direct[INTERIOR][..., 0], want, rtol=2e-3)

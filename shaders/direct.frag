@@ -192,25 +192,6 @@ vec3 facing_disc_glossy(Lobes lobes, vec3 n, vec3 v, vec3 l, float dist, float r
 }
 #endif
 
-#ifdef CONE_EMITTER
-// The spot's cone mask averaged over the disc of the emitter seen from the receiver, as
-// Cycles evaluates it per light sample (the direction from the sampled point): the
-// directions spread by +-asin(r / d) across the cone's edge with a semicircle's density,
-// 4 Gauss-Chebyshev nodes. soft_light's cone edge was a sharp ring against Cycles' soft
-// one (0.7 of its direct error on flat pixels).
-float spot_mask_over_disc(float cos_angle, float spread) {
-    float theta = acos(clamp(cos_angle, -1.0, 1.0));
-    float alpha = asin(clamp(spread, 0.0, 1.0));
-    const vec2 NODES = vec2(0.809017, 0.309017);
-    const vec2 WEIGHTS = vec2(0.138197, 0.361803);
-    float m = 0.0;
-    for (int i = 0; i < 2; ++i) {
-        m += WEIGHTS[i] * (spot_mask(cos(theta + NODES[i] * alpha))
-                           + spot_mask(cos(theta - NODES[i] * alpha)));
-    }
-    return m;
-}
-#endif
 
 // Cycles' bump shadowing of the diffuse closure (Bump Map Correction, on by default) where a
 // normal or bump map tilted the sample's normal off the smooth one, for light from the unit

@@ -63,7 +63,7 @@ void main() {
 #else
     vec3 albedo = base_color(v_uv);
 #endif
-    vec3 flux = albedo * light_intensity(w) * measure;
+    vec3 flux = albedo * light_intensity_at(w, sqrt(dist2)) * measure;
 
     float d = moment_depth(v_world);
     float dx = dFdx(d);

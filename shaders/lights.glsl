@@ -29,6 +29,36 @@ vec3 light_intensity(vec3 w) {
     return u_light_intensity;
 }
 
+// The spot's cone mask averaged over the disc of the emitter seen from the receiver, as
+// Cycles evaluates it per light sample (the direction from the sampled point): the
+// directions spread by +-asin(r / d) across the cone's edge with a semicircle's density,
+// 4 Gauss-Chebyshev nodes. soft_light's cone edge was a sharp ring against Cycles' soft
+// one (0.7 of its direct error on flat pixels).
+float spot_mask_over_disc(float cos_angle, float spread) {
+    float theta = acos(clamp(cos_angle, -1.0, 1.0));
+    float alpha = asin(clamp(spread, 0.0, 1.0));
+    const vec2 NODES = vec2(0.809017, 0.309017);
+    const vec2 WEIGHTS = vec2(0.138197, 0.361803);
+    float m = 0.0;
+    for (int i = 0; i < 2; ++i) {
+        m += WEIGHTS[i] * (spot_mask(cos(theta + NODES[i] * alpha))
+                           + spot_mask(cos(theta - NODES[i] * alpha)));
+    }
+    return m;
+}
+
+uniform float u_spot_radius;  // a spot's Radius where it shades as a disc (else 0)
+
+// light_intensity at distance dist: a spot with a Radius has its cone averaged over the
+// emitter's disc, as the direct light takes it (direct.frag), so the bounce's flux has the
+// same soft cone edge.
+vec3 light_intensity_at(vec3 w, float dist) {
+    if (u_light_type == LIGHT_SPOT && u_spot_radius > 0.0)
+        return u_light_intensity * spot_mask_over_disc(dot(w, u_light_dir),
+                                                       u_spot_radius / max(dist, 1e-12));
+    return light_intensity(w);
+}
+
 // Moment depth of a world point: radial distance for local lights, planar for the sun.
 float light_depth(vec3 p) {
     if (u_light_type == LIGHT_SUN) return dot(p - u_light_pos, u_light_dir) / u_depth_range;

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .light_views import LightView, intensity_factor, spot_smooth
+from .light_views import LightView, emitter, intensity_factor, spot_smooth
 from .targets import bind_textures, set_uniforms
 
 LIGHT_TYPE_IDS = {"POINT": 0, "SUN": 1, "SPOT": 2, "AREA": 3}  # lights.glsl's
@@ -26,6 +26,9 @@ def light_uniforms(view: LightView, settings) -> dict:
         u_min_variance=float(settings.min_variance),
         u_bleed_reduction=float(min(max(settings.light_bleed_reduction, 0.0), 0.99)),
         u_radius2=radius2,
+        # a spot that shades as a disc (direct.frag's CONE_EMITTER): its cone averaged
+        u_spot_radius=float(light.radius) if light.type == "SPOT"
+        and emitter(light) != "POINT" else 0.0,
     )
 
 

@@ -8,6 +8,9 @@
 #include "area_lights.glsl"
 #endif
 #include "surface_sample.glsl"
+#ifdef MAPPED_NORMALS  // some material has a normal or bump map: Cycles' terminator term
+#include "brdf.glsl"
+#endif
 
 #ifdef CUBE
 uniform samplerCube u_moments;
@@ -189,25 +192,18 @@ vec3 facing_disc_glossy(Lobes lobes, vec3 n, vec3 v, vec3 l, float dist, float r
 }
 #endif
 
-#ifdef CONE_EMITTER
-// The spot's cone mask averaged over the disc of the emitter seen from the receiver, as
-// Cycles evaluates it per light sample (the direction from the sampled point): the
-// directions spread by +-asin(r / d) across the cone's edge with a semicircle's density,
-// 4 Gauss-Chebyshev nodes. soft_light's cone edge was a sharp ring against Cycles' soft
-// one (0.7 of its direct error on flat pixels).
-float spot_mask_over_disc(float cos_angle, float spread) {
-    float theta = acos(clamp(cos_angle, -1.0, 1.0));
-    float alpha = asin(clamp(spread, 0.0, 1.0));
-    const vec2 NODES = vec2(0.809017, 0.309017);
-    const vec2 WEIGHTS = vec2(0.138197, 0.361803);
-    float m = 0.0;
-    for (int i = 0; i < 2; ++i) {
-        m += WEIGHTS[i] * (spot_mask(cos(theta + NODES[i] * alpha))
-                           + spot_mask(cos(theta - NODES[i] * alpha)));
-    }
-    return m;
-}
+
+// Cycles' bump shadowing of the diffuse closure (Bump Map Correction, on by default) where a
+// normal or bump map tilted the sample's normal off the smooth one, for light from the unit
+// direction l (an area light's centre). 1 elsewhere, and at the film's extra samples, which
+// keep no smooth normal (edges only).
+float terminator(SurfaceSample s, vec3 l) {
+#ifdef MAPPED_NORMALS
+    return bump_shadowing(s.surface_normal, s.normal, l);
+#else
+    return 1.0;
 #endif
+}
 
 // The unshadowed radiance this light sends from the surface sample s towards v (unit, to
 // the viewer), as its diffuse and glossy parts (glossy: 0 without SPECULAR).
@@ -227,7 +223,8 @@ void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
     else
         projected = area_light_projected(x, n, u_light_pos, u_light_dir, u_emitter_u,
                                          u_emitter_v, DIFFUSE_SIDES);
-    diffuse = s.albedo / PI * u_emitter_radiance * projected;
+    diffuse = s.albedo / PI * u_emitter_radiance * projected
+            * terminator(s, normalize(to_light));
 #ifdef SPECULAR
     if (dot(to_light, u_light_dir) < 0.0)  // in front of the emitting side
         glossy = u_emitter_radiance * lobes_emitter(s.lobes, n, v, to_light, u_emitter_u,
@@ -275,7 +272,7 @@ void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
         irradiance = radiance * projected;
     }
 #endif
-    diffuse = s.albedo / PI * irradiance;
+    diffuse = s.albedo / PI * irradiance * terminator(s, l);
 #ifdef SPECULAR
 #ifdef CONE_EMITTER
     if (sin2 < 1.0) {  // the disc that subtends the cone, at the light

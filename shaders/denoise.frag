@@ -15,7 +15,8 @@
 // With VISIBILITY (voxel occlusion) the gathers also hold their marched samples' light, all
 // and visible (indirect.frag); the window sums both over the same taps, and the result is
 // the window's irradiance times the visible share of all its pixels' marched samples; with
-// SHARE_FILTERED (the coarse grid) the share comes from share_filter.frag's wider window.
+// SHARE_FILTERED (all but the listed pixels) the share comes from share_filter.frag's wider
+// window.
 #include "same_surface.glsl"
 uniform sampler2D u_source;   // irradiance; alpha > 0 where a gather ran
 uniform sampler2D g_position;

@@ -20,7 +20,7 @@ uniform sampler2D u_emission_texture;  // decoded as the base colour's (sRGB or 
 uniform float u_emission_strength;
 
 vec3 material_emission(vec2 uv) {
-    vec3 texel = texture(u_emission_texture, uv).rgb;  // outside the uniform branch
+    vec3 texel = texture(u_emission_texture, uv, SHADED_LOD_BIAS).rgb;  // outside the branch
     return u_emission_textured ? texel * u_emission_strength : u_emission;
 }
 #else

@@ -6,12 +6,19 @@ uniform vec3 u_albedo;
 
 // Blender's Color -> Float (Cycles' linear_rgb_to_gray; scene.GRAY_WEIGHTS)
 float gray(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
+// Images whose values are shaded (base colour, roughness, metallic, emission) are read a
+// little sharper than their footprint's mip level: the film filters the pixel centres with
+// Blackman-Harris weights integrated over each pixel, so a centre read already averaged
+// over the pixel was blurred twice against Cycles' point samples under the same window
+// (textured_sun direct-only 0.0183 -> 0.0147 against Cycles' filtered frame; -1: 0.0150,
+// -2: 0.0173, where aliasing starts). Alpha cut-outs and normal maps read at their level.
+const float SHADED_LOD_BIAS = -0.75;
 #ifdef TEXTURES
 uniform bool u_textured;
 uniform sampler2D u_base_texture;
 
 vec3 base_color(vec2 uv) {
-    return u_textured ? texture(u_base_texture, uv).rgb : u_albedo;
+    return u_textured ? texture(u_base_texture, uv, SHADED_LOD_BIAS).rgb : u_albedo;
 }
 #else
 vec3 base_color(vec2 uv) {
@@ -159,10 +166,12 @@ uniform sampler2D u_roughness_texture;
 uniform sampler2D u_metallic_texture;
 
 float material_roughness(vec2 uv) {
-    return u_roughness_textured ? gray(texture(u_roughness_texture, uv).rgb) : u_roughness;
+    return u_roughness_textured ? gray(texture(u_roughness_texture, uv, SHADED_LOD_BIAS).rgb)
+                                : u_roughness;
 }
 float material_metallic(vec2 uv) {
-    return u_metallic_textured ? gray(texture(u_metallic_texture, uv).rgb) : u_metallic;
+    return u_metallic_textured ? gray(texture(u_metallic_texture, uv, SHADED_LOD_BIAS).rgb)
+                               : u_metallic;
 }
 #else
 float material_roughness(vec2 uv) { return u_roughness; }

@@ -34,6 +34,17 @@ def image(name, texels, colorspace="Non-Color"):
     return img
 
 
+def add_overhead_spot(sc):
+    """The textured planes' light: a 60 W point-like spot 1.2 m up, its cone wide open."""
+    import bpy
+    light = bpy.data.lights.new("Spot", 'SPOT')
+    light.energy, light.shadow_soft_size = 60.0, 0.0
+    light.spot_size, light.spot_blend = math.pi, 0.0
+    spot = bpy.data.objects.new("Spot", light)
+    spot.location = (0.15, 0.1, 1.2)
+    sc.collection.objects.link(spot)
+
+
 def top_view(sc, ortho_scale, size):
     """An orthographic camera 5 m above the origin looking down, no world."""
     import bpy
@@ -65,12 +76,7 @@ def textured_plane(output="Color"):
         tex.image, tex.interpolation = image(name, texels), "Closest"
         tree.links.new(tex.outputs[output], bsdf.inputs[socket])
     plane.data.materials.append(mat)
-    light = bpy.data.lights.new("Spot", 'SPOT')
-    light.energy, light.shadow_soft_size = 60.0, 0.0
-    light.spot_size, light.spot_blend = math.pi, 0.0
-    spot = bpy.data.objects.new("Spot", light)
-    spot.location = (0.15, 0.1, 1.2)
-    sc.collection.objects.link(spot)
+    add_overhead_spot(sc)
     top_view(sc, 2.0, 32)
     return sc, mat
 
@@ -204,12 +210,7 @@ def emission_plane(shader="PRINCIPLED", strength=2.5, size=48, interpolation="Li
         node.inputs["Emission Strength"].default_value = strength
         tree.links.new(tex.outputs["Color"], node.inputs["Emission Color"])
     plane.data.materials.append(mat)
-    light = bpy.data.lights.new("Spot", 'SPOT')
-    light.energy, light.shadow_soft_size = 60.0, 0.0
-    light.spot_size, light.spot_blend = math.pi, 0.0
-    spot = bpy.data.objects.new("Spot", light)
-    spot.location = (0.15, 0.1, 1.2)
-    sc.collection.objects.link(spot)
+    add_overhead_spot(sc)
     top_view(sc, 2.0, size)
     return sc, mat
 

@@ -183,15 +183,6 @@ float visibility(vec3 x, vec3 n) {
 const int DIFFUSE_SIDES = POLYGON_EMITTER;
 const int GLOSSY_SIDES = POLYGON_EMITTER == 4 ? 4 : 8;  // a disk's octagon for the LTC
 #endif
-#if defined(SPECULAR) && defined(CONE_EMITTER)
-// The disc of radius r whose centre lies at distance dist along the unit direction l,
-// facing the receiver, as an octagon for the LTC.
-vec3 facing_disc_glossy(Lobes lobes, vec3 n, vec3 v, vec3 l, float dist, float r) {
-    vec3 u = normalize(cross(l, abs(l.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
-    return lobes_emitter(lobes, n, v, l * dist, u * r, cross(l, u) * r, 8);
-}
-#endif
-
 
 // Cycles' bump shadowing of the diffuse closure (Bump Map Correction, on by default) where a
 // normal or bump map tilted the sample's normal off the smooth one, for light from the unit
@@ -204,6 +195,102 @@ float terminator(SurfaceSample s, vec3 l) {
     return 1.0;
 #endif
 }
+
+#ifndef POLYGON_EMITTER
+// A point-like light (a cone, with CONE_EMITTER) as seen from a point x.
+struct Incidence {
+    vec3 l;          // unit direction to the light's centre
+    float dist;      // to it (1 for the sun)
+    vec3 incident;   // what a point there gives at normal incidence, W/m^2
+    float sin2;      // the emitter's cone: sin^2 of its half angle; 0: a point
+    vec3 radiance;   // CONE_EMITTER: the emitting surface's, towards x
+};
+
+Incidence incidence_at(vec3 x) {
+    Incidence i;
+    float r = u_emitter_radius;
+    i.radiance = u_emitter_radiance;
+    if (u_light_type == LIGHT_SUN) {
+        i.l = -u_light_dir;
+        i.dist = 1.0;
+        i.incident = u_light_intensity;
+        i.sin2 = r * r / (1.0 + r * r);
+        return i;
+    }
+    vec3 to_x = x - u_light_pos;
+    float d2 = max(dot(to_x, to_x), 1e-12);
+    vec3 w = to_x * inversesqrt(d2);
+    i.l = -w;
+    i.dist = sqrt(d2);
+#ifdef CONE_EMITTER
+    if (u_light_type == LIGHT_SPOT) {
+        float mask = spot_mask_over_disc(dot(w, u_light_dir), r / i.dist);
+        i.incident = u_light_intensity * mask / (d2 + u_radius2);
+        i.radiance *= mask;
+    } else {
+        i.incident = light_intensity(w) / (d2 + u_radius2);
+    }
+#else
+    i.incident = light_intensity(w) / (d2 + u_radius2);
+#endif
+    i.sin2 = u_emitter == EMITTER_SPHERE ? (d2 > r * r ? r * r / d2 : 1.0) : r * r / (d2 + r * r);
+    return i;
+}
+
+// The irradiance of the light on a surface of normal n: above the horizon the cone's light
+// is a point's, exactly; where it straddles the horizon, the part above it.
+vec3 irradiance_from(Incidence i, vec3 n) {
+    float cos_l = dot(n, i.l);
+#ifdef CONE_EMITTER
+    if (cos_l * cos_l <= i.sin2) {
+        float projected = u_emitter == EMITTER_SPHERE
+            ? sphere_projected(n, i.l, i.dist, u_emitter_radius)
+            : cone_projected_solid_angle(cos_l, i.sin2);
+        return i.radiance * projected;
+    }
+#endif
+    return i.incident * max(cos_l, 0.0);
+}
+#endif
+
+#ifdef SPECULAR
+#ifdef CONE_EMITTER
+// The disc of radius r whose centre lies at distance dist along the unit direction l,
+// facing the receiver, as an octagon for the LTC.
+vec3 facing_disc_glossy(Lobes lobes, vec3 n, vec3 v, vec3 l, float dist, float r) {
+    vec3 u = normalize(cross(l, abs(l.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+    return lobes_emitter(lobes, n, v, l * dist, u * r, cross(l, u) * r, 8);
+}
+#endif
+
+// The glossy radiance the lobes reflect towards v at x (normal n); the light's incidence,
+// where it is point-like, is taken as `at` gives it (its direction and distance from x).
+#ifdef POLYGON_EMITTER
+vec3 glossy_at(Lobes lobes, vec3 x, vec3 n, vec3 v) {
+    vec3 to_light = u_light_pos - x;
+    if (dot(to_light, u_light_dir) >= 0.0) return vec3(0.0);  // behind the emitting side
+    return u_emitter_radiance * lobes_emitter(lobes, n, v, to_light, u_emitter_u,
+                                              u_emitter_v, GLOSSY_SIDES);
+}
+#else
+vec3 glossy_from(Lobes lobes, Incidence i, vec3 n, vec3 v) {
+#ifdef CONE_EMITTER
+    if (i.sin2 < 1.0) {  // the disc that subtends the cone, at the light
+        float r = u_emitter_radius;
+        float rho = u_emitter == EMITTER_SPHERE ? r * i.dist / sqrt(i.dist * i.dist - r * r) : r;
+        return i.radiance * facing_disc_glossy(lobes, n, v, i.l, i.dist, rho);
+    }
+#endif
+    return i.incident * lobes_eval(lobes, n, v, i.l);  // a point, or inside a sphere light
+}
+
+vec3 glossy_at(Lobes lobes, vec3 x, vec3 n, vec3 v) {
+    Incidence i = incidence_at(x);
+    return glossy_from(lobes, i, n, v);
+}
+#endif
+#endif
+#include "glossy_footprint.glsl"
 
 // The unshadowed radiance this light sends from the surface sample s towards v (unit, to
 // the viewer), as its diffuse and glossy parts (glossy: 0 without SPECULAR).
@@ -226,73 +313,26 @@ void emitter_light(SurfaceSample s, vec3 v, out vec3 diffuse, out vec3 glossy) {
     diffuse = s.albedo / PI * u_emitter_radiance * projected
             * terminator(s, normalize(to_light));
 #ifdef SPECULAR
-    if (dot(to_light, u_light_dir) < 0.0)  // in front of the emitting side
-        glossy = u_emitter_radiance * lobes_emitter(s.lobes, n, v, to_light, u_emitter_u,
-                                                    u_emitter_v, GLOSSY_SIDES);
+    glossy = glossy_at(s.lobes, x, n, v);
 #endif
 #else
-    vec3 l;           // unit direction to the light's centre
-    vec3 incident;    // what a point there gives at normal incidence, W/m^2
-    vec3 irradiance;  // ... at this surface
-    float dist = 1.0;
-    float sin2 = 0.0;  // the emitter's cone seen from x: sin^2 of its half angle; 0: a point
-    float r = u_emitter_radius;
-    if (u_light_type == LIGHT_SUN) {
-        l = -u_light_dir;
-        incident = u_light_intensity;
-        irradiance = u_light_intensity * max(-dot(n, u_light_dir), 0.0);
-        sin2 = r * r / (1.0 + r * r);
-    } else {
-        vec3 to_x = x - u_light_pos;
-        float d2 = max(dot(to_x, to_x), 1e-12);
-        vec3 w = to_x * inversesqrt(d2);
-        l = -w;
-        dist = sqrt(d2);
-#ifdef CONE_EMITTER
-        vec3 intensity = u_light_type == LIGHT_SPOT
-            ? u_light_intensity * spot_mask_over_disc(dot(w, u_light_dir), r * inversesqrt(d2))
-            : light_intensity(w);
-#else
-        vec3 intensity = light_intensity(w);
-#endif
-        incident = intensity / (d2 + u_radius2);
-        irradiance = intensity * max(-dot(n, w), 0.0) / (d2 + u_radius2);
-        if (u_emitter == EMITTER_SPHERE) sin2 = d2 > r * r ? r * r / d2 : 1.0;
-        else sin2 = r * r / (d2 + r * r);
-    }
-#ifdef CONE_EMITTER
-    vec3 radiance = u_emitter_radiance;  // of the emitter's surface, in this direction
-    if (u_light_type == LIGHT_SPOT) radiance *= spot_mask_over_disc(dot(-l, u_light_dir), r / dist);
-    float cos_l = dot(n, l);
-    // Above the horizon the cone's light is a point's (the formula above, exactly); where
-    // it straddles the horizon, the part above it.
-    if (cos_l * cos_l <= sin2) {
-        float projected = u_emitter == EMITTER_SPHERE ? sphere_projected(n, l, dist, r)
-                          : cone_projected_solid_angle(cos_l, sin2);
-        irradiance = radiance * projected;
-    }
-#endif
-    diffuse = s.albedo / PI * irradiance * terminator(s, l);
+    Incidence i = incidence_at(x);
+    diffuse = s.albedo / PI * irradiance_from(i, n) * terminator(s, i.l);
 #ifdef SPECULAR
-#ifdef CONE_EMITTER
-    if (sin2 < 1.0) {  // the disc that subtends the cone, at the light
-        float rho = u_emitter == EMITTER_SPHERE ? r * dist / sqrt(dist * dist - r * r) : r;
-        glossy = radiance * facing_disc_glossy(s.lobes, n, v, l, dist, rho);
-    } else {  // inside a sphere light
-        glossy = incident * lobes_eval(s.lobes, n, v, l);
-    }
-#else
-    glossy = incident * lobes_eval(s.lobes, n, v, l);
-#endif
+    glossy = glossy_from(s.lobes, i, n, v);
 #endif
 #endif
 }
 
 // The light of this light that one surface sample reflects towards the camera, shadowed;
 // in `unshadowed` ignoring shadows, in `glossy` the shadowed light's glossy part.
-vec3 shade(SurfaceSample s, out vec3 unshadowed, out vec3 glossy) {
+vec3 shade(SurfaceSample s, Footprint f, out vec3 unshadowed, out vec3 glossy) {
     vec3 diffuse;
-    emitter_light(s, view_direction(s.position), diffuse, glossy);
+    vec3 v = view_direction(s.position);
+    emitter_light(s, v, diffuse, glossy);
+#ifdef SPECULAR
+    if (footprint_is_sharp(s, v, f)) glossy = footprint_glossy(s, f);
+#endif
     vec3 radiance = diffuse + glossy;
     unshadowed = radiance;
     // Unlit (facing away, outside the cone): no shadow lookup, the soft one is not cheap.
@@ -310,11 +350,16 @@ void main() {
     vec2 pixel = texelFetch(u_pixel_list, slot, 0).xy;
     SurfaceSample s;
     s.hit = false;
-    if (pixel.x >= 0.0) s = film_sample(ivec2(pixel), u_sample_offset);
+    Footprint f;
+    if (pixel.x >= 0.0) {
+        s = film_sample(ivec2(pixel), u_sample_offset);
+        f = sample_footprint(ivec2(pixel), u_sample_offset, s);
+    }
 #else
     SurfaceSample s = centre_sample(ivec2(gl_FragCoord.xy));
+    Footprint f = centre_footprint(ivec2(gl_FragCoord.xy), s);
 #endif
-    vec3 direct = s.hit ? shade(s, unshadowed, glossy) : vec3(0.0);
+    vec3 direct = s.hit ? shade(s, f, unshadowed, glossy) : vec3(0.0);
     float covered = s.hit ? 1.0 : 0.0;
     out_direct = vec4(direct, covered);
 #ifdef UNSHADOWED

@@ -7,7 +7,10 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from .brdf_tables import brdf_textures
+from .film import CELL_POINTS
 from .light_maps import blur_radius, penumbra_size
 from .light_views import emitter_define, emitter_uniforms
 from .targets import additive, set_uniforms
@@ -65,7 +68,7 @@ def render_direct(device: Device, frame: Frame, gbuffer: GBuffer, shadow: Shadow
     luminances of both, and with Frame.glossy_output, last, the shadowed light's glossy
     part."""
     program = _program(device, frame, shadow, **frame.direct_define())
-    set_uniforms(program, **gbuffer.camera)
+    set_uniforms(program, **gbuffer.camera, **_cell(frame, 0))
     textures = {name: t for name, t in gbuffer.textures().items() if name != "g_emission"}
     with additive(device.ctx):
         device.targets.draw_fullscreen(program, into, **textures, **_shadow_textures(shadow),
@@ -80,16 +83,30 @@ def render_direct_samples(device: Device, frame: Frame, gbuffer: GBuffer,
     program = _program(device, frame, shadow, SAMPLE_LIST=1, UNSHADOWED=1,
                        **({"GLOSSY": 1} if frame.glossy_output else {}))
     set_uniforms(program, **gbuffer.camera)
+    centres = {name: gbuffer.textures()[name] for name in ("g_position", "g_normal")}
     with additive(device.ctx):
         for k in range(1, frame.film.samples):
             set_uniforms(program, u_tile_row=edges.tile_row(k),
-                         u_sample_offset=frame.film.offsets[k])
+                         u_sample_offset=frame.film.offsets[k], **_cell(frame, k))
             textures = {name: t for name, t in samples.textures(k).items()
                         if name != "f_emission"}
+            textures.update(centres)  # glossy_footprint.glsl's neighbours
             with edges.tile(edges.direct, k):
                 device.targets.draw_fullscreen(
                     program, edges.direct, u_pixel_list=edges.pixels.slots.textures[0],
                     **_shadow_textures(shadow), **textures, **_tables(device, frame))
+
+
+def _cell(frame, k) -> dict:
+    """glossy_footprint.glsl's uniforms for sample k (0: the centres): its share of the
+    pixel, or none without the film."""
+    film = frame.film
+    if film is None or not frame.specular:
+        return dict(u_cell_count=0)
+    points = np.zeros((CELL_POINTS, 2), np.float32)
+    points[:film.cells.shape[1]] = film.cells[k]
+    return dict(u_cell_points=points.tobytes(), u_cell_count=film.cells.shape[1],
+                u_cell_side=1.0 / math.sqrt(film.samples))
 
 
 def _tables(device, frame) -> dict:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -53,6 +54,55 @@ def sample_offsets(n: int) -> np.ndarray:
     return np.concatenate([points[centre:centre + 1], np.delete(points, centre, axis=0)])
 
 
+CELL_POINTS = 32  # glossy_footprint.glsl's points per sample, at most
+
+
+@lru_cache(maxsize=None)
+def _cells(samples: int) -> np.ndarray:
+    """sample_cells of n samples (tens of ms: kept)."""
+    return sample_cells(sample_offsets(samples))
+
+
+def sample_cells(offsets: np.ndarray) -> np.ndarray:
+    """(n, P, 2): each sample's share of a grid over the pixel, as offsets from the sample,
+    for glossy_footprint.glsl. The shares are equal (P points each), so a sample's mean
+    over its share is its share's light times n, and they tile the pixel: a highlight
+    smaller than the pixel is counted once, at the sample nearest it (nearest first under
+    the equal counts, improved by swaps)."""
+    n = len(offsets)
+    grid = max(g for g in range(1, 17) if g * g % n == 0 and g * g // n <= CELL_POINTS)
+    axis = (np.arange(grid) + 0.5) / grid - 0.5
+    points = np.stack(np.meshgrid(axis, axis), axis=-1).reshape(-1, 2)
+    cost = ((points[:, None, :] - offsets[None, :, :]) ** 2).sum(axis=-1)
+    owner = _balanced_owners(cost, len(points) // n)
+    return np.stack([points[owner == k] - offsets[k] for k in range(n)])
+
+
+def _balanced_owners(cost: np.ndarray, capacity: int) -> np.ndarray:
+    """Each point's sample: ``capacity`` points each, nearly the least total cost."""
+    points, n = cost.shape
+    owner = np.full(points, -1)
+    count = np.zeros(n, int)
+    for flat in np.argsort(cost, axis=None, kind="stable"):
+        p, k = divmod(int(flat), n)
+        if owner[p] < 0 and count[k] < capacity:
+            owner[p] = k
+            count[k] += 1
+    every = np.arange(points)
+    for _ in range(50):  # pairwise swaps while one lowers the cost
+        swapped = False
+        for p in range(points):
+            a = owner[p]
+            gain = cost[p, a] + cost[every, owner] - cost[p, owner] - cost[every, a]
+            q = int(np.argmax(gain))
+            if gain[q] > 1e-12:
+                owner[p], owner[q] = owner[q], a
+                swapped = True
+        if not swapped:
+            break
+    return owner
+
+
 def blackman_harris(x, width):
     """Cycles' window along one axis: Blackman-Harris over [-width, width], peak 1."""
     x = np.asarray(x, np.float64)
@@ -87,6 +137,7 @@ class Film:
     scale: int  # render pixels per output pixel (supersampling)
     first_tap: int  # pixel_weights' first j
     weights: np.ndarray  # pixel_weights' weights
+    cells: np.ndarray  # sample_cells' shares of the pixel
 
     @property
     def taps(self) -> int:
@@ -113,4 +164,5 @@ def plan_film(samples, filter_size, scale, warn) -> Film | None:
     first, weights = pixel_weights(size, scale)
     if len(weights) > MAX_TAPS:
         raise AssertionError("MAX_FILTER_SIZE and the supersampling cap keep the taps")
-    return Film(samples, sample_offsets(samples), size, scale, first, weights)
+    offsets = sample_offsets(samples)
+    return Film(samples, offsets, size, scale, first, weights, _cells(samples))

@@ -8,8 +8,8 @@ import pytest
 
 from rsm_engine.render import Instance, Material, Scene, Settings, World
 from rsm_engine.render import renderer as renderer_module
-from rsm_engine.render.film import (ROOKS, blackman_harris, pixel_weights, plan_film,
-                                    sample_offsets)
+from rsm_engine.render.film import (CELL_POINTS, ROOKS, blackman_harris, pixel_weights,
+                                    plan_film, sample_cells, sample_offsets)
 from tests.core.helpers import fast_settings, plane_scene, quad, sun, top_camera
 
 N = 64  # the top camera spans 4 m over N px
@@ -65,6 +65,27 @@ def test_sample_patterns_are_rooks_with_the_centre_first():
             assert len(np.unique(offsets[:, axis])) == n, n
         assert sorted(ROOKS[n]) == list(range(n))
         assert np.abs(offsets.mean(axis=0)).max() <= 0.5 / n ** 2 + 1e-12  # nearly centred
+
+
+def test_sample_shares_tile_the_pixel_in_equal_parts_near_their_samples():
+    """glossy_footprint.glsl's shares: a grid over the pixel, every point in exactly one
+    share, the same count each, and each share around its sample (for 8 samples its mean
+    within 0.08 px of it, every point within 0.4 px: a compact blob of 1/8 of the pixel)."""
+    for n in range(2, 17):
+        offsets = sample_offsets(n)
+        cells = sample_cells(offsets)
+        count = cells.shape[1]
+        assert cells.shape == (n, count, 2) and 1 <= count <= CELL_POINTS, n
+        points = (cells + offsets[:, None, :]).reshape(-1, 2)
+        grid = round(math.sqrt(len(points)))
+        assert grid * grid == len(points)
+        index = np.round((points + 0.5) * grid - 0.5).astype(int)
+        assert np.allclose(points, (index + 0.5) / grid - 0.5)  # on the grid ...
+        assert len({tuple(i) for i in index}) == len(points)  # ... each point once
+        if n == 8:
+            assert count == CELL_POINTS
+            assert np.abs(cells.mean(axis=1)).max() < 0.08
+            assert np.linalg.norm(cells, axis=2).max() < 0.4
 
 
 def bh_integral(a, b, width):

@@ -6,9 +6,11 @@ Twice: point-sampled on both sides (one sample at each pixel centre: the `direct
 kind, our Anti-Aliasing Samples 1), where the silhouettes fall on the same pixels; and our
 default frame (the film, with extra samples at edges and highlights) against Cycles'
 Blackman-Harris film (`direct_aa`). There the near-mirror metal sphere of roughness 0.1 under
-the 0.1 m spot is the one exception: its highlight is a fraction of a pixel, which 8 samples
-do not resolve (1.6x Cycles' filtered peak, 0.82 rRMSE over the sphere, the frame 0.31);
-every sphere of roughness >= 0.2 is held to the targets.
+the 0.1 m spot is the one exception: its highlight is a fraction of a pixel, which each
+sample now averages over its share of the pixel (glossy_footprint.glsl; point samples gave
+1.6x Cycles' filtered peak and the frame 0.31, the shares 0.82x and 0.073: the highlight's
+energy lands at the nearest of 8 samples, up to a fifth of a pixel off); every sphere of
+roughness >= 0.2 is held to the targets.
 """
 import pytest
 
@@ -20,7 +22,8 @@ from tests.devkit import scenes  # noqa: E402
 from tests.devkit.scenes import spheres  # noqa: E402
 
 RES = 128
-FRAME_MAX = 0.03  # issue 15 (measured point-sampled 0.0056 / 0.0127, filtered area 0.020)
+FRAME_MAX = 0.03  # issue 15 (measured point-sampled 0.0056 / 0.0127, filtered area 0.0165)
+SPOT_FRAME_MAX = 0.09  # the spot's filtered frame with the near-mirror sphere (0.073)
 SPHERE_MAX = 0.03  # each sphere of roughness >= 0.2 (worst measured 0.026, filtered)
 PEAK_PIXELS = 1  # the peak's position, in pixels (either axis)
 PEAK_VALUE = 0.10  # its value, relative, for roughness >= 0.2
@@ -67,5 +70,5 @@ def test_sphere_rows_through_the_film_match_cycles_filtered(addon, name):
     ours, sc = render_ours(name)
     err, bad = spheres_report(name, ours, ref, sc, per_sphere=True)
     assert not bad, f"{name}: highlights off for {bad}"
-    if name == "spheres_area":  # the spot's frame holds the mirror-like sphere (docstring)
-        assert err <= FRAME_MAX, f"{name}: direct-only rRMSE {err:.4f} > {FRAME_MAX}"
+    limit = SPOT_FRAME_MAX if name == "spheres_spot" else FRAME_MAX  # docstring
+    assert err <= limit, f"{name}: direct-only rRMSE {err:.4f} > {limit}"

@@ -290,6 +290,25 @@ vec3 glossy_at(Lobes lobes, vec3 x, vec3 n, vec3 v) {
 }
 #endif
 #endif
+// The unit direction from x to the light's centre, and in `spread` the sine of the
+// emitter's angular radius there (glossy_footprint.glsl: where a highlight can be).
+vec3 light_direction(vec3 x, out float spread) {
+#ifdef POLYGON_EMITTER
+    vec3 to_light = u_light_pos - x;
+    float extent2 = dot(u_emitter_u, u_emitter_u) + dot(u_emitter_v, u_emitter_v);
+    spread = min(sqrt(extent2 / max(dot(to_light, to_light), 1e-12)), 1.0);
+    return normalize(to_light);
+#else
+    float r = u_emitter_radius;
+    if (u_light_type == LIGHT_SUN) {
+        spread = r * inversesqrt(1.0 + r * r);
+        return -u_light_dir;
+    }
+    vec3 to_light = u_light_pos - x;
+    spread = min(r * inversesqrt(max(dot(to_light, to_light), 1e-12)), 1.0);
+    return normalize(to_light);
+#endif
+}
 #include "glossy_footprint.glsl"
 
 // The unshadowed radiance this light sends from the surface sample s towards v (unit, to

@@ -5,8 +5,8 @@
 // it 0 or several times (1.6x Cycles' filtered peak). The share's points lie on the sample's
 // tangent plane, the shading normal moved by its change per pixel (from the neighbouring
 // centres). Exact in the limit, unlike a lobe widened for the footprint
-// (docs/materials.md). Needs direct.frag's glossy_at() with SPECULAR; without, the
-// footprint goes unused and compiles out.
+// (docs/materials.md). Needs direct.frag's glossy_at() and light_direction() with
+// SPECULAR; without, the footprint goes unused and compiles out.
 
 // Averaged where the reflected direction turns by more than this many lobe widths (alpha)
 // across the share: a wider lobe is smooth there, and a point stands for the share better
@@ -14,6 +14,7 @@
 // metal 0.3 sphere: 0.026 rRMSE with 2, 0.040 with 1).
 const float FOOTPRINT_LOBES = 2.0;
 const float FOOTPRINT_MIN_ALPHA = 1e-3;  // mirrors: sampled as this sharp a lobe
+const float FOOTPRINT_REACH = 6.0;  // lobe widths around the light (GGX: 1% of its peak at 3)
 
 #define CELL_POINTS 32  // film.py's CELL_POINTS
 uniform vec2 u_cell_points[CELL_POINTS];  // this sample's share of the pixel (film.py
@@ -104,7 +105,14 @@ bool footprint_is_sharp(SurfaceSample s, vec3 v, Footprint f) {
     vec3 r0 = reflect(-v, s.normal);
     float change = max(reflection_change(s, f, r0, vec2(1.0, 0.0), f.dndx),
                        reflection_change(s, f, r0, vec2(0.0, 1.0), f.dndy));
-    return change > FOOTPRINT_LOBES * sharpest_alpha(s.lobes);
+    float alpha = sharpest_alpha(s.lobes);
+    if (change <= FOOTPRINT_LOBES * alpha) return false;
+    // Only where the reflection can meet the light (a sharp sphere's rim cannot): the
+    // reflected direction within the emitter's radius, the turn and a few lobe widths.
+    float spread;
+    vec3 l = light_direction(s.position, spread);
+    float reach = asin(spread) + change + FOOTPRINT_REACH * alpha;
+    return acos(clamp(dot(r0, l), -1.0, 1.0)) < reach;
 }
 
 vec3 footprint_glossy(SurfaceSample s, Footprint f) {

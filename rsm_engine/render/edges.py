@@ -77,7 +77,8 @@ def edge_list(device: Device, frame: Frame, gbuffer: GBuffer, samples: FilmSampl
                      u_offsets=film.offsets[ks].astype(np.float32).tobytes())
         for unit, k in zip(units, ks):
             samples.targets[k - 1].textures[0].use(location=unit)
-        program["u_geometry"].value = units[:len(ks)]
+        # an array of one (10 samples' second draw) is set as a scalar
+        program["u_geometry"].value = units[:len(ks)] if len(ks) > 1 else units[0]
         with additive(device.ctx) if first > 1 else nullcontext():
             device.targets.draw_fullscreen(program, flags, g_position=gbuffer.position,
                                            g_normal=gbuffer.normal,

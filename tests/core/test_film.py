@@ -157,6 +157,19 @@ def test_more_samples_follow_the_edge_closer(renderer, expected_edges):
     assert rms[16] < rms[8]
 
 
+def test_every_sample_count_follows_the_edge(renderer, expected_edges):
+    """Anti-Aliasing Samples 2 to 16, each a valid choice in the panel (10 once failed: its
+    second draw of the edge test has one sample): the edge closer to the window's profile
+    than one sample a pixel's (0.2) by far (measured 0.075 at 2, 0.037-0.046 at 3-7,
+    0.016-0.031 from 8 on)."""
+    edge = EDGES[4]
+    for n in range(2, 17):
+        image = renderer.render(half_plane(*edge), film_settings(resolution=(N, N),
+                                                                 film_samples=n))
+        rms = edge_errors(image.passes["Combined"][..., 0], expected_edges[edge])[0]
+        assert rms <= (0.09 if n == 2 else 0.055 if n < 8 else 0.04), n
+
+
 def test_a_wider_filter_widens_the_edge(renderer):
     """Filter Size 3 px: the edge of the window twice as wide, and so about twice the
     10-90% rise (measured between pixel centres) of 1.5 px."""

@@ -70,9 +70,13 @@ def sample_cells(offsets: np.ndarray) -> np.ndarray:
     smaller than the pixel is counted once, at the sample nearest it (nearest first under
     the equal counts, improved by swaps)."""
     n = len(offsets)
-    grid = max(g for g in range(1, 17) if g * g % n == 0 and g * g // n <= CELL_POINTS)
-    axis = (np.arange(grid) + 0.5) / grid - 0.5
-    points = np.stack(np.meshgrid(axis, axis), axis=-1).reshape(-1, 2)
+    # the most points that share out evenly, on a grid of nearly square cells
+    columns, rows = max(((c, r) for c in range(1, 25) for r in range(c, c + 5)
+                         if c * r % n == 0 and c * r // n <= CELL_POINTS),
+                        key=lambda g: (g[0] * g[1], -g[1]))
+    points = np.stack(np.meshgrid((np.arange(columns) + 0.5) / columns - 0.5,
+                                  (np.arange(rows) + 0.5) / rows - 0.5),
+                      axis=-1).reshape(-1, 2)
     cost = ((points[:, None, :] - offsets[None, :, :]) ** 2).sum(axis=-1)
     owner = _balanced_owners(cost, len(points) // n)
     return np.stack([points[owner == k] - offsets[k] for k in range(n)])

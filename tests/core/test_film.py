@@ -76,12 +76,13 @@ def test_sample_shares_tile_the_pixel_in_equal_parts_near_their_samples():
         cells = sample_cells(offsets)
         count = cells.shape[1]
         assert cells.shape == (n, count, 2) and 1 <= count <= CELL_POINTS, n
-        points = (cells + offsets[:, None, :]).reshape(-1, 2)
-        grid = round(math.sqrt(len(points)))
-        assert grid * grid == len(points)
+        points = np.round((cells + offsets[:, None, :]).reshape(-1, 2), 9)
+        grid = np.array([len(np.unique(points[:, 0])), len(np.unique(points[:, 1]))])
+        assert grid.prod() == len(points) and abs(grid[0] - grid[1]) <= 4
         index = np.round((points + 0.5) * grid - 0.5).astype(int)
         assert np.allclose(points, (index + 0.5) / grid - 0.5)  # on the grid ...
         assert len({tuple(i) for i in index}) == len(points)  # ... each point once
+        assert count >= CELL_POINTS // 3, n
         if n == 8:
             assert count == CELL_POINTS
             assert np.abs(cells.mean(axis=1)).max() < 0.08

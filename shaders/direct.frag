@@ -263,8 +263,8 @@ vec3 facing_disc_glossy(Lobes lobes, vec3 n, vec3 v, vec3 l, float dist, float r
 }
 #endif
 
-// The glossy radiance the lobes reflect towards v at x (normal n); the light's incidence,
-// where it is point-like, is taken as `at` gives it (its direction and distance from x).
+// The glossy radiance the lobes reflect towards v from x (normal n): what emitter_light()
+// gives, alone, so that glossy_footprint.glsl can take it at other points of a pixel.
 #ifdef POLYGON_EMITTER
 vec3 glossy_at(Lobes lobes, vec3 x, vec3 n, vec3 v) {
     vec3 to_light = u_light_pos - x;
@@ -290,6 +290,7 @@ vec3 glossy_at(Lobes lobes, vec3 x, vec3 n, vec3 v) {
 }
 #endif
 #endif
+
 // The unit direction from x to the light's centre, and in `spread` the sine of the
 // emitter's angular radius there (glossy_footprint.glsl: where a highlight can be).
 vec3 light_direction(vec3 x, out float spread) {

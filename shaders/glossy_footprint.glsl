@@ -25,6 +25,7 @@ struct Footprint {
     vec2 window;  // the sample's window position, render pixels
     vec3 dndx;    // the shading normal's change per pixel along x and y
     vec3 dndy;
+    bool same;    // a film sample on its centre's surface (a centre: true)
 };
 
 // The shading normal's change per pixel from the centre px along `axis`, taken from the
@@ -53,6 +54,7 @@ vec3 normal_step(ivec2 px, ivec2 axis, vec3 x, vec3 n) {
 Footprint centre_footprint(ivec2 px, SurfaceSample s) {
     Footprint f;
     f.window = vec2(px) + 0.5;
+    f.same = true;
     f.dndx = normal_step(px, ivec2(1, 0), s.position, s.normal);
     f.dndy = normal_step(px, ivec2(0, 1), s.position, s.normal);
     return f;
@@ -66,9 +68,9 @@ Footprint sample_footprint(ivec2 px, vec2 offset, SurfaceSample s) {
     vec3 n = texelFetch(g_normal, px, 0).xyz;
     vec3 x = texelFetch(g_position, px, 0).xyz;
     vec3 dp = s.position - x;
-    bool same = dot(n, s.normal) > 0.9 && abs(dot(dp, n)) <= 0.25 * length(dp);
-    f.dndx = same ? normal_step(px, ivec2(1, 0), x, n) : vec3(0.0);
-    f.dndy = same ? normal_step(px, ivec2(0, 1), x, n) : vec3(0.0);
+    f.same = dot(n, s.normal) > 0.9 && abs(dot(dp, n)) <= 0.25 * length(dp);
+    f.dndx = f.same ? normal_step(px, ivec2(1, 0), x, n) : vec3(0.0);
+    f.dndy = f.same ? normal_step(px, ivec2(0, 1), x, n) : vec3(0.0);
     return f;
 }
 
@@ -91,28 +93,37 @@ float sharpest_alpha(Lobes l) {
     return max(r * r, FOOTPRINT_MIN_ALPHA);
 }
 
-// The change of the reflected direction r0 across the share along one axis (radians).
-float reflection_change(SurfaceSample s, Footprint f, vec3 r0, vec2 axis, vec3 dn) {
-    vec3 x = plane_point(f.window + axis * u_cell_side, s.position, s.surface_normal, s.depth);
-    vec3 n = normalize(s.normal + dn * u_cell_side);
+// The change of the reflected direction r0 across `side` pixels along one axis (radians).
+float reflection_change(SurfaceSample s, Footprint f, vec3 r0, vec2 axis, vec3 dn, float side) {
+    vec3 x = plane_point(f.window + axis * side, s.position, s.surface_normal, s.depth);
+    vec3 n = normalize(s.normal + dn * side);
     return length(reflect(-view_direction(x), n) - r0);
+}
+
+// Whether the lobes are sharper than `lobes` widths across a region `side` pixels wide,
+// where the reflection can meet the light (a sharp sphere's rim cannot): the reflected
+// direction within the emitter's radius, the turn and a few lobe widths of it.
+// With `small`, the highlight itself must be that much smaller than the region: the
+// emitter's angular radius counts with the lobe's width.
+bool lobes_are_sharp(SurfaceSample s, vec3 v, Footprint f, float side, float lobes,
+                     bool small) {
+    vec3 r0 = reflect(-v, s.normal);
+    float change = max(reflection_change(s, f, r0, vec2(1.0, 0.0), f.dndx, side),
+                       reflection_change(s, f, r0, vec2(0.0, 1.0), f.dndy, side));
+    float alpha = sharpest_alpha(s.lobes);
+    if (change <= lobes * alpha) return false;
+    float spread;
+    vec3 l = light_direction(s.position, spread);
+    float radius = asin(spread);
+    if (small && change <= lobes * (alpha + radius)) return false;
+    float reach = radius + change + FOOTPRINT_REACH * alpha;
+    return acos(clamp(dot(r0, l), -1.0, 1.0)) < reach;
 }
 
 // Whether the lobes are sharper than the share: their light is then its mean over the
 // share's points (footprint_glossy), not the value at the sample.
 bool footprint_is_sharp(SurfaceSample s, vec3 v, Footprint f) {
-    if (u_cell_count <= 1) return false;
-    vec3 r0 = reflect(-v, s.normal);
-    float change = max(reflection_change(s, f, r0, vec2(1.0, 0.0), f.dndx),
-                       reflection_change(s, f, r0, vec2(0.0, 1.0), f.dndy));
-    float alpha = sharpest_alpha(s.lobes);
-    if (change <= FOOTPRINT_LOBES * alpha) return false;
-    // Only where the reflection can meet the light (a sharp sphere's rim cannot): the
-    // reflected direction within the emitter's radius, the turn and a few lobe widths.
-    float spread;
-    vec3 l = light_direction(s.position, spread);
-    float reach = asin(spread) + change + FOOTPRINT_REACH * alpha;
-    return acos(clamp(dot(r0, l), -1.0, 1.0)) < reach;
+    return u_cell_count > 1 && lobes_are_sharp(s, v, f, u_cell_side, FOOTPRINT_LOBES, false);
 }
 
 vec3 footprint_glossy(SurfaceSample s, Footprint f) {
@@ -125,4 +136,41 @@ vec3 footprint_glossy(SurfaceSample s, Footprint f) {
     }
     return sum / float(u_cell_count);
 }
+
+#ifdef SHARP
+// A highlight concentrated in a fraction of its pixel (SHARP_LOBES widths across it): its
+// light over the pixel and where it lies, splatted at its centroid (sharp_splat.frag), so
+// that the window weighs it where it is, not at the sample that happened to hold it.
+const float SHARP_LOBES = 4.0;
+const int SHARP_GRID = 16;  // points per axis over the pixel
+
+bool pixel_is_sharp(SurfaceSample s, Footprint f) {
+    return lobes_are_sharp(s, view_direction(s.position), f, 1.0, SHARP_LOBES, true);
+}
+
+bool pixel_is_sharp(ivec2 px) {  // the film's samples ask about their centre
+    SurfaceSample c = centre_sample(px);
+    return c.hit && pixel_is_sharp(c, centre_footprint(px, c));
+}
+
+// The glossy light's mean over the pixel of centre sample s, unshadowed, and in `mean_offset`
+// where it lies (luminance-weighted, from the centre, pixels).
+vec3 pixel_glossy(SurfaceSample s, Footprint f, out vec2 mean_offset) {
+    vec3 sum = vec3(0.0);
+    vec2 moment = vec2(0.0);
+    for (int j = 0; j < SHARP_GRID; ++j) {
+        for (int i = 0; i < SHARP_GRID; ++i) {
+            vec2 o = (vec2(i, j) + 0.5) / float(SHARP_GRID) - 0.5;
+            vec3 x = plane_point(f.window + o, s.position, s.surface_normal, s.depth);
+            vec3 n = normalize(s.normal + f.dndx * o.x + f.dndy * o.y);
+            vec3 g = glossy_at(s.lobes, x, n, view_direction(x));
+            sum += g;
+            moment += dot(g, vec3(0.2126, 0.7152, 0.0722)) * o;
+        }
+    }
+    float weight = dot(sum, vec3(0.2126, 0.7152, 0.0722));
+    mean_offset = weight > 0.0 ? moment / weight : vec2(0.0);
+    return sum / float(SHARP_GRID * SHARP_GRID);
+}
+#endif
 #endif

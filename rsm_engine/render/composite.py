@@ -12,7 +12,8 @@ import numpy as np
 
 from .brdf_tables import brdf_textures
 from .film_resolve import RESOLVED
-from .frame import AUX_PASSES, LIGHT_ATTACHMENTS
+from .edges import GLOSSY_SAMPLE_ATTACHMENT
+from .frame import AUX_PASSES, LIGHT_ATTACHMENTS, glossy_attachment
 from .light_maps import read_texture
 from .passes import PASS_BY_NAME
 from .targets import set_uniforms
@@ -56,7 +57,8 @@ def composite(device: Device, frame: Frame, gbuffer: GBuffer, accumulators: Accu
                                    u_direct=direct.textures[0],
                                    u_unshadowed=direct.textures[min(1, len(direct.textures) - 1)],
                                    **_bounce_textures(frame, accumulators, interpolation),
-                                   **_light_textures(device, frame, direct))
+                                   **_light_textures(device, frame, direct,
+                                                     glossy_attachment(frame)))
     return Composited(out, direct, gbuffer)
 
 
@@ -71,7 +73,7 @@ def composite_samples(device: Device, frame: Frame, gbuffer: GBuffer,
     textures = dict(gbuffer.textures(), u_pixel_list=edges.pixels.slots.textures[0],
                     u_direct=edges.direct.textures[0], u_unshadowed=edges.direct.textures[1],
                     **_bounce_textures(frame, accumulators, interpolation),
-                    **_light_textures(device, frame, edges.direct))
+                    **_light_textures(device, frame, edges.direct, GLOSSY_SAMPLE_ATTACHMENT))
     for k in range(1, frame.film.samples):
         set_uniforms(program, u_tile_row=edges.tile_row(k), u_sample_offset=frame.film.offsets[k])
         with edges.tile(out, k):
@@ -101,12 +103,12 @@ def _bounce_textures(frame, accumulators, interpolation) -> dict:
                 u_full_irradiance=full)
 
 
-def _light_textures(device, frame, direct: Target) -> dict:
-    """The light passes' glossy part (the direct light's last attachment) and the lobes'
-    tables for their albedo."""
+def _light_textures(device, frame, direct: Target, glossy_index) -> dict:
+    """The light passes' glossy part (the direct light's attachment `glossy_index`) and
+    the lobes' tables for their albedo."""
     if not frame.light_passes:
         return {}
-    glossy = direct.textures[-1] if frame.glossy_output else direct.textures[0]
+    glossy = direct.textures[glossy_index] if frame.glossy_output else direct.textures[0]
     return dict(u_glossy=glossy, **(brdf_textures(device) if frame.specular else {}))
 
 

@@ -81,16 +81,18 @@ def render_direct_samples(device: Device, frame: Frame, gbuffer: GBuffer,
     ``edges.direct``: one tile of the list per sample, shadowed (attachment 0),
     unshadowed (1) and with Frame.glossy_output the glossy part (2)."""
     program = _program(device, frame, shadow, SAMPLE_LIST=1, UNSHADOWED=1,
-                       **({"GLOSSY": 1} if frame.glossy_output else {}))
+                       **({"GLOSSY": 1} if frame.glossy_output else {}),
+                       **({"SHARP": 1} if frame.sharp else {}))
     set_uniforms(program, **gbuffer.camera)
-    centres = {name: gbuffer.textures()[name] for name in ("g_position", "g_normal")}
+    # the centres: glossy_footprint.glsl's neighbours, and with SHARP the centre's test
+    centres = {name: t for name, t in gbuffer.textures().items() if name != "g_emission"}
     with additive(device.ctx):
         for k in range(1, frame.film.samples):
             set_uniforms(program, u_tile_row=edges.tile_row(k),
                          u_sample_offset=frame.film.offsets[k], **_cell(frame, k))
             textures = {name: t for name, t in samples.textures(k).items()
                         if name != "f_emission"}
-            textures.update(centres)  # glossy_footprint.glsl's neighbours
+            textures.update(centres)
             with edges.tile(edges.direct, k):
                 device.targets.draw_fullscreen(
                     program, edges.direct, u_pixel_list=edges.pixels.slots.textures[0],

@@ -26,6 +26,7 @@ VISIBILITY_STEP = 0.1  # a shadow edge: the visibility steps by more between nei
 # luminance steps by more than this share of the larger one between neighbours.
 HIGHLIGHT_STEP = 0.25
 DIRECT_FORMATS = [(4, "f4"), (4, "f4")]  # at each sample: shadowed, unshadowed
+GLOSSY_SAMPLE_ATTACHMENT = 2  # then, with Frame.glossy_output, the glossy part
 
 
 @dataclass(frozen=True)

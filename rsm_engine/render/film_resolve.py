@@ -3,6 +3,7 @@ the pixel centres around it (film_resolve.frag), plus what the edge pixels' extr
 add, splatted from their list (film_splat.vert + .frag)."""
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import moderngl
@@ -40,6 +41,8 @@ def resolve(device: Device, frame: Frame, composited: Composited, edges: EdgeLis
         samples = sample_passes.textures
         _splat(device, frame, edges, resolved, centres,
                (samples[0], edges.direct.textures[0], *samples[1:3])[:count])
+    if frame.sharp:  # into Combined and Direct
+        _splat_sharp(device, frame, composited.direct, resolved[:2])
     return resolved
 
 
@@ -58,6 +61,8 @@ def resolve_light_passes(device: Device, frame: Frame, composited: Composited,
     if edges is not None:  # the splat's four planes (ALL_OUTPUTS: light passes imply it)
         _splat(device, frame, edges, resolved, centres,
                sample_passes.textures[first:first + 4])
+    if frame.sharp:  # into the Glossy Direct pass's light
+        _splat_sharp(device, frame, composited.direct, resolved[1:2])
     return resolved
 
 
@@ -86,6 +91,22 @@ def _splat(device, frame, edges, resolved, centres, samples):
     finally:
         ctx.point_size = 1.0
         fbo.release()
+
+
+def _splat_sharp(device, frame, direct: Target, into):
+    """The highlights sharper than a pixel (direct.frag SHARP: the direct light's last two
+    attachments) added into the targets ``into``, each at its centroid."""
+    film = frame.film
+    program = device.programs.get("fullscreen.vert", "sharp_splat.frag", TAPS=film.taps)
+    reach = int(math.ceil(film.filter_size * film.scale + 0.5))
+    sharp = direct.textures[-2]
+    sharp.build_mipmaps()  # the means that let pixels without a highlight near skip it
+    set_uniforms(program, **_filter_uniforms(film), u_reach=reach,
+                 u_skip_level=int(math.ceil(math.log2(2 * reach + 1))))
+    for target in into:
+        with additive(device.ctx):
+            device.targets.draw_fullscreen(program, target, u_sharp=sharp,
+                                           u_sharp_centroid=direct.textures[-1])
 
 
 def _filter_uniforms(film) -> dict:

@@ -169,12 +169,19 @@ class Frame:
         """The direct pass adds up the glossy part apart: for Cycles' light passes."""
         return self.specular and self.light_passes
 
+    @property
+    def sharp(self) -> bool:
+        """Highlights sharper than a pixel are splatted at their centroids (glossy lobes
+        under the film: direct.frag SHARP, sharp_splat.frag)."""
+        return self.specular and self.film is not None
+
     def direct_define(self) -> dict:
         """direct.frag's outputs: Accumulators.direct's attachments."""
         if not self.unshadowed:
             return {}
         return {"UNSHADOWED": 1, **({"FILM": 1} if self.film is not None else {}),
-                **({"GLOSSY": 1} if self.glossy_output else {})}
+                **({"GLOSSY": 1} if self.glossy_output else {}),
+                **({"SHARP": 1} if self.sharp else {})}
 
     def sample_pass_define(self) -> dict:
         # A whole frame keeps the program without the pass's test in its sample loops.
@@ -320,13 +327,22 @@ class Geometry:
                    [b for b in batches if b.visible_camera])
 
 
+SHARP_FORMATS = [(4, "f4"), (2, "f4")]  # direct.frag's out_sharp, out_sharp_centroid
+
+
+def glossy_attachment(frame) -> int:
+    """Where Accumulators.direct keeps the glossy part (with Frame.glossy_output)."""
+    return 3 if frame.film is not None else 2
+
+
 @dataclass(frozen=True)
 class Accumulators:
     """The targets the passes add each light into, cleared once a frame."""
 
     direct: Target  # direct light; with Frame.unshadowed the unshadowed light too (1),
-    # with the film the luminances of both (2); with Frame.glossy_output, last, the
-    # shadowed light's glossy part. The gathers' irradiance; with voxel occlusion
+    # with the film the luminances of both (2); with Frame.glossy_output the shadowed
+    # light's glossy part (GLOSSY_ATTACHMENT); with Frame.sharp, last, the sharp highlights
+    # and their centroids (SHARP_FORMATS). The gathers' irradiance; with voxel occlusion
     # attachment 1 holds the marched samples' light (all, visible), which the denoise turns
     # into the visible share.
     full: Target  # at full resolution: the dense gather, or the listed pixels
@@ -337,8 +353,9 @@ def clear_accumulators(device: Device, frame: Frame) -> Accumulators:
     pool, size = device.targets, frame.size
     glossy = [(4, "f4")] if frame.glossy_output else []
     if frame.film is not None:  # and the luminances of both, for the film's edge test
-        direct = pool.target("direct_film" + "_glossy" * bool(glossy), size,
-                             [(4, "f4"), (4, "f4"), (2, "f4")] + glossy)
+        sharp = SHARP_FORMATS if frame.sharp else []
+        direct = pool.target("direct_film" + "_glossy" * bool(glossy) + "_sharp" * bool(sharp),
+                             size, [(4, "f4"), (4, "f4"), (2, "f4")] + glossy + sharp)
     elif frame.unshadowed:
         direct = pool.target("direct_all" + "_glossy" * bool(glossy), size,
                              [(4, "f4"), (4, "f4")] + glossy)

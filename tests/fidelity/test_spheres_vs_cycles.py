@@ -5,12 +5,11 @@ highlights included, and each sphere's highlight (its peak's position and value)
 Twice: point-sampled on both sides (one sample at each pixel centre: the `direct` reference
 kind, our Anti-Aliasing Samples 1), where the silhouettes fall on the same pixels; and our
 default frame (the film, with extra samples at edges and highlights) against Cycles'
-Blackman-Harris film (`direct_aa`). There the near-mirror metal sphere of roughness 0.1 under
-the 0.1 m spot is the one exception: its highlight is a fraction of a pixel, which each
-sample now averages over its share of the pixel (glossy_footprint.glsl; point samples gave
-1.6x Cycles' filtered peak and the frame 0.31, the shares 0.82x and 0.073: the highlight's
-energy lands at the nearest of 8 samples, up to a fifth of a pixel off); every sphere of
-roughness >= 0.2 is held to the targets.
+Blackman-Harris film (`direct_aa`). The near-mirror metal sphere of roughness 0.1 under the
+0.1 m spot has a highlight a fraction of a pixel wide: point samples gave 1.6x Cycles'
+filtered peak and the frame 0.31; each sample's share of the pixel, 0.073; the highlight's
+energy splatted at its centroid (direct.frag SHARP, sharp_splat.frag), 0.019. Every sphere of
+roughness >= 0.2 is held to the highlight targets.
 """
 import pytest
 
@@ -22,8 +21,7 @@ from tests.devkit import scenes  # noqa: E402
 from tests.devkit.scenes import spheres  # noqa: E402
 
 RES = 128
-FRAME_MAX = 0.03  # issue 15 (measured point-sampled 0.0056 / 0.0127, filtered area 0.0165)
-SPOT_FRAME_MAX = 0.09  # the spot's filtered frame with the near-mirror sphere (0.073)
+FRAME_MAX = 0.03  # issue 15 (point-sampled 0.0056 / 0.0127, filtered 0.019 / 0.0165)
 SPHERE_MAX = 0.03  # each sphere of roughness >= 0.2 (worst measured 0.026, filtered)
 PEAK_PIXELS = 1  # the peak's position, in pixels (either axis)
 PEAK_VALUE = 0.10  # its value, relative, for roughness >= 0.2
@@ -70,5 +68,4 @@ def test_sphere_rows_through_the_film_match_cycles_filtered(addon, name):
     ours, sc = render_ours(name)
     err, bad = spheres_report(name, ours, ref, sc, per_sphere=True)
     assert not bad, f"{name}: highlights off for {bad}"
-    limit = SPOT_FRAME_MAX if name == "spheres_spot" else FRAME_MAX  # docstring
-    assert err <= limit, f"{name}: direct-only rRMSE {err:.4f} > {limit}"
+    assert err <= FRAME_MAX, f"{name}: direct-only rRMSE {err:.4f} > {FRAME_MAX}"

@@ -161,10 +161,17 @@ vec4 clip_x;    // its clip-space position and view depth, for the occlusion tes
 float depth_x;
 
 // One texel's irradiance at x: F_p/pi cos_p cos / (d^2 (d^2 + A_p/pi)) without the 1/pi.
-vec3 texel_light(vec4 xp, vec3 np, vec3 flux) {
+// A reduced cluster's cos_p is its normals' spread, a wrapped cosine (rsm_reduce.frag):
+// max(n_p.v + (w_p - 1) |v|, 0), the plain clamped cosine where w_p = 1.
+vec3 texel_light(vec4 xp, vec4 np, vec3 flux) {
     vec3 v = x - xp.xyz;
     float d2 = dot(v, v);
-    float k = max(dot(np, v), 0.0) * max(-dot(n, v), 0.0) / (d2 * (d2 + xp.w / PI) + 1e-30);
+#ifdef CLAMPED_COSINE  // scripts/bench_indirect.py: the gather without the spread's term
+    float cos_p = dot(np.xyz, v);
+#else
+    float cos_p = dot(np.xyz, v) + (np.w - 1.0) * sqrt(d2);
+#endif
+    float k = max(cos_p, 0.0) * max(-dot(n, v), 0.0) / (d2 * (d2 + xp.w / PI) + 1e-30);
     if (k > 0.0 && u_occlusion) k *= screen_visibility(clip_x, depth_x, xp.xyz);
     return flux * k;
 }
@@ -309,7 +316,7 @@ void main() {
         float m = max(max(abs(s.x), abs(s.y)), 1.0);
         float p_local = texel_width * texel_width * m * m * m / (2.0 * PI * radius * r_max * r_max);
         vec4 xp = texture(rsm_local_position, d);
-        vec3 light = texel_light(xp, np.xyz, texture(rsm_local_flux, d).rgb);
+        vec3 light = texel_light(xp, np, texture(rsm_local_flux, d).rgb);
 #else
         vec2 uv = uv0 + offset;
         if (outside(uv)) continue;
@@ -318,7 +325,7 @@ void main() {
         if (np.w == 0.0) continue;
         float p_local = 1.0 / (texels * 2.0 * PI * radius * r_max * r_max);
         vec4 xp = texelFetch(rsm_local_position, t, 0);
-        vec3 light = texel_light(xp, np.xyz, texelFetch(rsm_local_flux, t, 0).rgb);
+        vec3 light = texel_light(xp, np, texelFetch(rsm_local_flux, t, 0).rgb);
 #endif
         add_sample(light / (float(n_local) * p_local + n_global * p_global), xp.xyz,
                    np.xyz);
@@ -352,7 +359,7 @@ void main() {
                         / (2.0 * PI * max(r, 1e-12) * r_max);
         }
         vec4 xp = texture(rsm_global_position, d);
-        vec3 light = texel_light(xp, np.xyz, texture(rsm_global_flux, d).rgb);
+        vec3 light = texel_light(xp, np, texture(rsm_global_flux, d).rgb);
 #else
         ivec2 t = ivec2(xi * u_global_map_size);
         vec4 np = texelFetch(rsm_global_normal, t, 0);
@@ -361,7 +368,7 @@ void main() {
         float p_local = (n_local > 0 && r <= r_max)
             ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
         vec4 xp = texelFetch(rsm_global_position, t, 0);
-        vec3 light = texel_light(xp, np.xyz, texelFetch(rsm_global_flux, t, 0).rgb);
+        vec3 light = texel_light(xp, np, texelFetch(rsm_global_flux, t, 0).rgb);
 #endif
         add_sample(global_share * light / (float(n_local) * p_local + n_global * p_global),
                    xp.xyz, np.xyz);

@@ -1,12 +1,26 @@
 // The reflective shadow map the gather reads, reduced from the light's map: each coarse
 // texel is the cluster of fine texels whose centres fall inside it, as one emitter with
-// their summed flux and area, their flux-weighted mean position and mean normal (not
-// renormalised, so a cluster that folds over an edge emits less along either face's
-// normal). Flux is conserved exactly, and the gather's random reads stay in cache.
+// their summed flux and area, their flux-weighted mean position and the spread of their
+// normals. Flux is conserved exactly, and the gather's random reads stay in cache.
+//
+// A cluster whose normals differ (a pole two texels wide, a fold over an edge) emits as
+// the mean of its members' clamped cosines, sum_i F_i max(n_i.w, 0). Its flux-weighted
+// mean normal m (length L <= 1) gives that sum's first moment exactly, but max(m.w, 0)
+// emits only L of the flux: a 6 cm pole two texels wide at 512 lost 7% of its bounce.
+// With NORMAL_SPREAD the cluster emits a wrapped cosine about m/L instead,
+//     g(w) = max(m/L . w + a, 0) / (1 + a)^2,
+// whose integral is the whole flux (pi, as the clamped cosine's) and whose first moment
+// is m's (2 pi / 3 L) for the a that solves L = (1 + 3a/2 - a^3/2) / (1 + a)^2 (a = 0 at
+// L = 1, a = 1 at L = 1/2; below that a stays 1). Written as normal (m/L) / (1 + a)^2 and
+// w = 1 + a / (1 + a)^2, which indirect.frag reads as max(n.v + (w - 1)|v|, 0): a flat
+// cluster (and the light's own map, w = 1) is the plain clamped cosine.
 uniform sampler2D u_position;  // as light_view.frag writes them
 uniform sampler2D u_normal;
 uniform sampler2D u_flux;
 uniform int u_coarse_size;
+#ifndef SPREAD_AREAS
+#define SPREAD_AREAS 1.0
+#endif
 
 layout(location = 0) out vec4 out_position;
 layout(location = 1) out vec4 out_normal;
@@ -16,6 +30,32 @@ layout(location = 2) out vec4 out_flux;
 // ceil(c n / m - 0.5).
 int first_fine(int c, int n) {
     return int(ceil(float(c) * float(n) / float(u_coarse_size) - 0.5));
+}
+
+// The wrap a whose first moment is a mean normal of length L (bisection: L(a) falls).
+float wrap_of(float L) {
+    float lo = 0.0, hi = 1.0;
+    for (int k = 0; k < 20; ++k) {
+        float a = 0.5 * (lo + hi);
+        float La = (1.0 + 1.5 * a - 0.5 * a * a * a) / ((1.0 + a) * (1.0 + a));
+        if (La > L) lo = a; else hi = a;
+    }
+    return 0.5 * (lo + hi);
+}
+
+// How far the cluster's mean position p lies in front of its lit members' surfaces at
+// most: max n_i . (p - p_i) (0 or less on a convex surface, about half a texel in a crease).
+float floating_height(ivec2 lo, ivec2 hi, vec3 p) {
+    float height = 0.0;
+    for (int y = lo.y; y < hi.y; ++y) {
+        for (int x = lo.x; x < hi.x; ++x) {
+            vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
+            vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
+            if (n4.w == 0.0 || f.r + f.g + f.b <= 0.0) continue;
+            height = max(height, dot(n4.xyz, p - texelFetch(u_position, ivec2(x, y), 0).xyz));
+        }
+    }
+    return height;
 }
 
 void main() {
@@ -54,6 +94,23 @@ void main() {
     }
     bool lit = weight > 0.0;
     out_position = vec4(lit ? position_w / weight : position_1 / texels, area);
-    out_normal = vec4(lit ? normal_w / weight : normal_1 / texels, 1.0);
+    vec3 mean = lit ? normal_w / weight : normal_1 / texels;
+#ifdef NORMAL_SPREAD
+    float L = length(mean);
+    float a = L >= 1.0 - 1e-5 ? 0.0 : wrap_of(L);
+    float scale = 1.0 / ((1.0 + a) * (1.0 + a));
+    vec4 spread = vec4(mean * (scale / max(L, 1e-12)), 1.0 + a * scale);
+    // Only a cluster on one surface has a spread of normals: where its mean position
+    // floats in front of a member's surface (a pole's edge texels and the floor far behind
+    // them), the members are several surfaces and the mean between them is in the air; a
+    // wrapped cosine there lit the floor under it (a streak along the pole's shadow, seen
+    // at 4x). Such a cluster keeps the plain mean normal.
+    float floating = lit ? floating_height(lo, hi, out_position.xyz) : 0.0;
+    float member = sqrt(area / texels);
+    out_normal = mix(vec4(mean, 1.0), spread,
+                     clamp(2.0 - floating / max(SPREAD_AREAS * member, 1e-30), 0.0, 1.0));
+#else
+    out_normal = vec4(mean, 1.0);
+#endif
     out_flux = vec4(flux, 0.0);
 }

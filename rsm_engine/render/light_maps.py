@@ -27,6 +27,9 @@ RSM_ATTACHMENTS = ("position", "normal", "flux")
 MIN_MAP_EDGE = 16
 KEPT_PREFIX = "kept_moments/"  # the pool's names of moments kept for a second direct pass
 GLOBAL_MAP_DIVISOR = 4  # the global samples' map is this many times coarser than the local's
+# the levels whose clusters emit their normals' spread (rsm_reduce.frag); a study switch
+NORMAL_SPREAD = ("rsm_local", "rsm_global")
+SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
 
 
 @dataclass(frozen=True)
@@ -159,7 +162,9 @@ def reduce_rsm(device: Device, light_map: Target, local_edge, global_edge) -> tu
     for name, edge in (("rsm_local", local_edge), ("rsm_global", global_edge)):
         if edge < source.size[0]:
             reduced = device.targets.target(name, (edge, edge), LIGHT_MAP_FORMATS[:3])
-            program = device.programs.get("fullscreen.vert", "rsm_reduce.frag")
+            program = device.programs.get("fullscreen.vert", "rsm_reduce.frag",
+                                          **({"NORMAL_SPREAD": 1, "SPREAD_AREAS": float(SPREAD_AREAS)}
+                                             if name in NORMAL_SPREAD else {}))
             set_uniforms(program, u_coarse_size=edge)
             device.targets.draw_fullscreen(program, reduced, u_position=source.textures[0],
                                            u_normal=source.textures[1],

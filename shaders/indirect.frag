@@ -114,6 +114,8 @@ uniform sampler2D u_pixel_list;  // G-buffer pixel per target pixel; x < 0: unus
 // projection, coarse far from it.
 uniform float u_local_map_size;   // texels per map (or face) edge, fine level
 uniform float u_global_map_size;  // the same for the reduced level
+uniform float u_mid_map_size;     // the mid level's, which the far local samples read
+uniform int u_near_samples;       // local samples that read the bounce map itself
 #ifdef CUBE
 #define MAP samplerCube
 #else
@@ -122,6 +124,9 @@ uniform float u_global_map_size;  // the same for the reduced level
 uniform MAP rsm_local_position;
 uniform MAP rsm_local_normal;
 uniform MAP rsm_local_flux;
+uniform MAP rsm_mid_position;
+uniform MAP rsm_mid_normal;
+uniform MAP rsm_mid_flux;
 uniform MAP rsm_global_position;
 uniform MAP rsm_global_normal;
 uniform MAP rsm_global_flux;
@@ -234,6 +239,8 @@ void write_nothing() {
 #endif
 }
 
+#include "local_samples.glsl"
+
 void main() {
 #ifdef PIXEL_LIST
     vec2 listed = texelFetch(u_pixel_list, ivec2(gl_FragCoord.xy), 0).xy;
@@ -264,72 +271,68 @@ void main() {
 #endif
     group_left = u_group;
 #endif
-    float texels = u_local_map_size * u_local_map_size;
+    texels = u_local_map_size * u_local_map_size;
 
 #ifdef CUBE
     vec3 dir = x - u_light_pos;
     int f = cube_face(dir);
-    vec3 ds = face_ds(f);
-    vec3 dt = face_dt(f);
-    vec3 d0 = face_d0(f);
-    vec2 st0 = vec2(dot(dir, ds), dot(dir, dt)) / dot(dir, d0);
-    float r_max = 2.0 * u_radius;  // the face spans [-1, 1]
-    float texel_width = 2.0 / u_local_map_size;
-    int n_local = u_local_samples;
-    float p_global = 1.0 / (6.0 * texels);
+    ds = face_ds(f);
+    dt = face_dt(f);
+    d0 = face_d0(f);
+    st0 = vec2(dot(dir, ds), dot(dir, dt)) / dot(dir, d0);
+    r_max = 2.0 * u_radius;  // the face spans [-1, 1]
+    texel_width = 2.0 / u_local_map_size;
+    n_local = u_local_samples;
+    p_global = 1.0 / (6.0 * texels);
 #else
     vec4 clip = u_light_view_proj * vec4(x, 1.0);
-    vec2 uv0 = clip.xy / max(clip.w, 1e-30) * 0.5 + 0.5;
-    float r_max = u_radius;
-    int n_local = clip.w > 0.0 ? u_local_samples : 0;
-    float p_global = 1.0 / texels;
+    uv0 = clip.xy / max(clip.w, 1e-30) * 0.5 + 0.5;
+    r_max = u_radius;
+    n_local = clip.w > 0.0 ? u_local_samples : 0;
+    p_global = 1.0 / texels;
 #endif
-    float n_global = float(u_samples - n_local);
+    n_global = float(u_samples - n_local);
     // Each sample counts f / (n_local p_local + n_global p_global); p_local per texel is
     // the polar density 1 / (2 pi r r_max) times the texel's area.
 
     // Local samples: r = r_max * radius, so the polar density needs no square root. The
     // angle steps by 2 pi / phi each sample: its sine and cosine are turned by that step
     // rather than computed anew (on llvmpipe sin and cos were a fifth of the gather).
+    // Two strata of the radius with the same density: the first n_near samples within
+    // near = n_near / n_local of r_max read the bounce map, the others the mid level.
     float inv_local = 1.0 / float(max(u_local_samples, 1));
 #ifdef LEGACY_TRIG  // scripts/bench.py: the gather before issue 14, side by side
     float turn = shift.y;
     for (int k = 0; k < PASS_FIRST; ++k) turn = fract(turn + GOLDEN);
     for (int i = PASS_FIRST; i < n_local; i += PASS_STEP, turn = golden_steps(turn, PASS_STEP)) {
         float angle = 2.0 * PI * turn;
-        vec2 direction = vec2(sin(angle), cos(angle));
+        COUNT_FOR_MARCH();
+        local_sample(max(fract((float(i) + 0.5) * inv_local + shift.x), 1e-6),
+                     vec2(sin(angle), cos(angle)), rsm_local_position, rsm_local_normal,
+                     rsm_local_flux, u_local_map_size, 1.0);
+    }
 #else
+    int n_near = min(u_near_samples, n_local);
+    float inv_near = n_near == u_local_samples ? inv_local : 1.0 / float(max(n_near, 1));
+    float near = n_near == u_local_samples ? 1.0 : float(n_near) * inv_local;
     vec2 direction = turn_steps(vec2(sin(2.0 * PI * shift.y), cos(2.0 * PI * shift.y)),
                                 PASS_FIRST);
-    for (int i = PASS_FIRST; i < n_local; i += PASS_STEP,
-         direction = turn_steps(direction, PASS_STEP)) {
-#endif
+    int i = PASS_FIRST;
+    for (; i < n_near; i += PASS_STEP, direction = turn_steps(direction, PASS_STEP)) {
         COUNT_FOR_MARCH();
-        float radius = max(fract((float(i) + 0.5) * inv_local + shift.x), 1e-6);
-        vec2 offset = (r_max * radius) * direction;
-#ifdef CUBE
-        vec2 s = st0 + offset;
-        vec3 d = s.x * ds + s.y * dt + d0;
-        vec4 np = texture(rsm_local_normal, d);
-        if (np.w == 0.0) continue;
-        // The texel's area on the home face's plane: texel_width^2 * max|d|^3 (|d0.d| = 1).
-        float m = max(max(abs(s.x), abs(s.y)), 1.0);
-        float p_local = texel_width * texel_width * m * m * m / (2.0 * PI * radius * r_max * r_max);
-        vec4 xp = texture(rsm_local_position, d);
-        vec3 light = texel_light(xp, np, texture(rsm_local_flux, d).rgb);
-#else
-        vec2 uv = uv0 + offset;
-        if (outside(uv)) continue;
-        ivec2 t = ivec2(uv * u_local_map_size);
-        vec4 np = texelFetch(rsm_local_normal, t, 0);
-        if (np.w == 0.0) continue;
-        float p_local = 1.0 / (texels * 2.0 * PI * radius * r_max * r_max);
-        vec4 xp = texelFetch(rsm_local_position, t, 0);
-        vec3 light = texel_light(xp, np, texelFetch(rsm_local_flux, t, 0).rgb);
-#endif
-        add_sample(light / (float(n_local) * p_local + n_global * p_global), xp.xyz,
-                   np.xyz);
+        local_sample(max(near * fract((float(i) + 0.5) * inv_near + shift.x), 1e-6),
+                     direction, rsm_local_position, rsm_local_normal, rsm_local_flux,
+                     u_local_map_size, 1.0);
     }
+    float inv_far = 1.0 / float(max(n_local - n_near, 1));
+    float mid_share = (u_mid_map_size * u_mid_map_size) / texels;  // per fine texel
+    for (; i < n_local; i += PASS_STEP, direction = turn_steps(direction, PASS_STEP)) {
+        COUNT_FOR_MARCH();
+        local_sample(near + (1.0 - near) * fract((float(i - n_near) + 0.5) * inv_far + shift.x),
+                     direction, rsm_mid_position, rsm_mid_normal, rsm_mid_flux,
+                     u_mid_map_size, mid_share);
+    }
+#endif
 
     // Global samples, uniform over the map: R2 points n_local + 1 ...
     vec2 xi = fract(shift + 0.5 + float(n_local) * R2);

@@ -32,15 +32,27 @@ int first_fine(int c, int n) {
     return int(ceil(float(c) * float(n) / float(u_coarse_size) - 0.5));
 }
 
+// The length of the mean normal whose first moment the wrap a gives.
+float mean_length(float a) {
+    return (1.0 + 1.5 * a - 0.5 * a * a * a) / ((1.0 + a) * (1.0 + a));
+}
+
 // The wrap a whose first moment is a mean normal of length L (bisection: L(a) falls).
 float wrap_of(float L) {
     float lo = 0.0, hi = 1.0;
     for (int k = 0; k < 20; ++k) {
         float a = 0.5 * (lo + hi);
-        float La = (1.0 + 1.5 * a - 0.5 * a * a * a) / ((1.0 + a) * (1.0 + a));
-        if (La > L) lo = a; else hi = a;
+        if (mean_length(a) > L) lo = a; else hi = a;
     }
     return 0.5 * (lo + hi);
+}
+
+// A source texel's mean normal: as stored where w = 1 (the light's own map, a plain
+// cluster), else decoded from a reduced level's spread (|n| = 1 / (1 + a)^2).
+vec3 mean_normal(vec4 n4) {
+    if (n4.w == 1.0) return n4.xyz;
+    float scale = length(n4.xyz);
+    return n4.xyz * (mean_length(inversesqrt(scale) - 1.0) / scale);
 }
 
 // How far the cluster's mean position p lies in front of its lit members' surfaces at
@@ -52,7 +64,8 @@ float floating_height(ivec2 lo, ivec2 hi, vec3 p) {
             vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
             vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
             if (n4.w == 0.0 || f.r + f.g + f.b <= 0.0) continue;
-            height = max(height, dot(n4.xyz, p - texelFetch(u_position, ivec2(x, y), 0).xyz));
+            vec3 normal = mean_normal(n4);
+            height = max(height, dot(normal, p - texelFetch(u_position, ivec2(x, y), 0).xyz));
         }
     }
     return height;
@@ -81,10 +94,11 @@ void main() {
             flux += f;
             area += p4.w;
             position_w += w * p4.xyz;
-            normal_w += w * n4.xyz;
+            vec3 normal = mean_normal(n4);
+            normal_w += w * normal;
             weight += w;
             position_1 += p4.xyz;
-            normal_1 += n4.xyz;
+            normal_1 += normal;
             texels += 1.0;
         }
     }

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
-from . import pixel_list
+from . import light_maps, pixel_list
 from .sampling import set_shifts
 from .targets import additive, bind_textures, set_uniforms
 from .uniforms import cube_define, footprint, light_uniforms
@@ -131,8 +131,18 @@ def _gather_uniforms(frame, gbuffer, maps) -> dict:
                 u_local_samples=frame.local_samples,
                 u_radius=float(min(max(settings.sample_radius, 1e-4), 1.0)),
                 u_local_map_size=float(maps.local_rsm.edge),
+                u_mid_map_size=float(maps.mid_rsm.edge),
+                u_near_samples=near_samples(frame.local_samples, maps),
                 u_global_map_size=float(maps.global_rsm.edge),
                 u_light_view_proj=None if view.cube else view.view_proj())
+
+
+def near_samples(local_samples, maps) -> int:
+    """How many local samples read the bounce map itself, within light_maps.NEAR_SHARE of
+    the sample radius (all of them where the mid level is the bounce map)."""
+    if maps.mid_rsm.edge >= maps.local_rsm.edge:
+        return local_samples
+    return int(round(light_maps.NEAR_SHARE * local_samples))
 
 
 def _march_uniforms(frame) -> dict:
@@ -151,13 +161,15 @@ def _march_uniforms(frame) -> dict:
 
 def _gather_textures(gbuffer, maps) -> dict:
     occlusion = gbuffer.occlusion_depth
-    local_rsm, global_rsm = maps.local_rsm, maps.global_rsm
+    local_rsm, mid_rsm, global_rsm = maps.local_rsm, maps.mid_rsm, maps.global_rsm
     return dict(g_position=gbuffer.position, g_normal=gbuffer.normal,
                 # Without the occlusion test any texture will do: the shader skips it.
                 u_occlusion_depth=(occlusion.textures[0] if occlusion is not None
                                    else gbuffer.position),
                 rsm_local_position=local_rsm.position, rsm_local_normal=local_rsm.normal,
-                rsm_local_flux=local_rsm.flux, rsm_global_position=global_rsm.position,
+                rsm_local_flux=local_rsm.flux, rsm_mid_position=mid_rsm.position,
+                rsm_mid_normal=mid_rsm.normal, rsm_mid_flux=mid_rsm.flux,
+                rsm_global_position=global_rsm.position,
                 rsm_global_normal=global_rsm.normal, rsm_global_flux=global_rsm.flux)
 
 

@@ -27,8 +27,16 @@ RSM_ATTACHMENTS = ("position", "normal", "flux")
 MIN_MAP_EDGE = 16
 KEPT_PREFIX = "kept_moments/"  # the pool's names of moments kept for a second direct pass
 GLOBAL_MAP_DIVISOR = 4  # the global samples' map is this many times coarser than the local's
+# The local samples beyond the near field read a map half as fine as the bounce map, but
+# none coarser than this (a Bounce Map Size of 512 or less has no mid level).
+MID_MAP_MIN = 512
+# The share of the local samples' radius (and so of the samples) that reads the bounce map
+# itself; the rest read the mid level (rsm_edges). A study switch, off (1: all
+# read the bounce map): with Bounce Map Size 1024, 0.5 kept the means within 3% of Cycles'
+# but cost the bounce +6-26% over 512 at 1080p (docs/design.md).
+NEAR_SHARE = 1.0
 # the levels whose clusters emit their normals' spread (rsm_reduce.frag); a study switch
-NORMAL_SPREAD = ("rsm_local", "rsm_global")
+NORMAL_SPREAD = ("rsm_local", "rsm_mid", "rsm_global")
 SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
 
 
@@ -57,7 +65,8 @@ class LightMaps:
     """What the direct and indirect passes read of one light."""
 
     view: LightView
-    local_rsm: Rsm  # the bounce map, which the local samples read
+    local_rsm: Rsm  # the bounce map, which the local samples near x's projection read
+    mid_rsm: Rsm  # the map the farther local samples read (local_rsm where as coarse)
     global_rsm: Rsm  # the coarser map the global samples read (local_rsm where as coarse)
     moments: object  # the VSM moments texture (2D or cube), blurred after blur_moments
     moments_cube: Cube | None  # the cube map holding them, for cube lights
@@ -79,12 +88,19 @@ def shadow_map_edge(frame: Frame, light) -> int:
 
 
 def rsm_edges(view: LightView, settings) -> tuple:
-    """(local, global): the edges of the two reflective shadow maps the gather reads (a
-    cube face's for cubes): the local samples' (the bounce map size, at most the shadow
-    map's) and the global samples' (GLOBAL_MAP_DIVISOR times coarser)."""
+    """(local, mid, global): the edges of the three reflective shadow maps the gather reads
+    (a cube face's for cubes): the local samples' near x's projection (the bounce map size,
+    at most the shadow map's), the farther local samples' (with NEAR_SHARE < 1 half of it,
+    no coarser than MID_MAP_MIN; else the bounce map) and the global samples'
+    (GLOBAL_MAP_DIVISOR times coarser than local)."""
     size = max(int(settings.bounce_map_size), MIN_MAP_EDGE)
-    local = min(max(size // 2, MIN_MAP_EDGE) if view.cube else size, view.size)
-    return local, max(local // GLOBAL_MAP_DIVISOR, min(local, MIN_MAP_EDGE))
+    mid_size = max(size // 2, min(size, MID_MAP_MIN)) if NEAR_SHARE < 1.0 else size
+
+    def edge(s):
+        return min(max(s // 2, MIN_MAP_EDGE) if view.cube else s, view.size)
+
+    local, mid = edge(size), min(edge(mid_size), edge(size))
+    return local, mid, max(local // GLOBAL_MAP_DIVISOR, min(local, MIN_MAP_EDGE))
 
 
 def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
@@ -118,48 +134,49 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
         device.geometry.draw(program, geometry.casters, set_surface)
         device.ctx.disable(moderngl.DEPTH_TEST)
 
-    local_edge, global_edge = rsm_edges(view, frame.settings)
+    edges = rsm_edges(view, frame.settings)
     if not view.cube:
         draw_face(0)
-        local_map, global_map = reduce_rsm(device, target, local_edge, global_edge)
-        return LightMaps(view, _rsm_of(local_map, local_edge), _rsm_of(global_map, global_edge),
+        levels = reduce_rsm(device, target, edges)
+        return LightMaps(view, *(_rsm_of(m, e) for m, e in zip(levels, edges)),
                          target.textures[3], None)
-    return _cube_maps(device, view, target, draw_face, local_edge, global_edge, keep)
+    return _cube_maps(device, view, target, draw_face, edges, keep)
 
 
 def _rsm_of(target: Target, edge) -> Rsm:
     return Rsm(*target.textures[:3], edge)
 
 
-def _cube_maps(device, view, target, draw_face, local_edge, global_edge, keep) -> LightMaps:
+def _cube_maps(device, view, target, draw_face, edges, keep) -> LightMaps:
     """The 6 faces drawn one after the other into the 2D ``target``, each reduced there
-    and copied into its face of the cube maps."""
+    and copied into its face of the cube maps (a level as fine as the one before it is
+    that one)."""
     pool = device.targets
     moments = pool.cube(kept_name(view, keep) if keep else "cube_moments", view.size, 2, True)
-    local_cubes = [pool.cube(f"cube_{name}", local_edge, 4, False) for name in RSM_ATTACHMENTS]
-    global_cubes = ([pool.cube(f"cube_global_{name}", global_edge, 4, False)
-                     for name in RSM_ATTACHMENTS] if global_edge < local_edge else None)
+    names = ("cube_", "cube_mid_", "cube_global_")
+    cubes = [[pool.cube(f"{prefix}{name}", edge, 4, False) for name in RSM_ATTACHMENTS]
+             if i == 0 or edge < edges[i - 1] else None
+             for i, (prefix, edge) in enumerate(zip(names, edges))]
     for face in range(6):
         draw_face(face)
         moments.copy_face(face, target, 3, 2)
-        local_map, global_map = reduce_rsm(device, target, local_edge, global_edge)
-        for attachment in range(len(RSM_ATTACHMENTS)):
-            local_cubes[attachment].copy_face(face, local_map, attachment, 4)
-            if global_cubes is not None:
-                global_cubes[attachment].copy_face(face, global_map, attachment, 4)
-    local_rsm = Rsm(*(cube.texture for cube in local_cubes), local_edge)
-    global_rsm = (Rsm(*(cube.texture for cube in global_cubes), global_edge)
-                  if global_cubes is not None else local_rsm)
-    return LightMaps(view, local_rsm, global_rsm, moments.texture, moments)
+        for level, level_cubes in zip(reduce_rsm(device, target, edges), cubes):
+            for attachment in range(len(RSM_ATTACHMENTS)) if level_cubes else ():
+                level_cubes[attachment].copy_face(face, level, attachment, 4)
+    rsms = []
+    for level_cubes, edge in zip(cubes, edges):
+        rsms.append(Rsm(*(cube.texture for cube in level_cubes), edge) if level_cubes
+                    else rsms[-1])
+    return LightMaps(view, *rsms, moments.texture, moments)
 
 
-def reduce_rsm(device: Device, light_map: Target, local_edge, global_edge) -> tuple:
-    """The light map's position, normal and flux reduced to local_edge^2 and from there to
-    global_edge^2 texels (rsm_reduce.frag); an edge equal to its source's reuses the
-    source."""
+def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
+    """The light map's position, normal and flux reduced to each of ``edges`` (local, mid,
+    global) in turn, each from the one before (rsm_reduce.frag); an edge equal to its
+    source's reuses the source."""
     levels = []
     source = light_map
-    for name, edge in (("rsm_local", local_edge), ("rsm_global", global_edge)):
+    for name, edge in zip(("rsm_local", "rsm_mid", "rsm_global"), edges):
         if edge < source.size[0]:
             reduced = device.targets.target(name, (edge, edge), LIGHT_MAP_FORMATS[:3])
             program = device.programs.get("fullscreen.vert", "rsm_reduce.frag",

@@ -1,0 +1,44 @@
+// indirect.frag's local samples: one sample of the polar pattern around x's projection,
+// read from one level of the map. Included after texel_light and add_sample.
+// The receiving point's frame for the local samples, set in main.
+float texels;     // texels of the bounce map (or one face)
+float r_max;
+int n_local;
+float n_global;
+float p_global;
+#ifdef CUBE
+vec3 ds, dt, d0;
+vec2 st0;
+float texel_width;
+#else
+vec2 uv0;
+#endif
+
+// One local sample at radius (of r_max) along direction, read from one level of the map
+// (edge texels an edge; share: its texels per texel of the bounce map).
+void local_sample(float radius, vec2 direction, MAP position_map, MAP normal_map,
+                  MAP flux_map, float edge, float share) {
+    vec2 offset = (r_max * radius) * direction;
+#ifdef CUBE
+    vec2 s = st0 + offset;
+    vec3 d = s.x * ds + s.y * dt + d0;
+    vec4 np = texture(normal_map, d);
+    if (np.w == 0.0) return;
+    // The texel's area on the home face's plane: texel_width^2 * max|d|^3 (|d0.d| = 1).
+    float m = max(max(abs(s.x), abs(s.y)), 1.0);
+    float p_local = texel_width * texel_width * m * m * m / (2.0 * PI * radius * r_max * r_max);
+    vec4 xp = texture(position_map, d);
+    vec3 light = texel_light(xp, np, texture(flux_map, d).rgb);
+#else
+    vec2 uv = uv0 + offset;
+    if (outside(uv)) return;
+    ivec2 t = ivec2(uv * edge);
+    vec4 np = texelFetch(normal_map, t, 0);
+    if (np.w == 0.0) return;
+    float p_local = 1.0 / (texels * 2.0 * PI * radius * r_max * r_max);
+    vec4 xp = texelFetch(position_map, t, 0);
+    vec3 light = texel_light(xp, np, texelFetch(flux_map, t, 0).rgb);
+#endif
+    add_sample(share * light / (float(n_local) * p_local + n_global * p_global), xp.xyz,
+               np.xyz);
+}

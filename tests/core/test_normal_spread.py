@@ -1,0 +1,96 @@
+"""A reduced cluster's spread of normals (rsm_reduce.frag): the wrapped cosine it emits
+keeps its members' whole flux and their mean normal's first moment, flat clusters stay
+plain clamped cosines, and a thin pole's bounce keeps more of its light at a coarser
+bounce map (docs/design.md, "The normals' spread")."""
+import math
+
+import numpy as np
+import pytest
+
+from rsm_engine.render import Mesh
+from rsm_engine.render import light_maps
+
+from tests.core.helpers import fast_settings, plane_scene, sun, top_camera
+
+
+def cylinder(radius, height, sides=48) -> Mesh:
+    """A smooth-shaded open cylinder standing on z = 0."""
+    a = 2 * np.pi * (np.arange(sides) + 0.5) / sides
+    ring = np.stack([np.cos(a), np.sin(a), np.zeros(sides)], 1)
+    positions = np.concatenate([ring * radius, ring * radius + [0, 0, height]])
+    i = np.arange(sides)
+    j = (i + 1) % sides
+    tris = np.concatenate([np.stack([i, j, j + sides], 1), np.stack([i, j + sides, i + sides], 1)])
+    return Mesh("Pole", positions, np.concatenate([ring, ring]), tris, np.zeros(len(tris)))
+
+
+def pole_scene():
+    """A 4 cm pole, 1 m tall, on a 4 m floor under a sun 15 degrees high."""
+    elevation = math.radians(15)
+    light = sun(direction=(-math.cos(elevation), 0.0, -math.sin(elevation)))
+    return plane_scene(light, size=4.0, camera=top_camera(half_width=0.5),
+                       extra=[(cylinder(0.02, 1.0), np.eye(4))])
+
+
+def mean_length(a):
+    return (1 + 1.5 * a - 0.5 * a**3) / (1 + a) ** 2
+
+
+def sphere_directions(n=20000):
+    """Fibonacci points on the unit sphere (equal areas 4 pi / n)."""
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    phi = math.pi * (1 + 5**0.5) * k
+    r = np.sqrt(1 - z * z)
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], 1)
+
+
+def test_spread_keeps_flux_and_first_moment_of_the_members(renderer):
+    scene = pole_scene()
+    fine = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=512,
+                                                            bounce_map_size=512))
+    coarse = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=512,
+                                                              bounce_map_size=256))
+    weight = fine["flux"][..., :3].astype(np.float64).sum(-1)
+    normals = fine["normal"][..., :3].astype(np.float64) * weight[..., None]
+    members = normals.reshape(256, 2, 256, 2, 3).sum((1, 3))
+    weights = weight.reshape(256, 2, 256, 2).sum((1, 3))
+    lit = weights > 0
+    mean = members[lit] / weights[lit][:, None]  # the members' flux-weighted mean normal
+    stored = coarse["normal"][lit].astype(np.float64)
+    n, w = stored[:, :3], stored[:, 3]
+    plain = w == 1.0
+    scale = np.linalg.norm(n, axis=1)
+    a = 1 / np.sqrt(scale) - 1
+    spread = ~plain & (np.abs(w - 1 - a * scale) < 1e-5)  # wrapped all the way (no guard)
+    assert spread.sum() > 20, "the pole's clusters spread their normals"
+    assert plain.sum() > 1000  # the floor
+    assert np.abs(n[plain] - mean[plain]).max() < 1e-4
+    decoded = n[spread] / scale[spread, None] * mean_length(a[spread])[:, None]
+    assert np.abs(decoded - mean[spread]).max() < 2e-3
+    assert 0.8 < np.linalg.norm(mean[spread], axis=1).min()
+    # What the stored form emits, max(n.w + (w - 1), 0) over the sphere: the whole flux
+    # (pi, the clamped cosine's integral) and the members' first moment 2 pi / 3 m.
+    d = sphere_directions()
+    for k in np.flatnonzero(spread)[:: max(1, spread.sum() // 8)]:
+        g = np.maximum(d @ n[k] + (w[k] - 1), 0) * (4 * math.pi / len(d))
+        assert g.sum() == pytest.approx(math.pi, rel=2e-3)
+        assert np.abs(g @ d - 2 * math.pi / 3 * mean[k]).max() < 4e-3
+
+
+def test_thin_pole_keeps_more_of_its_bounce_on_a_coarser_map(renderer, monkeypatch):
+    """The floor's bounce from the pole at bounce map 512 (reduced from the light's 1024)
+    against the light's own 1024 map: 0.783 with the plain mean normal, 0.806 with the
+    spread (the rest of the loss is not the reduce's normals: a native 512 light map
+    loses as much, docs/design.md)."""
+    scene = pole_scene()
+
+    def bounce(size):
+        settings = fast_settings(samples=1024, shadow_map_size=1024, bounce_map_size=size)
+        return renderer.render(scene, settings).passes["Indirect"][..., 0].mean()
+
+    spread = bounce(512) / bounce(1024)
+    monkeypatch.setattr(light_maps, "NORMAL_SPREAD", ())
+    plain = bounce(512) / bounce(1024)
+    assert plain < 0.8
+    assert spread > plain + 0.01

@@ -31,9 +31,9 @@ GLOBAL_MAP_DIVISOR = 4  # the global samples' map is this many times coarser tha
 # none coarser than this (a Bounce Map Size of 512 or less has no mid level).
 MID_MAP_MIN = 512
 # The share of the local samples' radius (and so of the samples) that reads the bounce map
-# itself; the rest read the mid level (rsm_edges). A study switch, off (1: all
-# read the bounce map): with Bounce Map Size 1024, 0.5 kept the means within 3% of Cycles'
-# but cost the bounce +6-26% over 512 at 1080p (docs/design.md).
+# itself; the rest read the mid level (rsm_edges). A study switch, off (1: all read the
+# bounce map): with Bounce Map Size 1024, 0.5 kept the means within 3% of Cycles' but the
+# bounce still cost about what 1024 did without it, +15-19% over 512 (docs/design.md).
 NEAR_SHARE = 1.0
 # the levels whose clusters emit their normals' spread (rsm_reduce.frag); a study switch
 NORMAL_SPREAD = ("rsm_local", "rsm_mid", "rsm_global")

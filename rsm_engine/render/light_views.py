@@ -158,6 +158,22 @@ def uses_cube(light: Light) -> bool:
         light.type == "SPOT" and light.spot_size > MAX_SPOT_MAP_ANGLE)
 
 
+# The 2D maps' roll about their axis (radians; a study switch): with 0 a vertical pole or
+# wall lies along the map's columns, so every row covers the same whole number of texels
+# (a 4 cm pole: 4 texels a row at 512 where 4.7 would be its width, 20% of its bounce
+# lost). 0.3 measured (docs/design.md): direct-only better on pole_sun and shadow_shapes,
+# the bounce worse on shadow_shapes and sun_room; left at 0.
+MAP_ROLL = 0.0
+
+
+def _rolled(view: np.ndarray) -> np.ndarray:
+    """The world-to-view matrix turned by MAP_ROLL about the view's axis."""
+    c, s = math.cos(MAP_ROLL), math.sin(MAP_ROLL)
+    roll = np.eye(4)
+    roll[:2, :2] = [[c, -s], [s, c]]
+    return roll @ view
+
+
 def light_view(light: Light, bounds, size: int) -> LightView:
     lo, hi = (np.asarray(b, np.float64) for b in bounds)
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
@@ -167,14 +183,14 @@ def light_view(light: Light, bounds, size: int) -> LightView:
     if light.type == "SUN":
         direction = light.direction
         center = 0.5 * (lo + hi)
-        rot = look_along(center, direction)
+        rot = _rolled(look_along(center, direction))
         local = corners @ rot[:3, :3].T + rot[:3, 3]
         margin = 0.01 * scene_size
         l, b, zmin = local.min(axis=0) - margin
         r, t, zmax = local.max(axis=0) + margin
         # Put the eye behind everything so depths start at 0 on the near plane.
         eye = center - direction * zmax
-        view = look_along(eye, direction)
+        view = _rolled(look_along(eye, direction))
         depth_range = zmax - zmin
         return LightView(light, False, size, [view], orthographic(l, r, b, t, 0.0, depth_range),
                          eye, depth_range, (r - l) / size, (t - b) / size)
@@ -186,6 +202,6 @@ def light_view(light: Light, bounds, size: int) -> LightView:
         return LightView(light, True, size, cube_face_views(eye), perspective(1.0, near, far),
                          eye, far, 2.0 / size, 2.0 / size)
     tan_half = math.tan(light.spot_size * 0.5)
-    view = look_along(eye, light.direction)
+    view = _rolled(look_along(eye, light.direction))
     return LightView(light, False, size, [view], perspective(tan_half, near, far), eye, far,
                      2.0 * tan_half / size, 2.0 * tan_half / size)

@@ -285,4 +285,3 @@ def test_grid_wide_window_averages_noise_only_where_it_fits(renderer, monkeypatc
     small = (128, 128)
     np.testing.assert_array_equal(render(4, 64, frame=small)["Indirect"],
                                   render(4, 64, wide=False, frame=small)["Indirect"])
-

@@ -16,10 +16,12 @@ uniform vec3 u_view_eye[VIEWS];
 uniform float u_view_texel;    // a tile's texel at unit distance, radians
 uniform float u_view_spacing;  // the strata's spacing on the emitter, m
 uniform int u_view_probe[4];   // the outermost strata, tested first
+uniform sampler2D u_view_depths;  // the atlas without comparison: the blockers' depths
+uniform vec2 u_view_depth_ab;  // a view's depth along its axis: b / (ndc depth + a)
 const float MAX_VIEW_FILTER = 24.0;  // texels
 const float MIN_VIEW_FILTER = 1.0;   // texels: no texel steps where a shadow is hard
 const float NORMAL_OFFSET = 0.05;  // texels
-const float SLOPE_OFFSET = 0.3;
+const float SLOPE_OFFSET = 0.15;
 const float GRAZING_LO = 0.0;  // cos(n, l): below it a view's test is ignored
 const float GRAZING_HI = 0.15;  // above it, fully used
 const float SEARCH_NEAR = 0.25;  // the blocker search's nearest blocker, in receiver distances
@@ -52,8 +54,28 @@ float view_lit(int k, vec3 x, vec3 n, float width) {
     vec2 lo = vec2(0.5 / tile), hi = vec2(1.0 - 0.5 / tile);
     if (width < 1.0)
         return texture(u_views, vec3((corner + clamp(p.xy, lo, hi)) / float(VIEW_GRID), p.z));
-    float q = 0.25 * width / tile;
     vec2 slope = plane_slope(k, x, n, p, u_view_texel * length(u_view_eye[k] - x));
+    // This view's own blockers, in the box of PCSS's width: the mean of their inverse
+    // depths sets how far the shadow edge moves from this stratum to the next.
+    float q = 0.25 * width / tile;
+    float inv_sum = 0.0;
+    float count = 0.0;
+    for (int i = 0; i < 4; ++i) {
+        vec2 o = vec2((i & 1) == 0 ? -q : q, i < 2 ? -q : q);
+        vec2 uv = (corner + clamp(p.xy + o, lo, hi)) / float(VIEW_GRID);
+        vec4 z = textureGather(u_view_depths, uv);
+        float zr = p.z + dot(slope, o);
+        for (int c = 0; c < 4; ++c) {
+            if (z[c] < zr) {
+                inv_sum += (2.0 * z[c] - 1.0 + u_view_depth_ab.x) / u_view_depth_ab.y;
+                count += 1.0;
+            }
+        }
+    }
+    if (count > 0.0) {
+        float w = u_view_spacing * max(inv_sum / count - 1.0 / clip.w, 0.0) / u_view_texel;
+        q = 0.25 * clamp(w, MIN_VIEW_FILTER, MAX_VIEW_FILTER) / tile;
+    }
     float sum = 0.0;
     for (int i = 0; i < 4; ++i) {
         vec2 o = vec2((i & 1) == 0 ? -q : q, i < 2 ? -q : q);

@@ -48,14 +48,15 @@ def _program(device, frame, shadow: ShadowMap, **defines):
     if views is not None:
         set_uniforms(program, u_view_proj_k=views.view_proj, u_view_eye=views.eyes,
                      u_view_texel=views.texel, u_view_spacing=views.spacing,
-                     u_view_probe=views.probes)
+                     u_view_probe=views.probes, u_view_depth_ab=views.depth_ab)
     return program
 
 
 def _shadow_textures(shadow: ShadowMap) -> dict:
     """The light's moments, and its views over the emitter where it has them."""
-    views = shadow.views.atlas if shadow.views is not None else None
-    return dict(u_moments=shadow.moments, u_views=views)
+    views = shadow.views
+    return dict(u_moments=shadow.moments, u_views=views.atlas if views else None,
+                u_view_depths=views.depths if views else None)
 
 
 def render_direct(device: Device, frame: Frame, gbuffer: GBuffer, shadow: ShadowMap,

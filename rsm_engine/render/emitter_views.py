@@ -35,12 +35,15 @@ class EmitterViews:
     """The depth maps of one light's views over its emitter, as an atlas of tiles."""
 
     atlas: object  # depth texture with comparison (sampler2DShadow), grid^2 tiles
+    depths: object  # the same depths as a float texture (sampler2D): the blockers' own
     view_proj: bytes  # mat4[grid^2], column-major float32: world to each tile's clip
     eyes: bytes  # vec3[grid^2]: the stratum centres, world space
     texel: float  # a tile's texel at unit distance along its axis, radians
     spacing: float  # the strata's spacing on the emitter, m
     grid: int  # strata per side
     probes: bytes  # int[4]: the outermost strata, which direct.frag tests first
+    depth_ab: tuple  # (a, b): a view's depth along its axis is b / (ndc depth + a)
+
 
 def view_grid(settings) -> int:
     """Strata per side of the emitter: the square root of Soft Shadow Samples, 1 to 4."""
@@ -134,18 +137,20 @@ def render_emitter_views(device: Device, frame: Frame, geometry: Geometry, view:
     far = float(view.depth_range)
     near = max(far * 1e-3, 1e-3)
     projection = perspective(tan_half, near, far)
-    target = device.targets.target(PREFIX + (keep or "frame"), (n * tile, n * tile), (),
-                                   depth=True)
+    # the depths twice: to compare with (the depth attachment) and to read (a float copy:
+    # the depth texture compares wherever it is sampled)
+    target = device.targets.target(PREFIX + (keep or "frame"), (n * tile, n * tile),
+                                   [(1, "f4")], depth=True)
     program = device.programs.get("scene.vert", "emitter_view.frag",
                                   **frame.textures_define(),
                                   **({"ALPHA": 1} if frame.cutout else {}))
     target.fbo.use()
     target.fbo.viewport = (0, 0, n * tile, n * tile)
-    target.fbo.clear(depth=1.0)
+    target.fbo.clear(red=1.0, depth=1.0)
     ctx = device.ctx
     ctx.enable(moderngl.DEPTH_TEST)
     ctx.depth_func = "<"
-    ctx.polygon_offset = (1.5, 2.0)  # slope-scaled: a face's own depth test stays lit
+    ctx.polygon_offset = (1.0, 2.0)  # slope-scaled: a face's own depth test stays lit
     matrices = []
     try:
         for k, eye in enumerate(eyes):
@@ -164,8 +169,10 @@ def render_emitter_views(device: Device, frame: Frame, geometry: Geometry, view:
     atlas.compare_func = "<="
     atlas.filter = (moderngl.LINEAR, moderngl.LINEAR)
     packed = np.ascontiguousarray(np.stack([m.T for m in matrices]), np.float32)
-    return EmitterViews(atlas, packed.tobytes(), eyes.astype(np.float32).tobytes(),
-                        2.0 * tan_half / tile, _spacing(light) / n, n, _probes(light, n))
+    return EmitterViews(atlas, target.textures[0], packed.tobytes(),
+                        eyes.astype(np.float32).tobytes(),
+                        2.0 * tan_half / tile, _spacing(light) / n, n, _probes(light, n),
+                        (float(projection[2, 2]), float(projection[2, 3])))
 
 
 def _probes(light, n: int) -> bytes:

@@ -141,20 +141,21 @@ float soft_visibility(MAP_COORD c, float t, vec3 x, vec3 n) {
 #ifndef SOFT
     return chebyshev(own, t);
 #else
+    float dr = (t + 1.0) * u_depth_range;
+#ifdef SOFT_VIEWS
+    // The views over the emitter wherever they all see x, each finding its own blockers
+    // (gating them by PCSS's search lost contacts its moments miss: Suzanne's creases).
+    float seen = emitter_visibility(x, n, VIEW_SEARCH * dr);
+    if (seen >= 0.0) return seen;
+#endif
     // The blockers are searched for over the region that a blocker halfway to the light
     // would shade; the penumbra they cast sets the filter's width.
-    float dr = (t + 1.0) * u_depth_range;
 #ifdef SOFT_VIEWS
     float db = blocker_distance(c, t, 0.5 * penumbra_texels(dr, SEARCH_NEAR * dr));
 #else
     float db = blocker_distance(c, t, 0.5 * penumbra_texels(dr, 0.5 * dr));
 #endif
     if (db < 0.0) return chebyshev(own, t);
-#ifdef SOFT_VIEWS
-    // Near a blocker: the views over the emitter, where they all see x.
-    float seen = emitter_visibility(x, n, clamp(db, 0.01 * dr, dr));
-    if (seen >= 0.0) return seen;
-#endif
     float width = penumbra_texels(dr, clamp(db, 0.01 * dr, dr));
     // The blur is in every mip level already: only what it lacks is added.
     width = sqrt(max(width * width - u_blur_width * u_blur_width, 0.0));

@@ -3,8 +3,9 @@
 // visibility is their depth tests' mean, each weighted by the light its point sends there
 // (cosines over distance squared), which is Cycles' estimate with the strata fixed. The N
 // hard shadows are blended into one penumbra by filtering each over the distance that its
-// shadow edge moves from one stratum to the next, (spacing)(1/db - 1/dr) at the blocker
-// depth db that PCSS's search found.
+// shadow edge moves from one stratum to the next, (spacing)(1/db - 1/dr) at the depth db
+// of that view's own blockers, read around x in its tile (not PCSS's one mean over a
+// wide region: a streaky shadow under Suzanne's eyeball, lines on the sphere).
 // Included unconditionally, guarded here: an #include inside a false #ifdef would skip
 // the #line marker gl.py puts after it, and compile errors would name the wrong line.
 #ifdef SOFT_VIEWS
@@ -24,7 +25,9 @@ const float NORMAL_OFFSET = 0.05;  // texels
 const float SLOPE_OFFSET = 0.15;
 const float GRAZING_LO = 0.0;  // cos(n, l): below it a view's test is ignored
 const float GRAZING_HI = 0.15;  // above it, fully used
-const float SEARCH_NEAR = 0.25;  // the blocker search's nearest blocker, in receiver distances
+const float SEARCH_NEAR = 0.25;  // PCSS's nearest blocker (outside the views), receiver distances
+const float VIEW_SEARCH = 0.7;  // a view's own search: the box of a blocker this far, in
+                                // receiver distances (0.5: area_mesh 0.0118, 0.85: 0.0118)
 
 // The receiver's plane in view k's tile: d(depth)/d(uv) of the plane through x with
 // normal n (receiver-plane depth bias, as in Isidoro 2006): a wide box's taps test the
@@ -42,8 +45,10 @@ vec2 plane_slope(int k, vec3 x, vec3 n, vec3 p, float step) {
     return vec2(d1.z * d2.y - d2.z * d1.y, d2.z * d1.x - d1.z * d2.x) / det;
 }
 
-// The share of view k's box of `width` texels around x (normal n) that is lit: 1 or 4
-// bilinear comparisons, inside its tile; negative when x is outside the view.
+// The share of view k's box around x (normal n) that is lit: 1 bilinear comparison for a
+// `width` under a texel; else the view's own blockers in the box `width` texels wide
+// (4 gathers of its depths) set the box's width, and 4 bilinear comparisons fill it;
+// negative when x is outside the view.
 float view_lit(int k, vec3 x, vec3 n, float width) {
     vec4 clip = u_view_proj_k[k] * vec4(x, 1.0);
     if (clip.w <= 0.0) return -1.0;
@@ -106,8 +111,9 @@ float view_test(int k, vec3 x, vec3 n, float width) {
     return mix(1.0, v, smoothstep(GRAZING_LO, GRAZING_HI, cos_l));
 }
 
-// The visibility of the emitter from x (normal n) with blockers at distance db from the
-// light; negative where some view does not see x (outside its frustum).
+// The visibility of the emitter from x (normal n), each view searching the box that
+// blockers at distance db from the light would need; negative where some view does not
+// see x (outside its frustum).
 float emitter_visibility(vec3 x, vec3 n, float db) {
     float dr = length(x - u_light_pos);
     float width = clamp(u_view_spacing * max(1.0 / db - 1.0 / dr, 0.0) / u_view_texel,

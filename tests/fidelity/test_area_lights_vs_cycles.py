@@ -100,3 +100,22 @@ def test_shadow_views_keep_the_unshadowed_light(addon):
           f"range {ratio.min():.4f}..{ratio.max():.4f}")
     assert y.sum() / y0.sum() == pytest.approx(1.0, abs=1e-3)
     assert np.all(np.abs(ratio - 1.0) <= 0.01)
+
+
+AREA_MESH_MAX = 0.013  # direct-only rRMSE of the default frame vs direct_aa; measured 0.0112
+
+
+def test_area_mesh_direct_light_matches_cycles(addon):
+    """area_mesh direct-only, our default frame against Cycles' filtered one: within issue
+    13's 0.015 (measured 0.0112; 0.0185 when every view's box took PCSS's one mean blocker
+    depth and only pixels where PCSS's search found a blocker ran the views, 0.060 with
+    PCSS alone). Of its squared error 59% is on Suzanne (most of it her shading: our
+    unshadowed light against Cycles'), 26% on the floor near the two."""
+    ref = R.reference("area_mesh", RES, "direct_aa")
+    scenes.build("area_mesh", RES)
+    sc = bpy.context.scene
+    R.configure_ours(sc, indirect_strength=0.0)
+    ours, _ = R.render_to_array(sc)
+    err = M.rrmse(ours, ref)
+    print(f"area_mesh direct-only rRMSE {err:.4f}")
+    assert err <= AREA_MESH_MAX, f"area_mesh direct-only rRMSE {err:.4f} vs direct_aa"

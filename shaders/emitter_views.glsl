@@ -77,10 +77,10 @@ float view_lit(int k, vec3 x, vec3 n, float width) {
             }
         }
     }
-    if (count > 0.0) {
-        float w = u_view_spacing * max(inv_sum / count - 1.0 / clip.w, 0.0) / u_view_texel;
-        q = 0.25 * clamp(w, MIN_VIEW_FILTER, MAX_VIEW_FILTER) / tile;
-    }
+    // None: the gathered texels are the comparisons' own, all lit.
+    if (count == 0.0) return 1.0;
+    float w = u_view_spacing * max(inv_sum / count - 1.0 / clip.w, 0.0) / u_view_texel;
+    q = 0.25 * clamp(w, MIN_VIEW_FILTER, MAX_VIEW_FILTER) / tile;
     float sum = 0.0;
     for (int i = 0; i < 4; ++i) {
         vec2 o = vec2((i & 1) == 0 ? -q : q, i < 2 ? -q : q);

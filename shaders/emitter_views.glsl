@@ -25,7 +25,7 @@ const float NORMAL_OFFSET = 0.05;  // texels
 const float SLOPE_OFFSET = 0.15;
 const float GRAZING_LO = 0.0;  // cos(n, l): below it a view's test is ignored
 const float GRAZING_HI = 0.15;  // above it, fully used
-const float SEARCH_NEAR = 0.25;  // PCSS's nearest blocker (outside the views), receiver distances
+const float SEARCH_NEAR = 0.25;  // PCSS's nearest blocker (outside the views), in d_r
 const float VIEW_SEARCH = 0.7;  // a view's own search: the box of a blocker this far, in
                                 // receiver distances (0.5: area_mesh 0.0118, 0.85: 0.0118)
 
@@ -60,8 +60,8 @@ float view_lit(int k, vec3 x, vec3 n, float width) {
     if (width < 1.0)
         return texture(u_views, vec3((corner + clamp(p.xy, lo, hi)) / float(VIEW_GRID), p.z));
     vec2 slope = plane_slope(k, x, n, p, u_view_texel * length(u_view_eye[k] - x));
-    // This view's own blockers, in the box of PCSS's width: the mean of their inverse
-    // depths sets how far the shadow edge moves from this stratum to the next.
+    // This view's own blockers, in the search box `width` texels wide: the mean of their
+    // inverse depths sets how far the shadow edge moves from this stratum to the next.
     float q = 0.25 * width / tile;
     float inv_sum = 0.0;
     float count = 0.0;

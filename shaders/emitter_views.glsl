@@ -16,7 +16,7 @@ uniform mat4 u_view_proj_k[VIEWS];
 uniform vec3 u_view_eye[VIEWS];
 uniform float u_view_texel;    // a tile's texel at unit distance, radians
 uniform float u_view_spacing;  // the strata's spacing on the emitter, m
-uniform int u_view_probe[4];   // the outermost strata, tested first
+uniform int u_view_probe[12];  // the outermost strata, tested first (-1 past the last)
 uniform sampler2D u_view_depths;  // the atlas without comparison: the blockers' depths
 uniform vec2 u_view_depth_ab;  // a view's depth along its axis: b / (ndc depth + a)
 const float MAX_VIEW_FILTER = 24.0;  // texels
@@ -118,17 +118,21 @@ float emitter_visibility(vec3 x, vec3 n, float db) {
     float dr = length(x - u_light_pos);
     float width = clamp(u_view_spacing * max(1.0 / db - 1.0 / dr, 0.0) / u_view_texel,
                         MIN_VIEW_FILTER, MAX_VIEW_FILTER);
-    // The outermost strata first, one bilinear test each: where all four see x, it is lit
-    // from the whole emitter, as a rule. (Their agreeing on the umbra is not taken: their
-    // unfiltered tests drew its edge in texel steps.)
+    // The outermost strata first, one bilinear test each: where all see x, it is lit from
+    // the whole emitter, as a rule. (Their agreeing on the umbra is not taken: their
+    // unfiltered tests drew its edge in texel steps. The four corners alone left a step
+    // in texels on the floor where a penumbra's outer part covers the edges' middles.)
     float probes = 0.0;
-    for (int i = 0; i < 4; ++i) {
+    float probed = 0.0;
+    for (int i = 0; i < 12; ++i) {
         int k = u_view_probe[i];
+        if (k < 0) break;
         float v = view_test(k, x, n, 0.0);
         if (v < 0.0) return -1.0;
         probes += v;
+        probed += 1.0;
     }
-    if (probes >= 3.996) return 1.0;
+    if (probes >= probed - 0.004) return 1.0;
     float lit = 0.0;
     float total = 0.0;
     float plain = 0.0;

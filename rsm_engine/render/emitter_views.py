@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from .frame import Device, Frame, Geometry
 
 MAX_VIEW_GRID = 4  # strata per side: up to 16 views (direct.frag's SOFT_VIEWS)
+MAX_PROBES = 12  # the strata tested first (emitter_views.glsl's u_view_probe)
 MAX_VIEW_TAN = 2.5  # an area light's views see 68 degrees off its axis; past it, PCSS
 MIN_TILE = 64
 MAX_TILE = 1024
@@ -41,7 +42,7 @@ class EmitterViews:
     texel: float  # a tile's texel at unit distance along its axis, radians
     spacing: float  # the strata's spacing on the emitter, m
     grid: int  # strata per side
-    probes: bytes  # int[4]: the outermost strata, which direct.frag tests first
+    probes: bytes  # int[MAX_PROBES]: the outermost strata, which direct.frag tests first
     depth_ab: tuple  # (a, b): a view's depth along its axis is b / (ndc depth + a)
 
 
@@ -176,11 +177,17 @@ def render_emitter_views(device: Device, frame: Frame, geometry: Geometry, view:
 
 
 def _probes(light, n: int) -> bytes:
-    """The four outermost strata: a rectangle's (or disk's) corners, a ball's outer ring."""
+    """The outermost strata, MAX_PROBES int slots (-1 past the last): a rectangle's (or a
+    disk's) rim, its 4(n - 1) strata; a ball's 3n points nearest its equator (the first
+    rows of _ball_points, largest cos eta: the outer ones of the disc under the spot).
+    A blocker's outer penumbra covers an edge's middle before the corners: with only 4
+    probes, the lit region's edge showed as a step in texels on the floor."""
     if light.type == "AREA":
-        probes = (0, n - 1, n * (n - 1), n * n - 1)
+        probes = [k for k in range(n * n)
+                  if k % n in (0, n - 1) or k // n in (0, n - 1)]
     else:
-        probes = tuple(int(round(i * n / 4.0)) % (n * n) for i in range(4))
+        probes = list(range(min(3 * n, n * n)))
+    probes += [-1] * (MAX_PROBES - len(probes))
     return np.array(probes, np.int32).tobytes()
 
 

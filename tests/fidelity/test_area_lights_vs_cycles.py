@@ -102,12 +102,12 @@ def test_shadow_views_keep_the_unshadowed_light(addon):
     assert np.all(np.abs(ratio - 1.0) <= 0.01)
 
 
-AREA_MESH_MAX = 0.013  # direct-only rRMSE of the default frame vs direct_aa; measured 0.0112
+AREA_MESH_MAX = 0.013  # direct-only rRMSE of the default frame vs direct_aa; measured 0.0107
 
 
 def test_area_mesh_direct_light_matches_cycles(addon):
     """area_mesh direct-only, our default frame against Cycles' filtered one: within issue
-    13's 0.015 (measured 0.0112; 0.0185 when every view's box took PCSS's one mean blocker
+    13's 0.015 (measured 0.0107; 0.0185 when every view's box took PCSS's one mean blocker
     depth and only pixels where PCSS's search found a blocker ran the views, 0.060 with
     PCSS alone). Of its squared error 59% is on Suzanne (most of it her shading: our
     unshadowed light against Cycles'), 26% on the floor near the two."""

@@ -122,17 +122,15 @@ float emitter_visibility(vec3 x, vec3 n, float db) {
     // the whole emitter, as a rule. (Their agreeing on the umbra is not taken: their
     // unfiltered tests drew its edge in texel steps. The four corners alone left a step
     // in texels on the floor where a penumbra's outer part covers the edges' middles.)
-    float probes = 0.0;
-    float probed = 0.0;
-    for (int i = 0; i < 12; ++i) {
+    bool lit_all = true;
+    for (int i = 0; i < 12 && lit_all; ++i) {  // the first in shadow decides
         int k = u_view_probe[i];
         if (k < 0) break;
         float v = view_test(k, x, n, 0.0);
         if (v < 0.0) return -1.0;
-        probes += v;
-        probed += 1.0;
+        lit_all = v >= 0.999;
     }
-    if (probes >= probed - 0.004) return 1.0;
+    if (lit_all) return 1.0;
     float lit = 0.0;
     float total = 0.0;
     float plain = 0.0;

@@ -109,7 +109,7 @@ def test_area_mesh_direct_light_matches_cycles(addon):
     """area_mesh direct-only, our default frame against Cycles' filtered one: within issue
     13's 0.015 (measured 0.0107; 0.0185 when every view's box took PCSS's one mean blocker
     depth and only pixels where PCSS's search found a blocker ran the views, 0.060 with
-    PCSS alone). Of its squared error 66% is on Suzanne (most of it her shading: our
+    PCSS alone). Of its squared error 66% is on Suzanne (at 128² mostly her shading: our
     unshadowed light against Cycles'), 18% on the floor near the two."""
     ref = R.reference("area_mesh", RES, "direct_aa")
     scenes.build("area_mesh", RES)

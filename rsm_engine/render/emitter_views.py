@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from .frame import Device, Frame, Geometry
 
 MAX_VIEW_GRID = 4  # strata per side: up to 16 views (direct.frag's SOFT_VIEWS)
+MAX_PROBES = 12  # the strata tested first (emitter_views.glsl's u_view_probe)
 MAX_VIEW_TAN = 2.5  # an area light's views see 68 degrees off its axis; past it, PCSS
 MIN_TILE = 64
 MAX_TILE = 1024
@@ -35,12 +36,15 @@ class EmitterViews:
     """The depth maps of one light's views over its emitter, as an atlas of tiles."""
 
     atlas: object  # depth texture with comparison (sampler2DShadow), grid^2 tiles
+    depths: object  # the same depths as a float texture (sampler2D): the blockers' own
     view_proj: bytes  # mat4[grid^2], column-major float32: world to each tile's clip
     eyes: bytes  # vec3[grid^2]: the stratum centres, world space
     texel: float  # a tile's texel at unit distance along its axis, radians
     spacing: float  # the strata's spacing on the emitter, m
     grid: int  # strata per side
-    probes: bytes  # int[4]: the outermost strata, which direct.frag tests first
+    probes: bytes  # int[MAX_PROBES]: the outermost strata, which direct.frag tests first
+    depth_ab: tuple  # (a, b): a view's depth along its axis is b / (ndc depth + a)
+
 
 def view_grid(settings) -> int:
     """Strata per side of the emitter: the square root of Soft Shadow Samples, 1 to 4."""
@@ -134,18 +138,20 @@ def render_emitter_views(device: Device, frame: Frame, geometry: Geometry, view:
     far = float(view.depth_range)
     near = max(far * 1e-3, 1e-3)
     projection = perspective(tan_half, near, far)
-    target = device.targets.target(PREFIX + (keep or "frame"), (n * tile, n * tile), (),
-                                   depth=True)
+    # the depths twice: to compare with (the depth attachment) and to read (a float copy:
+    # the depth texture compares wherever it is sampled)
+    target = device.targets.target(PREFIX + (keep or "frame"), (n * tile, n * tile),
+                                   [(1, "f4")], depth=True)
     program = device.programs.get("scene.vert", "emitter_view.frag",
                                   **frame.textures_define(),
                                   **({"ALPHA": 1} if frame.cutout else {}))
     target.fbo.use()
     target.fbo.viewport = (0, 0, n * tile, n * tile)
-    target.fbo.clear(depth=1.0)
+    target.fbo.clear(red=1.0, depth=1.0)
     ctx = device.ctx
     ctx.enable(moderngl.DEPTH_TEST)
     ctx.depth_func = "<"
-    ctx.polygon_offset = (1.5, 2.0)  # slope-scaled: a face's own depth test stays lit
+    ctx.polygon_offset = (1.0, 2.0)  # slope-scaled: a face's own depth test stays lit
     matrices = []
     try:
         for k, eye in enumerate(eyes):
@@ -164,16 +170,24 @@ def render_emitter_views(device: Device, frame: Frame, geometry: Geometry, view:
     atlas.compare_func = "<="
     atlas.filter = (moderngl.LINEAR, moderngl.LINEAR)
     packed = np.ascontiguousarray(np.stack([m.T for m in matrices]), np.float32)
-    return EmitterViews(atlas, packed.tobytes(), eyes.astype(np.float32).tobytes(),
-                        2.0 * tan_half / tile, _spacing(light) / n, n, _probes(light, n))
+    return EmitterViews(atlas, target.textures[0], packed.tobytes(),
+                        eyes.astype(np.float32).tobytes(),
+                        2.0 * tan_half / tile, _spacing(light) / n, n, _probes(light, n),
+                        (float(projection[2, 2]), float(projection[2, 3])))
 
 
 def _probes(light, n: int) -> bytes:
-    """The four outermost strata: a rectangle's (or disk's) corners, a ball's outer ring."""
+    """The outermost strata, MAX_PROBES int slots (-1 past the last): a rectangle's (or a
+    disk's) rim, its 4(n - 1) strata; a ball's 3n points nearest its equator (the first
+    rows of _ball_points, largest cos eta: the outer ones of the disc under the spot).
+    A blocker's outer penumbra covers an edge's middle before the corners: with only 4
+    probes, the lit region's edge showed as a step in texels on the floor."""
     if light.type == "AREA":
-        probes = (0, n - 1, n * (n - 1), n * n - 1)
+        probes = [k for k in range(n * n)
+                  if k % n in (0, n - 1) or k // n in (0, n - 1)]
     else:
-        probes = tuple(int(round(i * n / 4.0)) % (n * n) for i in range(4))
+        probes = list(range(min(3 * n, n * n)))
+    probes += [-1] * (MAX_PROBES - len(probes))
     return np.array(probes, np.int32).tobytes()
 
 

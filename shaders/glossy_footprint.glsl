@@ -5,8 +5,10 @@
 // it 0 or several times (1.6x Cycles' filtered peak). The share's points lie on the sample's
 // tangent plane, the shading normal moved by its change per pixel (from the neighbouring
 // centres). Exact in the limit, unlike a lobe widened for the footprint
-// (docs/materials.md). Needs direct.frag's glossy_at() and light_direction() with
-// SPECULAR; without, the footprint goes unused and compiles out.
+// (docs/materials.md). A highlight smaller still (SHARP) leaves the samples altogether: its
+// light over the whole pixel and its centroid go to sharp_splat.frag. Needs
+// emitter_light.glsl's glossy_at() and light_direction() with SPECULAR; without, the
+// footprint goes unused and compiles out.
 
 // Averaged where the reflected direction turns by more than this many lobe widths (alpha)
 // across the share: a wider lobe is smooth there, and a point stands for the share better

@@ -49,7 +49,8 @@ layout(location = 2) out vec4 out_glossy;
 #endif
 // With SHARP (the film and glossy lobes), at the centres: the glossy light of a lobe
 // sharper than the pixel (glossy_footprint.glsl), left out of the outputs above and
-// splatted at its centroid by sharp_splat.frag: (rgb, luminance), (luminance x centroid).
+// splatted at its centroid by sharp_splat.frag: (rgb, luminance), luminance x (centroid,
+// spread about it).
 #if defined(SHARP) && !defined(SAMPLE_LIST) && defined(GLOSSY)
 layout(location = 4) out vec4 out_sharp;
 layout(location = 5) out vec4 out_sharp_centroid;
@@ -236,9 +237,13 @@ void main() {
 #endif
 #if defined(SHARP) && !defined(SAMPLE_LIST)
     vec2 offset = vec2(0.0);
-    vec3 energy = sharp ? pixel_glossy(s, f, offset) * shadow : vec3(0.0);
+    float spread2 = 0.0;
+    vec3 energy = sharp ? pixel_glossy(s, f, offset, spread2) * shadow : vec3(0.0);
+    // A small light's highlight is a core and GGX's long tails, for which the spread's
+    // second-order term overshoots (spheres_spot 0.019 -> 0.028): the centroid alone.
+    if (sharp && pixel_highlight_is_small(s, f)) spread2 = 0.0;
     float weight = dot(energy, luma);
     out_sharp = vec4(energy, weight);
-    out_sharp_centroid = vec4(weight * offset, 0.0, 0.0);
+    out_sharp_centroid = vec4(weight * offset, weight * spread2, 0.0);
 #endif
 }

@@ -140,13 +140,18 @@ vec3 footprint_glossy(SurfaceSample s, Footprint f) {
 }
 
 #ifdef SHARP
-// A highlight concentrated in a fraction of its pixel (SHARP_LOBES widths across it): its
-// light over the pixel and where it lies, splatted at its centroid (sharp_splat.frag), so
-// that the window weighs it where it is, not at the sample that happened to hold it.
+// A lobe sharper than its pixel (SHARP_LOBES widths across it): its light over the pixel,
+// where it lies and how far it spreads, splatted at its centroid (sharp_splat.frag), so
+// that the window weighs it where it is, not at the samples that happened to hold it.
 const float SHARP_LOBES = 4.0;
 const int SHARP_GRID = 16;  // points per axis over the pixel
 
 bool pixel_is_sharp(SurfaceSample s, Footprint f) {
+    return lobes_are_sharp(s, view_direction(s.position), f, 1.0, SHARP_LOBES, false);
+}
+
+// A highlight smaller than the pixel, not just a sharp lobe (a small light's reflection).
+bool pixel_highlight_is_small(SurfaceSample s, Footprint f) {
     return lobes_are_sharp(s, view_direction(s.position), f, 1.0, SHARP_LOBES, true);
 }
 
@@ -155,11 +160,13 @@ bool pixel_is_sharp(ivec2 px) {  // the film's samples ask about their centre
     return c.hit && pixel_is_sharp(c, centre_footprint(px, c));
 }
 
-// The glossy light's mean over the pixel of centre sample s, unshadowed, and in `mean_offset`
-// where it lies (luminance-weighted, from the centre, pixels).
-vec3 pixel_glossy(SurfaceSample s, Footprint f, out vec2 mean_offset) {
+// The glossy light's mean over the pixel of centre sample s, unshadowed; in `mean_offset`
+// where it lies (luminance-weighted, from the centre, pixels) and in `spread2` its mean
+// squared distance from there.
+vec3 pixel_glossy(SurfaceSample s, Footprint f, out vec2 mean_offset, out float spread2) {
     vec3 sum = vec3(0.0);
     vec2 moment = vec2(0.0);
+    float second = 0.0;
     for (int j = 0; j < SHARP_GRID; ++j) {
         for (int i = 0; i < SHARP_GRID; ++i) {
             vec2 o = (vec2(i, j) + 0.5) / float(SHARP_GRID) - 0.5;
@@ -167,11 +174,14 @@ vec3 pixel_glossy(SurfaceSample s, Footprint f, out vec2 mean_offset) {
             vec3 n = normalize(s.normal + f.dndx * o.x + f.dndy * o.y);
             vec3 g = glossy_at(s.lobes, x, n, view_direction(x));
             sum += g;
-            moment += dot(g, vec3(0.2126, 0.7152, 0.0722)) * o;
+            float w = dot(g, vec3(0.2126, 0.7152, 0.0722));
+            moment += w * o;
+            second += w * dot(o, o);
         }
     }
     float weight = dot(sum, vec3(0.2126, 0.7152, 0.0722));
     mean_offset = weight > 0.0 ? moment / weight : vec2(0.0);
+    spread2 = weight > 0.0 ? max(second / weight - dot(mean_offset, mean_offset), 0.0) : 0.0;
     return sum / float(SHARP_GRID * SHARP_GRID);
 }
 #endif

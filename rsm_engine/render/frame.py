@@ -327,7 +327,7 @@ class Geometry:
                    [b for b in batches if b.visible_camera])
 
 
-SHARP_FORMATS = [(4, "f4"), (2, "f4")]  # direct.frag's out_sharp, out_sharp_centroid
+SHARP_FORMATS = [(4, "f4"), (4, "f4")]  # direct.frag's out_sharp, out_sharp_centroid
 
 
 def glossy_attachment(frame) -> int:

@@ -8,8 +8,9 @@ default frame (the film, with extra samples at edges and highlights) against Cyc
 Blackman-Harris film (`direct_aa`). The near-mirror metal sphere of roughness 0.1 under the
 0.1 m spot has a highlight a fraction of a pixel wide: point samples gave 1.6x Cycles'
 filtered peak and the frame 0.31; each sample's share of the pixel, 0.073; the highlight's
-energy splatted at its centroid (direct.frag SHARP, sharp_splat.frag), 0.019. Every sphere of
-roughness >= 0.2 is held to the highlight targets.
+energy splatted at its centroid (direct.frag SHARP, sharp_splat.frag), 0.019 (the area
+light's rows 0.0087 with the spread's term). Every sphere of roughness >= 0.2 is held to the
+highlight targets.
 """
 import pytest
 
@@ -21,7 +22,8 @@ from tests.devkit import scenes  # noqa: E402
 from tests.devkit.scenes import spheres  # noqa: E402
 
 RES = 128
-FRAME_MAX = 0.03  # issue 15 (point-sampled 0.0056 / 0.0127, filtered 0.019 / 0.0165)
+FRAME_MAX = 0.03  # issue 15 (point-sampled 0.0056 / 0.0127, filtered 0.019 / 0.0087)
+FILM_FRAME_MAX = {"spheres_spot": 0.025, "spheres_area": 0.012}  # the film (0.0187, 0.0087)
 SPHERE_MAX = 0.03  # each sphere of roughness >= 0.2 (worst measured 0.026, filtered)
 PEAK_PIXELS = 1  # the peak's position, in pixels (either axis)
 PEAK_VALUE = 0.10  # its value, relative, for roughness >= 0.2
@@ -68,4 +70,5 @@ def test_sphere_rows_through_the_film_match_cycles_filtered(addon, name):
     ours, sc = render_ours(name)
     err, bad = spheres_report(name, ours, ref, sc, per_sphere=True)
     assert not bad, f"{name}: highlights off for {bad}"
-    assert err <= FRAME_MAX, f"{name}: direct-only rRMSE {err:.4f} > {FRAME_MAX}"
+    limit = FILM_FRAME_MAX[name]
+    assert err <= limit, f"{name}: direct-only rRMSE {err:.4f} > {limit}"

@@ -8,7 +8,9 @@ Every image is compared with the cached Cycles one-bounce reference (direct + on
 bounce, tests/devkit/reference.py) by rRMSE in linear light and, when the `flip-evaluator`
 package is importable, by mean LDR-FLIP on the sRGB picture (one exposure per scene, from
 the reference), and the indirect-only picture (one-bounce minus direct-only) by mean LDR-FLIP
-at 4x that exposure, as the bounce's stripes and blotches are judged (issue 14). By default
+at 4x that exposure, as the bounce's stripes and blotches are judged (issue 14), against
+Cycles' indirect light passes (the `indirect_aa` reference, lower-noise than the difference
+of two renders). By default
 (`--film aa`) the references and the low-sample Cycles renders use Blender's default pixel
 filter (Blackman-Harris 1.5 px): what a user sees; `--film point` uses the point-sampled
 references instead. Direct-only and indirect-only rRMSE are given for our engine and (with
@@ -80,12 +82,12 @@ def ours_available():
     return R.OURS in {getattr(c, "bl_idname", "") for c in bpy.types.RenderEngine.__subclasses__()}
 
 
-def error_breakdown(name, res, ref_on, ref_off, on, off, extra):
+def error_breakdown(name, res, ref_on, ref_off, ref_ind, on, off, extra):
     """Shares of our squared error (vs onebounce) by component and by pixel class."""
     e = on - ref_on
     tot = float((e ** 2).sum())
     e_dir = off - ref_off
-    e_ind = (on - off) - (ref_on - ref_off)
+    e_ind = (on - off) - ref_ind
     scenes.build(name, res)
     ids, _ = R.object_ids()
     p = np.pad(ids, 1, mode="edge")
@@ -93,11 +95,11 @@ def error_breakdown(name, res, ref_on, ref_off, on, off, extra):
                   | (p[1:-1, 1:-1] != p[1:-1, :-2]) | (p[1:-1, 1:-1] != p[1:-1, 2:]))
     shadow_edge = M.gradient_mask(ref_off, rel=0.25, dilate=1) & ~silhouette
     edges = silhouette | shadow_edge
-    ratio = float((on - off).mean() / (ref_on - ref_off).mean())
+    ratio = float((on - off).mean() / ref_ind.mean())
     sq = lambda x, m=None: float(((x if m is None else x[m]) ** 2).sum()) / tot  # noqa: E731
     rows = {
         "direct part (ours off - Cycles direct)": sq(e_dir),
-        "indirect part (ours on-off vs Cycles onebounce-direct)": sq(e_ind),
+        "indirect part (ours on-off vs Cycles' indirect passes)": sq(e_ind),
         "  indirect where ours is too bright (leaks: no indirect occlusion)":
             sq(np.clip(e_ind, 0, None)),
         "  indirect where ours is too dark (near-field, missed texels)":
@@ -181,6 +183,7 @@ def compare_scene(a, name, have_ours):
     kind_on, kind_off, filter_width = FILMS[a.film]
     ref_on = R.reference(name, a.res, kind_on, verbose=True)
     ref_off = R.reference(name, a.res, kind_off, verbose=True)
+    ref_ind = R.reference(name, a.res, R.INDIRECT_OF[kind_on], verbose=True)
     exposure = M.display_exposure(ref_on)
     rows, imgs, breakdown = [], {"ref": ref_on}, None
 
@@ -190,9 +193,9 @@ def compare_scene(a, name, have_ours):
         direct = M.rrmse(off, ref_off) if off is not None else None
         ind_flip = None
         if off is not None and ind is None:
-            ind = M.indirect_rrmse(px, off, ref_on, ref_off)
+            ind = M.rrmse(px - off, ref_ind)
         if off is not None and a.have_flip:
-            ind_flip = B.indirect_flip(px - off, ref_on - ref_off, B.indirect_exposure(ref_on))[0]
+            ind_flip = B.indirect_flip(px - off, ref_ind, B.indirect_exposure(ref_on))[0]
         rows.append(dict(label=label, time=secs, first=first, err=err, ind=ind, flip=flip,
                          direct=direct, ind_flip=ind_flip))
         more = f"  FLIP {flip:.4f}" if flip is not None else ""
@@ -206,7 +209,7 @@ def compare_scene(a, name, have_ours):
         add("ours (defaults)", on, warm, first, off=off)
         imgs["ours"] = on
         if not a.no_breakdown:
-            breakdown = ours_breakdown(name, a.res, ref_on, ref_off, on, off, add)
+            breakdown = ours_breakdown(name, a.res, ref_on, ref_off, ref_ind, on, off, add)
     if not a.no_eevee:
         best = None
         for es in [int(x) for x in a.eevee_samples.split(",")]:
@@ -224,7 +227,7 @@ def compare_scene(a, name, have_ours):
     return rows, imgs, breakdown, exposure
 
 
-def ours_breakdown(name, res, ref_on, ref_off, on, off, add):
+def ours_breakdown(name, res, ref_on, ref_off, ref_ind, on, off, add):
     """The extra renders that attribute our error (a converged gather, no VSM blur), and
     the shares of our error they give."""
     extra = {}
@@ -233,7 +236,7 @@ def ours_breakdown(name, res, ref_on, ref_off, on, off, add):
     add("ours, 2048 samples, full-res gather", extra["converged"], t, ind=None)
     extra["blur0"], _ = render(name, res, lambda sc: R.configure_ours(
         sc, indirect_strength=0.0, blur_radius=0.0))
-    return error_breakdown(name, res, ref_on, ref_off, on, off, extra)
+    return error_breakdown(name, res, ref_on, ref_off, ref_ind, on, off, extra)
 
 
 def write_strip(name, res, imgs, exposure):
@@ -267,7 +270,11 @@ def write_report(a, names, results, breakdowns, md_imgs, have_ours, have_flip):
             "every sample through the pixel centre")
          + "; two seeds differ by rRMSE < 0.01 at 128x128, about twice that at 256x256 "
          "where the cap is a quarter). *Direct*: direct-only rRMSE against "
-         f"`{kind_off}`; *indirect*: (one-bounce - direct-only) against Cycles'. "
+         f"`{kind_off}`; *indirect*: (one-bounce - direct-only) against Cycles' indirect "
+         f"light passes (`{R.INDIRECT_OF[kind_on]}`: Diffuse, Glossy and Transmission Indirect "
+         f"times their Color, {R.reference_settings(names[0], a.res, R.INDIRECT_OF[kind_on])['samples']} "
+         "samples in every pixel: the same quantity as the two renders' difference, without "
+         "their direct light's noise and adaptive stop). "
          + ("*FLIP*: mean LDR-FLIP of the sRGB pictures at the strip's exposure; *indirect "
             "FLIP 4x*: of the indirect-only pictures at 4x that exposure. "
             if have_flip else "FLIP not measured (flip-evaluator is not installed). ")

@@ -9,6 +9,14 @@ Kinds:
 - ``direct_aa``, ``onebounce_aa``: ``direct`` and ``onebounce`` through Blender's default
   pixel filter (*Film > Pixel Filter*: Blackman-Harris, 1.5 px wide), the picture a user
   sees: the default F12 frame is judged against these (issue 13).
+- ``indirect``, ``indirect_aa``: the indirect-only picture, ``onebounce`` (``_aa``) minus
+  ``direct`` (``_aa``) in expectation, with far less noise: one render's light passes,
+  Diffuse / Glossy / Transmission Indirect times their Color passes (Cycles divides each light
+  pass by its colour pass, so the product is the pass's exact sum). The difference of two
+  adaptive renders carries both renders' direct-light noise, and adaptive sampling stops on
+  the combined image, so where the bounce is a small part of a pixel it stays speckled;
+  these are sampled a fixed count instead (``INDIRECT_SAMPLES``) and cached as the
+  uncompressed multi-layer EXR itself (``exr.py``).
 
 Settings common to both: CPU, denoising off, fixed seed, no sample clamping, adaptive
 sampling with a low noise threshold, and a 0.01 px pixel filter: every sample goes through
@@ -33,7 +41,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from . import ROOT, scenes
+from . import ROOT, exr, scenes
 from .scenes import _common
 
 CACHE = ROOT / ".cache" / "references"
@@ -51,7 +59,12 @@ KINDS = {
                       filter_width=1.5),
     "onebounce_aa": dict(max_bounces=1, diffuse_bounces=1, pixel_filter="BLACKMAN_HARRIS",
                          filter_width=1.5),
+    "indirect": dict(max_bounces=1, diffuse_bounces=1, passes=True),
+    "indirect_aa": dict(max_bounces=1, diffuse_bounces=1, pixel_filter="BLACKMAN_HARRIS",
+                        filter_width=1.5, passes=True),
 }
+INDIRECT_OF = {"onebounce": "indirect", "onebounce_aa": "indirect_aa"}
+LIGHT_PASSES = ("Diffuse", "Glossy", "Transmission")
 AA_FILTER_WIDTH = 1.5  # px, Blender's default filter_size / Cycles' filter_width
 # Reference quality: adaptive sampling stops a pixel when its noise estimate is below
 # `threshold`; `samples` caps it. Caps at 128x128 chosen so that two seeds differ by
@@ -65,7 +78,20 @@ BASE_SAMPLES = {"point_room": 1024, "halo_room": 1024, "disk_wall": 2048}
 REFERENCE = dict(threshold=0.0015, min_samples=64, seed=1)
 
 
-def reference_settings(name: str, resolution: int) -> dict:
+# Indirect references: samples at 128x128 in every pixel (no adaptive stop), chosen so that
+# each holds about 0.015 rRMSE of noise in its indirect-only picture (two seeds at 512
+# differ by 0.03-0.13, `docs/fidelity.md` "Cycles' indirect light passes"); ~1-5 min each.
+INDIRECT_SAMPLES = {"point_room": 2048, "halo_room": 2048, "soft_light": 2048,
+                    "cornell_spot": 4096, "pole_sun": 4096,
+                    "sun_room": 16384, "disk_wall": 16384, "shadow_shapes": 16384}
+INDIRECT_BASE = 8192
+
+
+def reference_settings(name: str, resolution: int, kind: str = "onebounce") -> dict:
+    if KINDS[kind].get("passes"):
+        base = INDIRECT_SAMPLES.get(name, INDIRECT_BASE)
+        samples = max(64, int(base * (128 / resolution) ** 2))
+        return dict(threshold=None, min_samples=0, seed=REFERENCE["seed"], samples=samples)
     base = BASE_SAMPLES.get(name, 4096)
     return dict(REFERENCE, samples=max(64, int(base * (128 / resolution) ** 2)))
 
@@ -175,14 +201,14 @@ def _prefix(name, resolution, kind, settings):
 
 
 def reference_path(name, resolution, kind, settings=None) -> Path:
-    settings = reference_settings(name, resolution) if settings is None else settings
+    settings = reference_settings(name, resolution, kind) if settings is None else settings
     h = scene_hash(name, resolution, kind, settings)
     return CACHE / f"{_prefix(name, resolution, kind, settings)}{h}.exr"
 
 
 def render_reference(name: str, resolution: int, kind: str, settings=None, keep=None):
     """Build the scene and render it with Cycles (uncached); returns (pixels, seconds)."""
-    s = reference_settings(name, resolution) if settings is None else settings
+    s = reference_settings(name, resolution, kind) if settings is None else settings
     scenes.build(name, resolution)
     sc = bpy.context.scene
     configure_cycles(sc, kind, samples=s["samples"], seed=s["seed"],
@@ -191,7 +217,47 @@ def render_reference(name: str, resolution: int, kind: str, settings=None, keep=
         sc.cycles.pixel_filter_type = KINDS[kind]["pixel_filter"]  # BOX is always 1 px
     if "filter_width" in KINDS[kind]:
         sc.cycles.filter_width = KINDS[kind]["filter_width"]
+    if KINDS[kind].get("passes"):
+        return render_indirect_to_array(sc, keep=keep)
     return render_to_array(sc, keep=keep)
+
+
+def render_indirect_to_array(sc, keep=None) -> tuple[np.ndarray, float]:
+    """Render with the light passes on; return (the indirect light, seconds), keeping the
+    multi-layer EXR at `keep` if given (see the module docstring)."""
+    layer = sc.view_layers[0]
+    for light in LIGHT_PASSES:
+        for part in ("direct", "indirect", "color"):
+            setattr(layer, f"use_pass_{light.lower()}_{part}", True)
+    fd, path = tempfile.mkstemp(suffix=".exr", prefix="fidelity_", dir=keep and Path(keep).parent)
+    os.close(fd)
+    try:
+        set_exr_output(sc, path)
+        if hasattr(sc.render.image_settings, "media_type"):  # Blender 5.0
+            sc.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
+        sc.render.image_settings.file_format = "OPEN_EXR_MULTILAYER"
+        sc.render.image_settings.exr_codec = "NONE"  # what exr.py reads
+        t0 = time.perf_counter()
+        bpy.ops.render.render(write_still=True)
+        seconds = time.perf_counter() - t0
+        px = read_indirect(path)
+        if keep:
+            os.replace(path, keep)
+        return px, seconds
+    finally:
+        if os.path.exists(path):
+            os.remove(path)
+
+
+def read_indirect(path) -> np.ndarray:
+    """The indirect light of a multi-layer reference: each Indirect pass times its Color."""
+    p = exr.read_passes(path)
+    return sum(exr.rgb(p, f"{light} Indirect") * exr.rgb(p, f"{light} Color")
+               for light in LIGHT_PASSES).astype(np.float32)
+
+
+def _read(path, kind):
+    return read_indirect(path) if KINDS[kind].get("passes") else read_exr(path)
 
 
 def reference(name: str, resolution: int = 128, kind: str = "onebounce", settings=None,
@@ -199,9 +265,9 @@ def reference(name: str, resolution: int = 128, kind: str = "onebounce", setting
     """Cached Cycles reference pixels; renders (and caches) them when the hash changed."""
     path = reference_path(name, resolution, kind, settings)
     if path.exists():
-        return read_exr(path)
+        return _read(path, kind)
     CACHE.mkdir(parents=True, exist_ok=True)
-    settings = reference_settings(name, resolution) if settings is None else settings
+    settings = reference_settings(name, resolution, kind) if settings is None else settings
     for old in CACHE.glob(_prefix(name, resolution, kind, settings) + "?" * 12 + ".*"):
         old.unlink()  # stale: builder or settings changed (12 '?' = exactly one hash)
     px, seconds = render_reference(name, resolution, kind, settings, keep=path)
@@ -218,9 +284,9 @@ def timed_reference(name: str, resolution: int = 128, kind: str = "onebounce",
     path = reference_path(name, resolution, kind)
     record = path.with_suffix(".seconds")
     if path.exists() and record.exists():
-        return read_exr(path), float(record.read_text())
+        return _read(path, kind), float(record.read_text())
     CACHE.mkdir(parents=True, exist_ok=True)
-    settings = reference_settings(name, resolution)
+    settings = reference_settings(name, resolution, kind)
     for old in CACHE.glob(_prefix(name, resolution, kind, settings) + "?" * 12 + ".*"):
         old.unlink()  # stale, or without its time
     px, seconds = render_reference(name, resolution, kind, keep=path)

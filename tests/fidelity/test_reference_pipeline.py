@@ -155,3 +155,19 @@ def test_reference_noise_below_one_percent():
     s = R.reference_settings("sun_room", RES)
     other = R.reference("sun_room", RES, "onebounce", settings=dict(s, seed=s["seed"] + 1))
     assert M.rrmse(other, R.reference("sun_room", RES, "onebounce")) < 0.01
+
+
+def test_indirect_passes_are_the_one_bounce_without_its_direct_light():
+    """The `indirect` reference (the light passes' Indirect x Color, read by exr.py) is the
+    one-bounce render minus its direct light: on the sun room's ceiling, which no sun
+    reaches, it is the one-bounce render's pixels themselves (same seed and samples), row
+    for row; over the frame its mean is (one-bounce - direct)'s within their noise."""
+    res, fixed = 32, dict(threshold=None, min_samples=0, seed=3, samples=64)
+    ind, _ = R.render_reference("sun_room", res, "indirect", fixed)
+    one, _ = R.render_reference("sun_room", res, "onebounce", fixed)
+    direct, _ = R.render_reference("sun_room", res, "direct", fixed)
+    ceiling = R.object_mask([scenes.sun_room.CEILING], erode=1)
+    assert ceiling.sum() > 20 and direct[ceiling].max() == 0.0
+    np.testing.assert_allclose(ind[ceiling], one[ceiling], rtol=1e-5, atol=1e-7)
+    assert ind.min() >= 0.0 and np.all(ind <= one + 1e-6)
+    assert (one - direct).mean() == pytest.approx(ind.mean(), rel=0.03)

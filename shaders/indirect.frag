@@ -239,7 +239,15 @@ void write_nothing() {
 #endif
 }
 
+#ifdef LIGHT_TREE
+#include "light_tree.glsl"
+#else
+#define GLOBAL_DENSITY(where) p_global
+#endif
 #include "local_samples.glsl"
+#ifdef LIGHT_TREE
+#include "light_tree_samples.glsl"
+#endif
 
 void main() {
 #ifdef PIXEL_LIST
@@ -292,6 +300,9 @@ void main() {
     p_global = 1.0 / texels;
 #endif
     n_global = float(u_samples - n_local);
+#ifdef LIGHT_TREE
+    tree_shares(texels);
+#endif
     // Each sample counts f / (n_local p_local + n_global p_global); p_local per texel is
     // the polar density 1 / (2 pi r r_max) times the texel's area.
 
@@ -334,6 +345,9 @@ void main() {
     }
 #endif
 
+#ifdef LIGHT_TREE
+    tree_samples(shift);
+#else
     // Global samples, uniform over the map: R2 points n_local + 1 ...
     vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
     for (int k = 0; k < PASS_FIRST; ++k) xi = fract(xi + R2);
@@ -376,6 +390,7 @@ void main() {
         add_sample(global_share * light / (float(n_local) * p_local + n_global * p_global),
                    xp.xyz, np.xyz);
     }
+#endif
 #ifdef SAMPLE_PASS
     sum *= float(u_pass_modulus);
 #endif

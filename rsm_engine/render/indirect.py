@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
-from . import light_maps, pixel_list
+from . import light_maps, light_tree, pixel_list
 from .sampling import set_shifts
 from .targets import additive, bind_textures, set_uniforms
 from .uniforms import cube_define, footprint, light_uniforms
@@ -93,7 +93,11 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
     the coarse grid and at the listed pixels."""
     uniforms = _gather_uniforms(frame, gbuffer, maps)
     textures = _gather_textures(gbuffer, maps)
-    define = dict(cube_define(maps.view), **frame.sample_pass_define(), **STUDY_DEFINES)
+    tree_define, tree_uniforms, tree_textures = light_tree.clusters(device, maps)
+    uniforms.update(tree_uniforms)
+    textures.update(tree_textures)
+    define = dict(cube_define(maps.view), **frame.sample_pass_define(), **tree_define,
+                  **STUDY_DEFINES)
     if voxels is not None:
         define["VOXELS"] = 1
         uniforms.update(voxels.uniforms(), **_march_uniforms(frame))

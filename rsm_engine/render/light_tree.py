@@ -1,0 +1,50 @@
+"""The light tree's clusters for the bounce's global samples (issue 14): the global
+samples' map cut into blocks, each block one cluster with its flux, mean position and
+radius, mean normal and its spread (light_tree.frag); indirect.frag bounds each cluster's
+light at the receiver and draws its global samples over the clusters in proportion to the
+bounds (light_tree.glsl), so that on a floor lit only by the objects standing on it the
+samples land on the objects rather than on the floor's own texels, which send it nothing."""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .targets import set_uniforms
+
+if TYPE_CHECKING:
+    from .frame import Device
+    from .light_maps import LightMaps
+
+ENABLED = True  # study switch: False draws the global samples uniformly over the map
+EDGE_2D, EDGE_CUBE = 8, 4  # clusters per map edge: 64 on a 2D map, 96 on a cube map
+MIX = 0.25  # the uniform part of the clusters' shares (light_tree.glsl)
+FORMATS = ((4, "f4"), (4, "f4"), (4, "f4"))
+
+
+def cluster_edge(edge: int, cube: bool) -> int:
+    """Clusters per edge of a global level ``edge`` texels wide: the largest of EDGE_2D
+    (EDGE_CUBE) or its halvings that divides it, so that every cluster is a whole block."""
+    clusters = EDGE_CUBE if cube else EDGE_2D
+    while clusters > 1 and edge % clusters:
+        clusters //= 2
+    return clusters
+
+
+def clusters(device: Device, maps: LightMaps) -> tuple:
+    """(defines, uniforms, textures) the gather adds for the light tree; empty where off."""
+    if not ENABLED:
+        return {}, {}, {}
+    cube, edge = maps.view.cube, maps.global_rsm.edge
+    count = cluster_edge(edge, cube)
+    faces = 6 if cube else 1
+    target = device.targets.target("light_tree", (faces * count, count), FORMATS)
+    program = device.programs.get("fullscreen.vert", "light_tree.frag",
+                                  **({"CUBE": 1} if cube else {}))
+    set_uniforms(program, u_clusters=count, u_edge=edge)
+    rsm = maps.global_rsm
+    device.targets.draw_fullscreen(program, target, u_position=rsm.position,
+                                   u_normal=rsm.normal, u_flux=rsm.flux)
+    uniforms = dict(u_tree_edge=count, u_tree_count=faces * count * count,
+                    u_tree_mix=MIX, u_tree_span=float(edge // count))
+    textures = dict(zip(("u_tree_position", "u_tree_normal", "u_tree_flux"),
+                        target.textures[:3]))
+    return {"LIGHT_TREE": 1}, uniforms, textures

@@ -9,7 +9,7 @@ is the core with issue 14's changes switched back: screen-space occlusion, the s
 one linear form, 3 of 4 grid samples enough to interpolate, sin and cos per local sample
 (indirect.STUDY_DEFINES; rendering the demo box so is bit-identical to the commit before
 them), no raised counts for small frames, and the clamped cosine of a cluster's mean
-normal (CLAMPED_COSINE, with light_maps.NORMAL_SPREAD off: no normal spread). Variants are rendered round-robin, each once
+normal (CLAMPED_COSINE, with light_maps.NORMAL_SPREAD off: no normal spread). "now, light tree" is the study switch light_tree.ENABLED on. Variants are rendered round-robin, each once
 to warm up (shader compiles, the voxel grid), so a change of the shared host's load hits
 all alike; the table shows each stage's fastest run in ms (the voxel grid is built in the
 warm-up frame and kept: its build is shown separately) and the bounce's stages
@@ -25,7 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rsm_engine.render import Settings  # noqa: E402
-from rsm_engine.render import indirect, light_maps  # noqa: E402
+from rsm_engine.render import indirect, light_maps, light_tree  # noqa: E402
 from rsm_engine.render.demo_scene import cornell_box  # noqa: E402
 from rsm_engine.render.renderer import Renderer  # noqa: E402
 from tests.devkit import bounce_scenes  # noqa: E402
@@ -37,6 +37,7 @@ SCENES = {"cornell": cornell_box, "halo_room": lambda size: bounce_scenes.halo_r
 VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag defines)
     "before": (dict(occlusion_method="SCREEN", small_frame_boost=False), BEFORE),
     "now (voxels)": ({}, {}),
+    "now, light tree": ({}, dict(TREE_ON=1)),
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
@@ -49,12 +50,15 @@ def render(renderer, scene, size, settings, defines):
     spread = light_maps.NORMAL_SPREAD
     if "CLAMPED_COSINE" in defines:
         light_maps.NORMAL_SPREAD = ()
+    tree = light_tree.ENABLED
+    light_tree.ENABLED = "TREE_ON" in defines or tree
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
     finally:
         indirect.STUDY_DEFINES.clear()
         light_maps.NORMAL_SPREAD = spread
+        light_tree.ENABLED = tree
 
 
 def bench_scene(renderer, name, size, repeat):

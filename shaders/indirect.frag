@@ -346,7 +346,7 @@ void main() {
 #endif
 
 #ifdef LIGHT_TREE
-    tree_samples(shift);
+    tree_samples(shift, pattern_px);
 #else
     // Global samples, uniform over the map: R2 points n_local + 1 ...
     vec2 xi = fract(shift + 0.5 + float(n_local) * R2);

@@ -9,12 +9,7 @@
 // global_density() of the texel they hit, so the sum stays unbiased.
 // Included after x and n are declared, before local_samples.glsl (which reads
 // GLOBAL_DENSITY); the samples themselves are light_tree_samples.glsl.
-#ifndef TREE_DIST
-#define TREE_DIST 1
-#endif
-#ifndef TREE_NEAR
-#define TREE_NEAR 0.5
-#endif
+#define TREE_NEAR 0.5  // the bound's distance: sqrt(d^2 + (TREE_NEAR R)^2)
 #define MAX_CLUSTERS 96  // 8 x 8 on a 2D map, 4 x 4 on each of a cube map's faces
 uniform sampler2D u_tree_position;  // light_tree.frag's outputs
 uniform sampler2D u_tree_normal;
@@ -26,10 +21,11 @@ uniform float u_tree_span;   // global-level texels per cluster edge
 float tree_share[MAX_CLUSTERS];
 float cluster_density;  // the density of the global samples per fine texel, over P_c
 
-// W_c: the cluster's flux times a bound of the form factor of its members at x: both
-// cosines bounded over the members' sphere, slab and normal cone, the distance the
-// nearest member's (half the cluster's radius at least: the near field is the local
-// samples').
+// W_c: the cluster's flux times a bound-like estimate of its members' form factor at x:
+// both cosines bounded over the members' sphere (radius R), slab and normal cone (zero
+// for a flat cluster and a receiver in its plane), each at most the distance, which is
+// sqrt(d^2 + (R/2)^2) from the cluster's mean (not the nearest member's d - R: that put
+// most samples on the clusters next to x, which the local samples serve).
 float cluster_bound(int c) {
     int per_face = u_tree_edge * u_tree_edge, r = c % per_face;
     ivec2 t = ivec2((c / per_face) * u_tree_edge + r % u_tree_edge, r / u_tree_edge);
@@ -48,11 +44,7 @@ float cluster_bound(int c) {
     float emit = max(d * cos_e, 0.0) + fs.y + sin_cone * R + fs.z * (d + R);
     float nn = dot(n, nc.xyz);
     float receive = max(-dot(n, v) + abs(nn) * fs.y + sqrt(max(1.0 - nn * nn, 0.0)) * R, 0.0);
-#if TREE_DIST == 0
-    float near = max(d - R, TREE_NEAR * R);
-#else
     float near = sqrt(d * d + TREE_NEAR * TREE_NEAR * R * R);
-#endif
     float a = fs.w / PI;
     float k = min(emit, near) * min(receive, near) / (near * near * (near * near + a));
     return fs.x * k;

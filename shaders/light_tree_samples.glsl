@@ -1,11 +1,33 @@
 // indirect.frag's global samples with LIGHT_TREE (light_tree.glsl), after local_samples.glsl.
 // The global samples n_local ... u_samples - 1 (those of the pass), sample j's cluster the
 // one whose CDF interval holds (j + u) / n_global, its place in the cluster R2 point j + 1.
-void tree_samples(vec2 shift) {
+// u must not depend on the pixel's shift: the R2 points are shift + constants, so a u
+// from the shift would tie each sample's place within its cluster to the cluster drawn
+// (a bias of -12% on shadow_shapes' bounce); it is a hash of the pixel instead.
+float pixel_hash(ivec2 p) {
+    uint h = uint(p.x) * 0x8da6b343u ^ uint(p.y) * 0xd8163841u;
+    h = (h ^ (h >> 16)) * 0x7feb352du;
+    h = (h ^ (h >> 15)) * 0x846ca68bu;
+    return float((h ^ (h >> 16)) >> 8) * (1.0 / 16777216.0);
+}
+
+void tree_samples(vec2 shift, ivec2 pixel) {
     vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
     for (int k = 0; k < PASS_FIRST; ++k) xi = fract(xi + R2);
-    float u = fract(dot(shift, vec2(GOLDEN, 1.0)) + 0.5);
+    float u = pixel_hash(pixel);
+#ifdef TREE_FINE
+    float global_share = 1.0;
+#define TREE_MAP_EDGE u_local_map_size
+#define TREE_POSITION rsm_local_position
+#define TREE_NORMAL rsm_local_normal
+#define TREE_FLUX rsm_local_flux
+#else
     float global_share = (u_global_map_size * u_global_map_size) / texels;  // per fine texel
+#define TREE_MAP_EDGE u_global_map_size
+#define TREE_POSITION rsm_global_position
+#define TREE_NORMAL rsm_global_normal
+#define TREE_FLUX rsm_global_flux
+#endif
     int c = 0;
     float cdf = tree_share[0];
     for (int i = n_local + PASS_FIRST; i < u_samples; i += PASS_STEP,
@@ -20,7 +42,7 @@ void tree_samples(vec2 shift) {
         int g = c / per_face;
         s = s * 2.0 - 1.0;
         vec3 d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
-        vec4 np = texture(rsm_global_normal, d);
+        vec4 np = texture(TREE_NORMAL, d);
         if (np.w == 0.0) continue;
         float p_local = 0.0;
         float h = dot(d, d0);
@@ -33,17 +55,17 @@ void tree_samples(vec2 shift) {
                 p_local = texel_width * texel_width * m * m * m
                         / (2.0 * PI * max(rr, 1e-12) * r_max);
         }
-        vec4 xp = texture(rsm_global_position, d);
-        vec3 light = texel_light(xp, np, texture(rsm_global_flux, d).rgb);
+        vec4 xp = texture(TREE_POSITION, d);
+        vec3 light = texel_light(xp, np, texture(TREE_FLUX, d).rgb);
 #else
-        ivec2 t = ivec2(s * u_global_map_size);
-        vec4 np = texelFetch(rsm_global_normal, t, 0);
+        ivec2 t = ivec2(s * TREE_MAP_EDGE);
+        vec4 np = texelFetch(TREE_NORMAL, t, 0);
         if (np.w == 0.0) continue;
         float rr = length(s - uv0);
         float p_local = (n_local > 0 && rr <= r_max)
             ? 1.0 / (texels * 2.0 * PI * max(rr, 1e-12) * r_max) : 0.0;
-        vec4 xp = texelFetch(rsm_global_position, t, 0);
-        vec3 light = texel_light(xp, np, texelFetch(rsm_global_flux, t, 0).rgb);
+        vec4 xp = texelFetch(TREE_POSITION, t, 0);
+        vec3 light = texel_light(xp, np, texelFetch(TREE_FLUX, t, 0).rgb);
 #endif
         add_sample(global_share * light
                    / (float(n_local) * p_local + n_global * tree_share[c] * cluster_density),

@@ -14,8 +14,16 @@ if TYPE_CHECKING:
     from .frame import Device
     from .light_maps import LightMaps
 
-ENABLED = True  # study switch: False draws the global samples uniformly over the map
+# A study switch, off: the global samples are drawn uniformly over the map. On, it takes
+# the waffle off the floors of area_mesh and spheres_area and lowers the bounce's error
+# on 10 of the 12 scenes, but costs the frame about 30% more CPU at 1080p (docs/design.md
+# "The global samples' light tree"), over the bounce's budget of 1.25x.
+ENABLED = False
 EDGE_2D, EDGE_CUBE = 8, 4  # clusters per map edge: 64 on a 2D map, 96 on a cube map
+# The tree's samples read the bounce map, as the local ones do (False: the global level,
+# whose weaker near field the balance heuristic then weighs more where the tree sends the
+# samples near x: shadow_shapes' bounce mean fell from 0.93 to 0.83 of Cycles').
+FINE = True
 MIX = 0.25  # the uniform part of the clusters' shares (light_tree.glsl)
 FORMATS = ((4, "f4"), (4, "f4"), (4, "f4"))
 
@@ -47,4 +55,4 @@ def clusters(device: Device, maps: LightMaps) -> tuple:
                     u_tree_mix=MIX, u_tree_span=float(edge // count))
     textures = dict(zip(("u_tree_position", "u_tree_normal", "u_tree_flux"),
                         target.textures[:3]))
-    return {"LIGHT_TREE": 1}, uniforms, textures
+    return {"LIGHT_TREE": 1, **({"TREE_FINE": 1} if FINE else {})}, uniforms, textures

@@ -14,7 +14,8 @@
 uniform sampler2D u_tree_position;  // light_tree.frag's outputs
 uniform sampler2D u_tree_normal;
 uniform sampler2D u_tree_flux;
-uniform int u_tree_edge;     // C: clusters per map (or face) edge
+uniform int u_tree_edge;     // C: clusters per map (or face) edge, a power of two
+uniform int u_tree_log2;     // log2 C
 uniform int u_tree_count;    // clusters in all: C^2, or 6 C^2
 uniform float u_tree_mix;    // the uniform part of the shares
 uniform float u_tree_span;   // global-level texels per cluster edge
@@ -27,8 +28,10 @@ float cluster_density;  // the density of the global samples per fine texel, ove
 // sqrt(d^2 + (R/2)^2) from the cluster's mean (not the nearest member's d - R: that put
 // most samples on the clusters next to x, which the local samples serve).
 float cluster_bound(int c) {
-    int per_face = u_tree_edge * u_tree_edge, r = c % per_face;
-    ivec2 t = ivec2((c / per_face) * u_tree_edge + r % u_tree_edge, r / u_tree_edge);
+    // C is a power of two: shifts and masks, not integer divisions (which llvmpipe does
+    // lane by lane)
+    ivec2 t = ivec2(((c >> (2 * u_tree_log2)) << u_tree_log2) + (c & (u_tree_edge - 1)),
+                    (c >> u_tree_log2) & (u_tree_edge - 1));
     vec4 fs = texelFetch(u_tree_flux, t, 0);
     if (fs.x <= 0.0) return 0.0;
     vec4 pr = texelFetch(u_tree_position, t, 0);

@@ -15,6 +15,7 @@ void tree_samples(vec2 shift, ivec2 pixel) {
     vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
     for (int k = 0; k < PASS_FIRST; ++k) xi = fract(xi + R2);
     float u = pixel_hash(pixel);
+    float inv_global = 1.0 / n_global;
 #ifdef TREE_FINE
     float global_share = 1.0;
 #define TREE_MAP_EDGE u_local_map_size
@@ -34,12 +35,12 @@ void tree_samples(vec2 shift, ivec2 pixel) {
                                                         xi = r2_steps(xi, PASS_STEP - 1)) {
         COUNT_FOR_MARCH();
         xi = fract(xi + R2);
-        float target = (float(i - n_local) + u) / n_global;
+        float target = (float(i - n_local) + u) * inv_global;
         while (target >= cdf && c < u_tree_count - 1) cdf += tree_share[++c];
-        int per_face = u_tree_edge * u_tree_edge, r = c % per_face;
-        vec2 s = (vec2(r % u_tree_edge, r / u_tree_edge) + xi) / float(u_tree_edge);
+        vec2 s = (vec2(c & (u_tree_edge - 1), (c >> u_tree_log2) & (u_tree_edge - 1)) + xi)
+               / float(u_tree_edge);
 #ifdef CUBE
-        int g = c / per_face;
+        int g = c >> (2 * u_tree_log2);
         s = s * 2.0 - 1.0;
         vec3 d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
         vec4 np = texture(TREE_NORMAL, d);

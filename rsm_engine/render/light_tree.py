@@ -30,7 +30,8 @@ FORMATS = ((4, "f4"), (4, "f4"), (4, "f4"))
 
 def cluster_edge(edge: int, cube: bool) -> int:
     """Clusters per edge of a global level ``edge`` texels wide: the largest of EDGE_2D
-    (EDGE_CUBE) or its halvings that divides it, so that every cluster is a whole block."""
+    (EDGE_CUBE) or its halvings that divides it, so that every cluster is a whole block
+    (a power of two: the shaders index the clusters with shifts)."""
     clusters = EDGE_CUBE if cube else EDGE_2D
     while clusters > 1 and edge % clusters:
         clusters //= 2
@@ -51,7 +52,8 @@ def clusters(device: Device, maps: LightMaps) -> tuple:
     rsm = maps.global_rsm
     device.targets.draw_fullscreen(program, target, u_position=rsm.position,
                                    u_normal=rsm.normal, u_flux=rsm.flux)
-    uniforms = dict(u_tree_edge=count, u_tree_count=faces * count * count,
+    uniforms = dict(u_tree_edge=count, u_tree_log2=count.bit_length() - 1,
+                    u_tree_count=faces * count * count,
                     u_tree_mix=MIX, u_tree_span=float(edge // count))
     textures = dict(zip(("u_tree_position", "u_tree_normal", "u_tree_flux"),
                         target.textures[:3]))

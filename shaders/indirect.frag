@@ -239,15 +239,9 @@ void write_nothing() {
 #endif
 }
 
-#ifdef LIGHT_TREE
 #include "light_tree.glsl"
-#else
-#define GLOBAL_DENSITY(where) p_global
-#endif
 #include "local_samples.glsl"
-#ifdef LIGHT_TREE
 #include "light_tree_samples.glsl"
-#endif
 
 void main() {
 #ifdef PIXEL_LIST

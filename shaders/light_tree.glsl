@@ -9,6 +9,9 @@
 // global_density() of the texel they hit, so the sum stays unbiased.
 // Included after x and n are declared, before local_samples.glsl (which reads
 // GLOBAL_DENSITY); the samples themselves are light_tree_samples.glsl.
+#ifndef LIGHT_TREE  // the uniform global set
+#define GLOBAL_DENSITY(where) p_global
+#else
 #define TREE_NEAR 0.5  // the bound's distance: sqrt(d^2 + (TREE_NEAR R)^2)
 #define MAX_CLUSTERS 96  // 8 x 8 on a 2D map, 4 x 4 on each of a cube map's faces
 uniform sampler2D u_tree_position;  // light_tree.frag's outputs
@@ -84,3 +87,4 @@ int cluster_of(vec2 uv) {
 #define GLOBAL_DENSITY(where) (tree_share[cluster_of(where)] * cluster_density)
 #endif
 
+#endif

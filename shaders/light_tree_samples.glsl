@@ -1,4 +1,5 @@
 // indirect.frag's global samples with LIGHT_TREE (light_tree.glsl), after local_samples.glsl.
+#ifdef LIGHT_TREE
 // The global samples n_local ... u_samples - 1 (those of the pass), sample j's cluster the
 // one whose CDF interval holds (j + u) / n_global, its place in the cluster R2 point j + 1.
 // u must not depend on the pixel's shift: the R2 points are shift + constants, so a u
@@ -73,3 +74,4 @@ void tree_samples(vec2 shift, ivec2 pixel) {
                    xp.xyz, np.xyz);
     }
 }
+#endif

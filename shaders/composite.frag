@@ -52,7 +52,7 @@ vec3 irradiance_at(ivec2 px, out float recomputed) {
     recomputed = 1.0;
     if (dot(w, vec4(1.0)) <= 0.0) return texelFetch(u_full_irradiance, px, 0).rgb;
     ivec2 lsize = textureSize(u_grid_irradiance, 0);
-    vec2 q = (vec2(px) + 0.5) / float(u_scale) - 0.5;
+    vec2 q = vec2(px - u_scale / 2) / float(u_scale);  // interpolation_mask.frag's
     ivec2 i0 = ivec2(floor(q));
     vec3 irradiance = vec3(0.0);
     for (int k = 0; k < 4; ++k) {

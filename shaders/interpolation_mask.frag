@@ -26,8 +26,10 @@ void main() {
     vec3 n = tested_normal(n4);
     float spacing = float(u_scale) * pixel_size(p4.w);
 
-    // Low-resolution sample i sits on full-resolution pixel i * scale + scale / 2.
-    vec2 q = (vec2(px) + 0.5) / float(u_scale) - 0.5;
+    // Low-resolution sample i sits on full-resolution pixel i * scale + scale / 2
+    // (indirect.frag), whose centre is a cell's centre only for odd scales: q counts from
+    // that pixel, so the bilinear weights have their knots on the samples themselves.
+    vec2 q = vec2(px - u_scale / 2) / float(u_scale);
     ivec2 i0 = ivec2(floor(q));
     vec2 f = q - vec2(i0);
     float w[4] = float[4]((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y),

@@ -285,3 +285,35 @@ def test_grid_wide_window_averages_noise_only_where_it_fits(renderer, monkeypatc
     small = (128, 128)
     np.testing.assert_array_equal(render(4, 64, frame=small)["Indirect"],
                                   render(4, 64, wide=False, frame=small)["Indirect"])
+
+
+@pytest.mark.parametrize("scale", [2, 4])
+def test_interpolation_knots_sit_on_the_grid_samples(renderer, scale):
+    """A grid sample is gathered at full-resolution pixel c * scale + scale / 2 (indirect.frag),
+    so the interpolation is linear between those pixels: along a row of interpolated wall
+    pixels the second difference is zero except at them. (The knots once sat half a pixel
+    before the samples for even scales, which shifted the bounce by half a pixel: on a
+    sphere's bottom, bright and a few grid cells tall, 6% of its light at 128x128.)"""
+    scene = floor_and_wall()
+    size = (96, 96)
+    out = renderer.render(scene, fast_settings(
+        resolution=size, samples=64, indirect_occlusion=False, small_frame_boost=False,
+        indirect_downscale=scale, passes=("Indirect", "IndirectRecomputed", "Depth")))
+    value = out.passes["Indirect"][..., 0].astype(np.float64)
+    listed = out.passes["IndirectRecomputed"][..., 0] > 0.5
+    wall = out.passes["Depth"][..., 0] < 1e9
+    wall[:, :20] = wall[:, 76:] = False  # a grid cell or more from the wall's sides
+    kinks = np.zeros(size[0], int)
+    rows = 0
+    for py in range(30, 70):
+        row, free = value[py], wall[py] & ~listed[py]
+        inner = free[:-2] & free[1:-1] & free[2:]
+        second = np.abs(row[:-2] - 2 * row[1:-1] + row[2:]) * inner
+        if inner.sum() < 40:
+            continue
+        rows += 1
+        kinks[1:-1] += second > 1e-4 * row.max()
+    assert rows > 20
+    knot = np.arange(size[0]) % scale == scale // 2
+    assert kinks[knot].sum() > 10 * rows
+    assert kinks[~knot].sum() == 0

@@ -241,6 +241,21 @@ Closures principled_closures(Principled m, float mu) {
     return c;
 }
 
+// The diffuse weight where a diffuse bounce arrives, seen at cos(n, v) = mu: Cycles without
+// Reflective Caustics (the references' setting) builds no specular or coat lobe at a point
+// a diffuse ray reached, so nothing above the diffuse takes its share there; the coat's
+// tint and the metal's share still do (svm_node_closure_bsdf's reflective_caustics).
+vec3 principled_bounce_diffuse(Principled m, float mu) {
+    vec3 weight = vec3(1.0);
+    vec3 tint = max(m.coat_tint, vec3(0.0));
+    if (m.coat_weight > 1e-5 && tint != vec3(1.0)) {
+        float eta = max(m.coat_ior, 1.0);
+        float cos_t = sqrt(1.0 - (1.0 - mu * mu) / (eta * eta));
+        weight *= mix(vec3(1.0), pow(tint, vec3(1.0 / cos_t)), m.coat_weight);
+    }
+    return weight * (1.0 - clamp(m.metallic, 0.0, 1.0)) * max(m.base_color, vec3(0.0));
+}
+
 // The Diffuse and Glossy evals of the closures toward the light l (Cycles' Diffuse and
 // Glossy Direct passes, before the light's colour and intensity).
 void closures_eval(Closures c, vec3 n, vec3 v, vec3 l, out vec3 diffuse, out vec3 glossy) {

@@ -54,11 +54,12 @@ void main() {
         area = measure * dist2 / max(cos_p, 0.02);
     }
 #ifdef PIXEL_CLOSURES  // the same weight of closures set up here (images into them)
-    vec3 albedo = material_closures(v_uv, 0.5).diffuse;
+    vec3 albedo = material_bounce_diffuse(v_uv, 0.5);
 #elif defined(SPECULAR)
-    // The bounce is diffuse: the diffuse closure's weight, whose view dependence is not
-    // known here, taken at cos(n, v) = 0.5, within 1% of its cosine-weighted mean
-    // (docs/materials.md); metal reflects nothing into it.
+    // The bounce is diffuse: the diffuse closure's weight at a point a diffuse ray reached,
+    // where Cycles without Reflective Caustics builds no specular or coat lobe above it
+    // (brdf.glsl principled_bounce_diffuse); the coat tint's view, unknown here, taken at
+    // cos(n, v) = 0.5 (docs/materials.md); metal reflects nothing into it.
     vec3 albedo = base_color(v_uv) * u_rsm_weight;
 #else
     vec3 albedo = base_color(v_uv);

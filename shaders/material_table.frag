@@ -1,7 +1,7 @@
 // Each material's closures as functions of the view, cos(n, v) = mu (brdf.glsl's, for its
 // plain socket values): the G-buffer and the light maps read them here (material_table.glsl)
 // instead of setting them up at every pixel, whose table lookups were the costly part. A
-// block of 6 rows per material, texel i at mu = i / (width - 1). What depends on the base
+// block of 7 rows per material, texel i at mu = i / (width - 1). What depends on the base
 // colour (the diffuse weight's colour, the metal's F0 and so its multiple scattering) the
 // reader adds, per pixel: here the base colour is 1.
 #define SPECULAR
@@ -34,7 +34,9 @@ void main() {
     } else if (k == 4) {  // the lobe's mean Schlick and F82 terms (the metal's albedo)
         vec4 amp = table2_rgba(u_ltc_amp, r, sqrt(clamp(1.0 - mu, 0.0, 1.0)));
         out_row = vec4(amp.y, amp.z, c.spec_eta, c.coat_eta);
-    } else {
+    } else if (k == 5) {
         out_row = vec4(c.spec_f0, sqrt(c.coat_alpha));
+    } else {  // the diffuse weight a bounce leaves with (the light maps' flux)
+        out_row = vec4(material_bounce_diffuse(vec2(0.0), mu), 0.0);
     }
 }

@@ -180,6 +180,13 @@ float material_metallic(vec2 uv) { return u_metallic; }
 float material_specular_ior_level(vec2 uv) { return u_specular_ior_level; }
 float material_coat_weight(vec2 uv) { return u_coat_weight; }
 
+Principled material_principled(vec2 uv) {
+    return Principled(base_color(uv), material_metallic(uv), material_roughness(uv), u_ior,
+                      material_specular_ior_level(uv), u_specular_tint,
+                      material_coat_weight(uv), u_coat_roughness, u_coat_ior, u_coat_tint,
+                      u_multiscatter);
+}
+
 // What Cycles builds of the material at uv seen at cos(n, v) = mu.
 Closures material_closures(vec2 uv, float mu) {
     if (u_glossy_weight > 0.0) {  // a Mix Shader's shares: no layering between them
@@ -190,10 +197,13 @@ Closures material_closures(vec2 uv, float mu) {
         c.diffuse = base_color(uv);
         return c;
     }
-    Principled m = Principled(base_color(uv), material_metallic(uv), material_roughness(uv),
-                              u_ior, material_specular_ior_level(uv), u_specular_tint,
-                              material_coat_weight(uv), u_coat_roughness, u_coat_ior,
-                              u_coat_tint, u_multiscatter);
-    return principled_closures(m, mu);
+    return principled_closures(material_principled(uv), mu);
+}
+
+// The diffuse weight the bounce leaves with (brdf.glsl's principled_bounce_diffuse); a Mix
+// Shader's diffuse share has no layer above it.
+vec3 material_bounce_diffuse(vec2 uv, float mu) {
+    if (u_glossy_weight > 0.0) return base_color(uv);
+    return principled_bounce_diffuse(material_principled(uv), mu);
 }
 #endif

@@ -18,21 +18,22 @@ if TYPE_CHECKING:
     from .frame import Device, Frame, Geometry
 
 MU_SAMPLES = 256  # texels a row, at cos(n, v) = i / 255 (64 were 0.5% off at grazing views)
-ROWS = 6  # rows a material (material_table.frag)
+ROWS = 7  # rows a material (material_table.frag)
 
 
 @dataclass(frozen=True)
 class MaterialTable:
     texture: object  # RGBA32F, MU_SAMPLES x ROWS per material
     first_rows: dict  # id(Material) -> its first row
-    rsm_weights: dict  # id(Material) -> the diffuse weight per unit base colour at cos 0.5
+    rsm_weights: dict  # id(Material) -> the bounce's diffuse weight per unit base colour
 
     def uniforms(self, material) -> dict:
         return dict(u_material_row=self.first_rows[id(material)])
 
     def rsm_uniforms(self, material) -> dict:
-        """light_view.frag's: the bounce is diffuse, and the diffuse weight's view, unknown
-        there, is taken at cos(n, v) = 0.5, within 1% of its cosine-weighted mean
+        """light_view.frag's: the bounce is diffuse, with the diffuse weight at a point a
+        diffuse ray reached (no specular or coat layer above it: Cycles without Reflective
+        Caustics), the coat tint's view, unknown there, at cos(n, v) = 0.5
         (docs/materials.md)."""
         return dict(u_rsm_weight=self.rsm_weights[id(material)])
 
@@ -69,6 +70,8 @@ def build_material_table(device: Device, frame: Frame, geometry: Geometry) -> Ma
     rows = target.read(0, 4)  # a few KB: the light maps' weights as uniforms
     half = (MU_SAMPLES - 1) / 2  # cos 0.5 falls between two texels
     lo, hi = int(np.floor(half)), int(np.ceil(half))
-    weights = {key: tuple(float(c) for c in 0.5 * (rows[row, lo, :3] + rows[row, hi, :3]))
+    bounce = ROWS - 1  # material_table.frag's last row
+    weights = {key: tuple(float(c) for c in 0.5 * (rows[row + bounce, lo, :3]
+                                                   + rows[row + bounce, hi, :3]))
                for key, row in first_rows.items()}
     return MaterialTable(target.textures[0], first_rows, weights)

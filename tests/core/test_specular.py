@@ -210,24 +210,33 @@ def test_sized_spot_specular_matches_ltc_model(renderer):
     np.testing.assert_allclose(got, want, rtol=0.01, atol=2e-3 * want.max())
 
 
-def test_rsm_stores_the_diffuse_weight_at_half_view(renderer):
-    """The bounce's albedo: a dielectric's diffuse weight at cos(n, v) = 0.5, nothing for a
-    metal, the diffuse share of a Mix Shader."""
+def test_rsm_stores_the_diffuse_weight_a_bounce_arrives_at(renderer):
+    """The bounce's albedo: at a point a diffuse ray reached, Cycles without Reflective
+    Caustics (the references) builds no specular or coat lobe, so a dielectric's diffuse
+    keeps its whole base colour; the metal's share and the coat's tint (at cos(n, v) = 0.5)
+    still take theirs; a Mix Shader's diffuse share is its base colour."""
     from tests.core.helpers import sun
-    lambert = Material("L", base_color=BASE)
+    tint, coat_ior = np.array([0.5, 0.8, 1.0]), 1.5
     flux = {}
-    for name, material in (("lambert", lambert),
-                           ("dielectric", Material("D", base_color=BASE, roughness=0.3,
-                                                   specular_ior_level=0.5)),
-                           ("metal", Material("M", base_color=BASE, metallic=1.0)),
-                           ("mix", Material("X", base_color=BASE, glossy_weight=0.4))):
+    for name, material in (
+            ("lambert", Material("L", base_color=BASE)),
+            ("dielectric", Material("D", base_color=BASE, roughness=0.3,
+                                    specular_ior_level=0.5)),
+            ("half_metal", Material("H", base_color=BASE, roughness=0.3, metallic=0.5,
+                                    specular_ior_level=0.5)),
+            ("coat", Material("C", base_color=BASE, roughness=0.3, specular_ior_level=0.5,
+                              coat_weight=1.0, coat_ior=coat_ior, coat_tint=tuple(tint))),
+            ("metal", Material("M", base_color=BASE, metallic=1.0)),
+            ("mix", Material("X", base_color=BASE, glossy_weight=0.4))):
         scene = plane_scene(sun(), materials=(material,))
         maps = renderer.capture_light_maps(scene, fast_settings(), 0)
         covered = maps["normal"][..., 3] > 0
         flux[name] = maps["flux"][covered][:, :3].mean(axis=0)
-    want = closures(Material("D", base_color=BASE, roughness=0.3, specular_ior_level=0.5),
-                    np.asarray(0.5))[0]
-    np.testing.assert_allclose(flux["dielectric"] / flux["lambert"], want / BASE, rtol=2e-3)
+    np.testing.assert_allclose(flux["dielectric"], flux["lambert"], rtol=2e-3)
+    np.testing.assert_allclose(flux["half_metal"], 0.5 * flux["lambert"], rtol=2e-3)
+    cos_t = math.sqrt(1.0 - 0.75 / coat_ior ** 2)  # refracted into the coat at cos 0.5
+    np.testing.assert_allclose(flux["coat"], tint ** (1.0 / cos_t) * flux["lambert"],
+                               rtol=2e-3)
     assert np.all(flux["metal"] == 0.0)
     np.testing.assert_allclose(flux["mix"], flux["lambert"], rtol=1e-5)
 

@@ -55,6 +55,78 @@ vec3 mean_normal(vec4 n4) {
     return n4.xyz * (mean_length(inversesqrt(scale) - 1.0) / scale);
 }
 
+#ifdef LAYERS
+// A cluster of several layers (a pole's edge and the floor far behind it, a window's frame
+// and the floor inside): its members on the plane of its brightest member are one layer,
+// the others another. The cluster takes the shape (position, normal, area) of the layer
+// with most of its flux, and the whole flux; the mean between layers floated in the air and
+// lit the floor under it (a streak along a pole's shadow, the pole's own light moved off
+// its base). Which layer wins flips along a silhouette with the rows' phases. (Each layer
+// with the chance of its share of the flux would move no light on average, but its
+// per-cluster noise broke the sun room ceiling's structure target: 0.0103, docs/design.md.)
+vec3 ref_p, ref_n;
+float ref_size;
+bool layer_b = false;  // the members kept: false the brightest's layer, true the others
+bool split = false;    // whether the cluster is several layers
+
+bool kept(vec3 p) {
+    return !split || (abs(dot(ref_n, p - ref_p)) > LAYER_PLANE * ref_size) == layer_b;
+}
+
+float floating_height(ivec2 lo, ivec2 hi, vec3 p);
+
+void choose_layer(ivec2 lo, ivec2 hi) {
+    // several layers only where the members' mean floats in front of one of them
+    vec3 mean = vec3(0.0);
+    float weight = 0.0, area = 0.0, texels = 0.0;
+    for (int y = lo.y; y < hi.y; ++y) {
+        for (int x = lo.x; x < hi.x; ++x) {
+            vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
+            if (n4.w == 0.0) continue;
+            vec4 p4 = texelFetch(u_position, ivec2(x, y), 0);
+            vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
+            mean += (f.r + f.g + f.b) * p4.xyz;
+            weight += f.r + f.g + f.b;
+            area += p4.w;
+            texels += 1.0;
+        }
+    }
+    split = false;
+    if (weight <= 0.0 || floating_height(lo, hi, mean / weight) <= sqrt(area / texels)) return;
+    float brightest = -1.0;
+    for (int y = lo.y; y < hi.y; ++y) {
+        for (int x = lo.x; x < hi.x; ++x) {
+            vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
+            if (n4.w == 0.0) continue;
+            vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
+            if (f.r + f.g + f.b > brightest) {
+                brightest = f.r + f.g + f.b;
+                vec4 p4 = texelFetch(u_position, ivec2(x, y), 0);
+                ref_p = p4.xyz;
+                ref_n = normalize(mean_normal(n4));
+                ref_size = sqrt(p4.w);
+            }
+        }
+    }
+    split = true;
+    layer_b = false;
+    float mine = 0.0, all = 0.0;
+    for (int y = lo.y; y < hi.y; ++y) {
+        for (int x = lo.x; x < hi.x; ++x) {
+            vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
+            if (n4.w == 0.0) continue;
+            vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
+            all += f.r + f.g + f.b;
+            if (kept(texelFetch(u_position, ivec2(x, y), 0).xyz)) mine += f.r + f.g + f.b;
+        }
+    }
+    // the layer with most of the flux; an even split (two texels each of a pole's edge and
+    // the floor) goes either way by the cluster's parity
+    ivec2 c = ivec2(gl_FragCoord.xy);
+    layer_b = mine < all * (((c.x + c.y) & 1) == 0 ? 0.499 : 0.501);
+}
+#endif
+
 // How far the cluster's mean position p lies in front of its lit members' surfaces at
 // most: max n_i . (p - p_i) (0 or less on a convex surface, about half a texel in a crease).
 float floating_height(ivec2 lo, ivec2 hi, vec3 p) {
@@ -64,6 +136,9 @@ float floating_height(ivec2 lo, ivec2 hi, vec3 p) {
             vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
             vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
             if (n4.w == 0.0 || f.r + f.g + f.b <= 0.0) continue;
+#ifdef LAYERS
+            if (!kept(texelFetch(u_position, ivec2(x, y), 0).xyz)) continue;
+#endif
             vec3 normal = mean_normal(n4);
             height = max(height, dot(normal, p - texelFetch(u_position, ivec2(x, y), 0).xyz));
         }
@@ -76,6 +151,9 @@ void main() {
     ivec2 c = ivec2(gl_FragCoord.xy);
     ivec2 lo = ivec2(first_fine(c.x, n), first_fine(c.y, n));
     ivec2 hi = min(ivec2(first_fine(c.x + 1, n), first_fine(c.y + 1, n)), ivec2(n));
+#ifdef LAYERS
+    choose_layer(lo, hi);
+#endif
     vec3 flux = vec3(0.0);
     float area = 0.0;
     // Flux-weighted sums, and plain ones for a cluster that receives no light (it emits
@@ -90,8 +168,11 @@ void main() {
             if (n4.w == 0.0) continue;
             vec4 p4 = texelFetch(u_position, ivec2(x, y), 0);
             vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
-            float w = f.r + f.g + f.b;
             flux += f;
+#ifdef LAYERS
+            if (!kept(p4.xyz)) continue;
+#endif
+            float w = f.r + f.g + f.b;
             area += p4.w;
             position_w += w * p4.xyz;
             vec3 normal = mean_normal(n4);

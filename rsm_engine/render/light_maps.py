@@ -37,6 +37,11 @@ MID_MAP_MIN = 512
 NEAR_SHARE = 1.0
 # the levels whose clusters emit their normals' spread (rsm_reduce.frag); a study switch
 NORMAL_SPREAD = ("rsm_local", "rsm_mid", "rsm_global")
+# rsm_reduce.frag: a cluster whose mean floats in front of a member (several layers: a
+# pole's edge and the floor far behind it) takes the shape of the layer with most of its
+# flux, a layer being the members within LAYER_PLANE sizes of its brightest member's plane
+# ({}: the mean of all, as before 2026-12-24; docs/design.md "Clusters of several layers")
+LAYERS = {"LAYERS": 1, "LAYER_PLANE": 2.0}
 SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
 
 
@@ -181,7 +186,8 @@ def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
             reduced = device.targets.target(name, (edge, edge), LIGHT_MAP_FORMATS[:3])
             program = device.programs.get("fullscreen.vert", "rsm_reduce.frag",
                                           **({"NORMAL_SPREAD": 1, "SPREAD_AREAS": float(SPREAD_AREAS)}
-                                             if name in NORMAL_SPREAD else {}))
+                                             if name in NORMAL_SPREAD else {}),
+                                          **LAYERS)
             set_uniforms(program, u_coarse_size=edge)
             device.targets.draw_fullscreen(program, reduced, u_position=source.textures[0],
                                            u_normal=source.textures[1],

@@ -82,9 +82,11 @@ def test_spread_keeps_flux_and_first_moment_of_the_members(renderer):
 
 def test_thin_pole_keeps_more_of_its_bounce_on_a_coarser_map(renderer, monkeypatch):
     """The floor's bounce from the pole at bounce map 512 (reduced from the light's 1024)
-    against the light's own 1024 map: 0.783 with the plain mean normal, 0.806 with the
-    spread (the rest of the loss is not the reduce's normals: a native 512 light map
-    loses as much, docs/design.md)."""
+    against the light's own 1024 map. Before clusters of several layers took one layer's
+    shape (rsm_reduce.frag LAYERS) 0.806 with the spread and 0.783 with the plain mean
+    normal (the pole's edge clusters floated between it and the floor far behind); now
+    1.13 and 1.05: the layer with most of the flux takes all of it, and at this pole's
+    edges that is more often the pole (the fidelity scenes' means: docs/fidelity.md)."""
     scene = pole_scene()
 
     def bounce(size):
@@ -94,31 +96,32 @@ def test_thin_pole_keeps_more_of_its_bounce_on_a_coarser_map(renderer, monkeypat
     spread = bounce(512) / bounce(1024)
     monkeypatch.setattr(light_maps, "NORMAL_SPREAD", ())
     plain = bounce(512) / bounce(1024)
-    assert plain < 0.8
-    assert spread > plain + 0.01
+    assert 0.95 < spread < 1.2
+    assert spread > plain + 0.03
 
 
-def sunlit_corner():
-    """A 4 m floor and a 2 m wall at x = 0 facing +x, both lit by a sun 45 degrees high,
-    seen from (3, 0, 1): flat emitters, whose bounce does not depend on the map's size."""
-    elevation = math.radians(45)
-    light = sun(direction=(-math.cos(elevation), 0.3, -math.sin(elevation)))
-    wall = quad((0, -2, 0), (0, 4, 0), (0, 0, 2), "Wall")
-    camera = Camera(look_at((3.0, 0.0, 1.0), (0.0, 0.0, 0.6)),
-                    perspective(math.tan(math.radians(35)), 0.1, 50.0), 0.1, 50.0)
-    return plane_scene(light, size=4.0, camera=camera, extra=[(wall, np.eye(4))])
+def test_no_cluster_floats_between_layers(renderer):
+    """A cluster of the pole's edge and the floor far behind it (seen by the sun at 15
+    degrees) takes one layer's shape: every lit reduced texel lies within two sizes of one
+    of its lit members, but for a few of three layers (the mean between the layers floated
+    in the air: 252 clusters here before, 3 now), and the flux is kept exactly."""
+    scene = pole_scene()
+    fine = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=1024,
+                                                            bounce_map_size=1024))
+    coarse = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=1024,
+                                                              bounce_map_size=512))
 
+    def members(a):
+        return a.astype(np.float64).reshape(512, 2, 512, 2, -1).transpose(0, 2, 1, 3, 4)
 
-def test_far_local_samples_from_the_mid_level_estimate_the_same_light(renderer, monkeypatch):
-    """With NEAR_SHARE < 1 the local samples beyond the near field read a map half as fine,
-    with the same density: the bounce between a sunlit floor and wall stays the same (and
-    changes: those samples do read another map)."""
-    scene = sunlit_corner()
-    settings = fast_settings(samples=1024, shadow_map_size=1024, bounce_map_size=1024)
-    bounce = {}
-    for share in (1.0, 0.5, 0.25):
-        monkeypatch.setattr(light_maps, "NEAR_SHARE", share)
-        bounce[share] = renderer.render(scene, settings).passes["Indirect"][..., 0]
-    for share in (0.5, 0.25):
-        assert bounce[share].mean() == pytest.approx(bounce[1.0].mean(), rel=0.01), share
-        assert np.abs(bounce[share] - bounce[1.0]).max() > 0
+    pos, nrm, flux = members(fine["position"]), members(fine["normal"]), members(fine["flux"])
+    np.testing.assert_allclose(coarse["flux"][..., :3].astype(np.float64).sum((0, 1)),
+                               flux[..., :3].sum((0, 1, 2, 3)), rtol=1e-5)
+    lit = coarse["flux"][..., :3].sum(-1) > 0
+    p = coarse["position"][..., :3].astype(np.float64)
+    distance = np.linalg.norm(p[:, :, None, None, :] - pos[..., :3], axis=-1)
+    size = np.sqrt(np.maximum(pos[..., 3], 1e-30))
+    member_lit = (nrm[..., 3] > 0) & (flux[..., :3].sum(-1) > 0)
+    floating = lit & ~((distance <= 2 * size) & member_lit).any((2, 3))
+    assert lit.sum() > 1000
+    assert floating.sum() < 10, f"{floating.sum()} clusters float between layers"

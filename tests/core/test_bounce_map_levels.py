@@ -125,3 +125,29 @@ def test_no_cluster_floats_between_layers(renderer):
     floating = lit & ~((distance <= 2 * size) & member_lit).any((2, 3))
     assert lit.sum() > 1000
     assert floating.sum() < 10, f"{floating.sum()} clusters float between layers"
+
+
+def sunlit_corner():
+    """A 4 m floor and a 2 m wall at x = 0 facing +x, both lit by a sun 45 degrees high,
+    seen from (3, 0, 1): flat emitters, whose bounce does not depend on the map's size."""
+    elevation = math.radians(45)
+    light = sun(direction=(-math.cos(elevation), 0.3, -math.sin(elevation)))
+    wall = quad((0, -2, 0), (0, 4, 0), (0, 0, 2), "Wall")
+    camera = Camera(look_at((3.0, 0.0, 1.0), (0.0, 0.0, 0.6)),
+                    perspective(math.tan(math.radians(35)), 0.1, 50.0), 0.1, 50.0)
+    return plane_scene(light, size=4.0, camera=camera, extra=[(wall, np.eye(4))])
+
+
+def test_far_local_samples_from_the_mid_level_estimate_the_same_light(renderer, monkeypatch):
+    """With NEAR_SHARE < 1 the local samples beyond the near field read a map half as fine,
+    with the same density: the bounce between a sunlit floor and wall stays the same (and
+    changes: those samples do read another map)."""
+    scene = sunlit_corner()
+    settings = fast_settings(samples=1024, shadow_map_size=1024, bounce_map_size=1024)
+    bounce = {}
+    for share in (1.0, 0.5, 0.25):
+        monkeypatch.setattr(light_maps, "NEAR_SHARE", share)
+        bounce[share] = renderer.render(scene, settings).passes["Indirect"][..., 0]
+    for share in (0.5, 0.25):
+        assert bounce[share].mean() == pytest.approx(bounce[1.0].mean(), rel=0.01), share
+        assert np.abs(bounce[share] - bounce[1.0]).max() > 0

@@ -7,8 +7,10 @@ Scenes (numpy, rendered by the core): the demo Cornell box (spot), the halo room
 light's cube map, boxes on the floor: tests/devkit/bounce_scenes.py), the sun room. "before"
 is the core with issue 14's changes switched back: screen-space occlusion, the shift from
 one linear form, 3 of 4 grid samples enough to interpolate, sin and cos per local sample
-(indirect.STUDY_DEFINES; rendering the demo box so is bit-identical to the commit before
-them), no raised counts for small frames, and the clamped cosine of a cluster's mean
+(indirect.STUDY_DEFINES; rendering the demo box so was bit-identical to the commit before
+them; the interpolation's knots on the samples, the bounce's albedo and the bounce map's
+split layers of 2026-12-24 are not switched back: they change the frame, not these stages'
+work), no raised counts for small frames, and the clamped cosine of a cluster's mean
 normal (CLAMPED_COSINE, with light_maps.NORMAL_SPREAD off: no normal spread). Variants are rendered round-robin, each once
 to warm up (shader compiles, the voxel grid), so a change of the shared host's load hits
 all alike; the table shows each stage's fastest run in ms (the voxel grid is built in the

@@ -40,7 +40,7 @@ layout(location = 0) out vec4 out_direct;      // shadowed radiance (diffuse + g
 layout(location = 1) out vec4 out_unshadowed;  // radiance ignoring shadows
 #endif
 #ifdef FILM
-layout(location = 2) out vec2 out_luminance;   // shadowed, unshadowed
+layout(location = 2) out vec2 out_luminance;   // shadowed; unshadowed and without the cone
 #endif
 #if defined(GLOSSY) && defined(FILM)
 layout(location = 3) out vec4 out_glossy;
@@ -195,6 +195,34 @@ vec3 shade(SurfaceSample s, Footprint f, bool sharp, out vec3 unshadowed, out ve
     return radiance * shadow;
 }
 
+#ifdef FILM
+// The spot's cone mask at x as emitter_light() applies it; 1 for the other lights.
+float cone_mask(vec3 x) {
+    if (u_light_type != LIGHT_SPOT) return 1.0;
+    vec3 to_x = x - u_light_pos;
+    float dist = max(length(to_x), 1e-6);
+#ifdef CONE_EMITTER
+    return spot_mask_over_disc(dot(to_x, u_light_dir) / dist, u_emitter_radius / dist);
+#else
+    return spot_mask(dot(to_x, u_light_dir) / dist);
+#endif
+}
+
+// The luminance of the light ignoring shadows and the spot's cone, whose edge the film's
+// test then sees as a shadow's (film_edges.frag): the unshadowed light over the mask
+// (linear in it), or outside the cone that light again with the cone off.
+float uncone_luminance(SurfaceSample s, vec3 unshadowed) {
+    const vec3 luma = vec3(0.2126, 0.7152, 0.0722);
+    float m = s.hit ? cone_mask(s.position) : 1.0;
+    if (m > 0.0) return dot(unshadowed, luma) / m;
+    vec3 diffuse, glossy;
+    g_cone_off = true;
+    emitter_light(s, view_direction(s.position), diffuse, glossy);
+    g_cone_off = false;
+    return dot(diffuse + glossy, luma);
+}
+#endif
+
 void main() {
     vec3 unshadowed = vec3(0.0);
     vec3 glossy = vec3(0.0);
@@ -230,7 +258,7 @@ void main() {
 #endif
 #ifdef FILM
     const vec3 luma = vec3(0.2126, 0.7152, 0.0722);
-    out_luminance = vec2(dot(direct, luma), dot(unshadowed, luma));
+    out_luminance = vec2(dot(direct, luma), uncone_luminance(s, unshadowed));
 #endif
 #ifdef GLOSSY
     out_glossy = vec4(glossy, covered);

@@ -15,8 +15,15 @@ uniform float u_spot_cos_half;   // cos(spot_size / 2)
 uniform float u_spot_smooth;     // 1 / ((1 - cos_half) * spot_blend), 0 for a hard edge
 uniform float u_depth_range;     // light-space depth that maps to moment depth 1
 
+#ifdef FILM  // direct.frag's light for the film's edge test, as if the spot had no cone
+bool g_cone_off = false;
+#endif
+
 // Blender's spot cone: smoothstep over the blend fraction of the cosine range.
 float spot_mask(float cos_angle) {
+#ifdef FILM
+    if (g_cone_off) return 1.0;
+#endif
     if (cos_angle <= u_spot_cos_half) return 0.0;
     if (u_spot_smooth <= 0.0) return 1.0;
     return smoothstep(0.0, 1.0, (cos_angle - u_spot_cos_half) * u_spot_smooth);

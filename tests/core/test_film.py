@@ -10,7 +10,7 @@ from rsm_engine.render import Instance, Material, Scene, Settings, World
 from rsm_engine.render import renderer as renderer_module
 from rsm_engine.render.film import (CELL_POINTS, ROOKS, blackman_harris, pixel_weights,
                                     plan_film, sample_cells, sample_offsets)
-from tests.core.helpers import fast_settings, plane_scene, quad, sun, top_camera
+from tests.core.helpers import fast_settings, plane_scene, quad, spot, sun, top_camera
 
 N = 64  # the top camera spans 4 m over N px
 BH = (0.35875, 0.48829, 0.14128, 0.01168)
@@ -213,6 +213,25 @@ def test_a_hard_shadow_edge_has_the_films_edge_profile(renderer):
     point = renderer.render(scene, fast_settings(indirect_strength=0.0, resolution=(N, N),
                                                  shadow_map_size=4096))
     assert np.abs(point.passes["Direct"][N // 2, :, 0] / lit - expected).max() > 0.2
+
+
+def test_a_hard_spot_cone_edge_has_the_films_edge_profile(renderer):
+    """A hard spot's cone edge (Blend 0) on a Lambertian floor: its pixels are flagged as a
+    shadow edge's are (the edge test sees the light without the cone), so the row across
+    it follows the window: over the row rms 0.004, worst 0.03 (unflagged, the filtered
+    centres alone: 0.026, 0.19)."""
+    shift, height = 0.3, 2.0
+    row_y = 0.5 * 4.0 / N  # the middle row's centre, m
+    edge_x = shift * 4.0 / N
+    rows = {}
+    for size in (90.0, 170.0):  # the hard cone, and one whose edge is out of the frame
+        light = spot((edge_x - height, row_y, height), size_deg=size, blend=0.0, power=500.0)
+        settings = film_settings(indirect_strength=0.0, resolution=(N, N))
+        rows[size] = renderer.render(plane_scene(light), settings).passes["Direct"][N // 2, :, 0]
+    row = rows[90.0] / rows[170.0]  # the cone's share, the light's falloff divided out
+    expected = filtered_half_plane(0.0, shift)[N // 2]  # lit where x < shift
+    err = row - expected
+    assert np.sqrt(np.mean(err ** 2)) <= 0.01 and np.abs(err).max() <= 0.06
 
 
 # -- the passes ------------------------------------------------------------------------------

@@ -154,6 +154,28 @@ class Film:
         return 2 * math.ceil(reach) - 1 if self.scale == 1 else 2 * math.ceil(reach) + 1
 
 
+MAX_SHARE_TABLE = 4096  # floats of film_splat.frag's table; larger films compute the shares
+
+
+def splat_shares(film: Film) -> np.ndarray:
+    """film_splat.frag's table: for a render pixel at sub-position (sx, sy) of its output
+    pixel q and an output pixel p = q + (ox, oy) its splat reaches, each sample's share of
+    the pixel's weight in p, the window at the sample's position over the sum at all of
+    them (equal shares where the window is 0 at every one), laid out as
+    [sy][sx][oy + h][ox + h][k] with h = splat_size // 2."""
+    n, scale, size = film.samples, film.scale, film.splat_size
+    half = size // 2
+    sub = (np.arange(scale) + 0.5) / scale - 0.5  # the pixel's centre from q's, output px
+    rel = sub[:, None] - np.arange(-half, half + 1)[None, :]  # (sub, o): centre from p's
+    dx = rel[:, :, None] + film.offsets[None, None, :, 0] / scale  # (sx, ox, k)
+    dy = rel[:, :, None] + film.offsets[None, None, :, 1] / scale  # (sy, oy, k)
+    w = (blackman_harris(dy, film.filter_size)[:, None, :, None, :]
+         * blackman_harris(dx, film.filter_size)[None, :, None, :, :])  # (sy, sx, oy, ox, k)
+    total = w.sum(axis=-1, keepdims=True)
+    shares = np.where(total > 0.0, w / np.where(total > 0.0, total, 1.0), 1.0 / n)
+    return shares.astype(np.float32).reshape(-1)
+
+
 def plan_film(samples, filter_size, scale, warn) -> Film | None:
     """The film of these settings, or None: one sample at each pixel centre, unfiltered
     (``samples`` 1, or a filter of width 0)."""

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
-from .film import MAX_FILM_SAMPLES
+from .film import MAX_FILM_SAMPLES, MAX_SHARE_TABLE, splat_shares
 from .frame import LIGHT_ATTACHMENTS
 from .targets import additive, bind_textures, set_uniforms
 
@@ -69,11 +69,15 @@ def resolve_light_passes(device: Device, frame: Frame, composited: Composited,
 def _splat(device, frame, edges, resolved, centres, samples):
     """What the listed pixels' extra samples add, onto the filtered centres."""
     film = frame.film
+    shares = splat_shares(film)
+    table = {"SHARE_TABLE": len(shares)} if len(shares) <= MAX_SHARE_TABLE else {}
     program = device.programs.get("film_splat.vert", "film_splat.frag", TAPS=film.taps,
-                                  **frame.outputs_define())
+                                  **frame.outputs_define(), **table)
     offsets = np.zeros((MAX_FILM_SAMPLES, 2), np.float32)
     offsets[:film.samples] = film.offsets
     set_uniforms(program, **_filter_uniforms(film), u_offsets=offsets.tobytes(),
+                 u_shares=shares.tobytes() if table else None,
+                 u_splat_half=film.splat_size // 2,
                  u_samples=film.samples, u_rows=edges.rows,
                  u_output_size=np.array(frame.output_size, np.float64))
     names = ("combined", "direct", "indirect", "aux")

@@ -9,7 +9,7 @@ import pytest
 from rsm_engine.render import Instance, Material, Scene, Settings, World
 from rsm_engine.render import renderer as renderer_module
 from rsm_engine.render.film import (CELL_POINTS, ROOKS, blackman_harris, pixel_weights,
-                                    plan_film, sample_cells, sample_offsets)
+                                    plan_film, sample_cells, sample_offsets, splat_shares)
 from tests.core.helpers import fast_settings, plane_scene, quad, spot, sun, top_camera
 
 N = 64  # the top camera spans 4 m over N px
@@ -112,6 +112,27 @@ def test_pixel_weights_are_the_window_integrated_over_each_pixel(width, scale):
         assert bh_integral(centre - 0.5 / scale, centre + 0.5 / scale, width) < 1e-9
 
 
+@pytest.mark.parametrize("samples,width,scale", [(8, 1.5, 1), (9, 1.5, 1), (16, 2.5, 1),
+                                                  (8, 1.5, 2), (5, 1.5, 4)])
+def test_splat_shares_are_the_window_at_each_sample_over_their_sum(samples, width, scale):
+    """film_splat.frag's table, at every render pixel position inside its output pixel and
+    every output pixel its splat reaches: the window at each sample over the sum at all."""
+    film = plan_film(samples, width, scale, print)
+    size, half = film.splat_size, film.splat_size // 2
+    table = splat_shares(film).reshape(scale, scale, size, size, samples)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        sx, sy = rng.integers(scale, size=2)
+        ox, oy = rng.integers(-half, half + 1, size=2)
+        # the render pixel's centre from the output pixel p's, in output px
+        centre = (np.array([sx, sy]) + 0.5) / scale - 0.5 - np.array([ox, oy])
+        d = centre + film.offsets / scale
+        w = blackman_harris(d[:, 0], width) * blackman_harris(d[:, 1], width)
+        expected = w / w.sum() if w.sum() > 0 else np.full(samples, 1.0 / samples)
+        np.testing.assert_allclose(table[sy, sx, oy + half, ox + half], expected, atol=1e-6)
+    np.testing.assert_allclose(table.sum(axis=-1), 1.0, atol=1e-5)
+
+
 def test_one_sample_or_no_width_plan_no_film():
     assert plan_film(1, 1.5, 1, print) is None
     assert plan_film(8, 0.0, 1, print) is None
@@ -194,6 +215,20 @@ def test_supersampling_keeps_the_films_edge(renderer, expected_edges):
     assert res.passes["Combined"].shape == (N, N, 4)
     rms, _, _ = edge_errors(res.passes["Combined"][..., 0], expected_edges[edge])
     assert rms <= 0.025
+
+
+@pytest.mark.parametrize("width,scale", [(1.5, 1), (3.0, 2)])
+def test_the_splats_table_and_its_computed_shares_agree(renderer, monkeypatch, width, scale):
+    """Films whose table would be too long compute the shares in film_splat.frag: the
+    same frame either way."""
+    from rsm_engine.render import film_resolve
+    scene, settings = half_plane(*EDGES[4]), film_settings(resolution=(N, N), antialiasing=scale,
+                                                           filter_size=width)
+    table = renderer.render(scene, settings).passes["Combined"]
+    monkeypatch.setattr(film_resolve, "MAX_SHARE_TABLE", 0)
+    computed = renderer.render(scene, settings).passes["Combined"]
+    np.testing.assert_allclose(table, computed, atol=1e-5)
+    assert np.abs(table - np.round(table)).max() > 0.1  # an edge was splatted
 
 
 # -- shadow edges ----------------------------------------------------------------------------

@@ -12,13 +12,13 @@ from ..render.scene import Settings
 ADDON_PACKAGE = __package__.rpartition(".rsm_engine.blender")[0]
 
 # Bumped whenever a setting is renamed or changes meaning; see version_update.py.
-SETTINGS_VERSION = 10  # 2: the Direct, Indirect and Shadow passes became optional;
+SETTINGS_VERSION = 11  # 2: the Direct, Indirect and Shadow passes became optional;
 # 3: soft shadows from the lights' sizes; 4: indirect_resolution renamed indirect_downscale;
 # 5: the film's anti-aliasing samples (8) and a 1-texel default shadow blur;
 # 6: the bounce's occlusion through a voxel grid (occlusion_method);
 # 9: the viewport variants set the first frame after a change (the viewport refines to
 # the render settings at rest); 10: shadows of area and spot lights from 16 views over the
-# emitter (soft_shadow_samples)
+# emitter (soft_shadow_samples); 11: 9 anti-aliasing samples by default (8 before)
 
 _DEFAULTS = Settings()
 # Viewport variants of render settings, for the Rendered viewport's first frame after a

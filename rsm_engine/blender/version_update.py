@@ -37,6 +37,8 @@ def _upgrade(scene, version):
         _first_frame_from_refined(scene.rsm_vsm)
     if version < 10:  # one shadow map from the light's centre (PCSS): keep their look
         scene.rsm_vsm.soft_shadow_samples = 1
+    if version < 11 and not scene.rsm_vsm.is_property_set("film_samples"):
+        scene.rsm_vsm.film_samples = 8  # the default was 8 anti-aliasing samples
     return properties.SETTINGS_VERSION
 
 

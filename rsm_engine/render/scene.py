@@ -323,8 +323,9 @@ class Settings:
     soft_shadow_samples: int = 16
     light_bleed_reduction: float = 0.2
     min_variance: float = 1e-6
-    film_samples: int = 8  # samples a pixel where edges are (film.py); 1: the centre only,
-    # unfiltered (the viewport's first frame, files from before the film)
+    film_samples: int = 9  # samples a pixel where edges are (film.py); 1: the centre only,
+    # unfiltered (the viewport's first frame, files from before the film). 9, not 8: nine
+    # rooks keep the centre on their own middle row and column (docs/fidelity.md)
     filter_size: float = 1.5  # px, Blender's render.filter_size: the film's
     # Blackman-Harris window reaches this far from the pixel centre along each axis
     antialiasing: int = 1  # supersampling: render pixels per output pixel and axis (1-4)

@@ -68,7 +68,7 @@ def test_to_settings_maps_scene_and_caps_previews(addon):
         ((30, 20), 400, 2048, True, True)
     pv = to_settings(s, scene.render, 30, 20, preview=True)
     assert (pv.samples, pv.shadow_map_size, pv.debug_rsm, pv.indirect_downscale,
-            pv.antialiasing, pv.film_samples) == (64, 512, False, 2, 1, 8)
+            pv.antialiasing, pv.film_samples) == (64, 512, False, 2, 1, 9)
     # The film's filter is Blender's own Film > Filter Size; its samples ours, per use.
     scene.render.filter_size = 2.25
     s.film_samples, s.viewport_film_samples = 5, 3
@@ -184,6 +184,17 @@ def test_version_update_upgrades_old_settings(addon):
     s.soft_shadow_samples = 9
     vu.do_versions(None)  # a current file keeps its count
     assert s.soft_shadow_samples == 9
+    # Up to version 10 the film took 8 samples by default: such files keep 8 where they
+    # never set the count (a count they set stays theirs); new scenes take 9.
+    assert s.bl_rna.properties["film_samples"].default == 9
+    for setting, kept in ((None, 8), (12, 12)):
+        if setting is None:
+            s.property_unset("film_samples")
+        else:
+            s.film_samples = setting
+        s.settings_version = 10
+        vu.do_versions(None)
+        assert s.film_samples == kept and s.settings_version == props.SETTINGS_VERSION
 
 
 def test_blender_panels_shown_for_our_engine(addon):

@@ -153,7 +153,8 @@ def expected_edges():
 
 def test_a_silhouette_has_the_films_edge_profile(renderer, expected_edges):
     """Across straight silhouettes at 7 angles and sub-pixel offsets the pixels follow the
-    window's (rms 0.028 over the edge pixels at 8 samples, the 8 rooks' own error; one
+    window's (rms 0.022 over the edge pixels at the default 9 samples, worst 0.085, the
+    9 rooks' own error; 8 rooks, whose centre is moved off their strata: 0.034, 0.131; one
     sample a pixel 0.2), and off the edge (the window under 0.1% there) the value is."""
     errors = []
     for edge, expected in expected_edges.items():
@@ -161,9 +162,9 @@ def test_a_silhouette_has_the_films_edge_profile(renderer, expected_edges):
         image = image.passes["Combined"][..., 0]
         rms, worst, band = edge_errors(image, expected)
         errors.append(rms)
-        assert worst <= 0.16, edge
+        assert worst <= 0.12, edge
         np.testing.assert_allclose(image[~band], np.round(expected[~band]), atol=2e-3)
-    assert np.sqrt(np.mean(np.square(errors))) <= 0.035
+    assert np.sqrt(np.mean(np.square(errors))) <= 0.027
     point = renderer.render(half_plane(*EDGES[3]), fast_settings(resolution=(N, N)))
     assert edge_errors(point.passes["Combined"][..., 0], expected_edges[EDGES[3]])[0] >= 0.15
 

@@ -140,3 +140,19 @@ def test_contact_shadow_under_the_resting_sphere_is_nearly_as_dark_as_cycles(add
     assert contact.sum() >= 40
     assert darkness == pytest.approx(1.0, abs=0.03)
     assert y[contact].mean() <= 1.15 * y_ref[contact].mean()
+
+
+CORNELL_MAX = 0.015  # issue 13's target; measured 0.0144
+
+
+def test_cornell_direct_light_meets_the_films_target(addon):
+    """cornell_spot direct-only, our default frame against Cycles' filtered one: within
+    issue 13's 0.015 (measured 0.0144). 0.0170 with 8 samples and the spot's cone edge
+    unflagged (film_edges.frag sees the cone as a shadow now: 0.0167), 0.0167 → 0.0144
+    with 9 rooks; 70% of the squared error is on pixels the surface test flags
+    (Suzanne's silhouette, the box's creases)."""
+    ref = R.reference("cornell_spot", RES, "direct_aa")
+    ours = direct_only("cornell_spot")
+    err = M.rrmse(ours, ref)
+    print(f"cornell_spot direct-only rRMSE {err:.4f}")
+    assert err <= CORNELL_MAX, f"cornell_spot direct-only rRMSE {err:.4f} vs direct_aa"

@@ -339,8 +339,8 @@ def glossy_attachment(frame) -> int:
 class Accumulators:
     """The targets the passes add each light into, cleared once a frame."""
 
-    direct: Target  # direct light; with Frame.unshadowed the unshadowed light too (1),
-    # with the film the luminances of both (2); with Frame.glossy_output the shadowed
+    direct: Target  # direct light; with Frame.unshadowed the unshadowed light too (1; with
+    # the film for Combined alone a byte, unread), with the film the luminances of both (2); with Frame.glossy_output the shadowed
     # light's glossy part (GLOSSY_ATTACHMENT); with Frame.sharp, last, the sharp highlights
     # and their centroids (SHARP_FORMATS). The gathers' irradiance; with voxel occlusion
     # attachment 1 holds the marched samples' light (all, visible), which the denoise turns
@@ -354,8 +354,12 @@ def clear_accumulators(device: Device, frame: Frame) -> Accumulators:
     glossy = [(4, "f4")] if frame.glossy_output else []
     if frame.film is not None:  # and the luminances of both, for the film's edge test
         sharp = SHARP_FORMATS if frame.sharp else []
-        direct = pool.target("direct_film" + "_glossy" * bool(glossy) + "_sharp" * bool(sharp),
-                             size, [(4, "f4"), (4, "f4"), (2, "f4")] + glossy + sharp)
+        # The unshadowed light itself is read for the Shadow pass only (ALL_OUTPUTS): for
+        # Combined alone a byte a pixel stands in for it, which direct.frag writes unread.
+        unshadowed = (4, "f4") if frame.all_outputs else (1, "f1")
+        direct = pool.target("direct_film" + "_glossy" * bool(glossy) + "_sharp" * bool(sharp)
+                             + "_lean" * (not frame.all_outputs),
+                             size, [(4, "f4"), unshadowed, (2, "f4")] + glossy + sharp)
     elif frame.unshadowed:
         direct = pool.target("direct_all" + "_glossy" * bool(glossy), size,
                              [(4, "f4"), (4, "f4")] + glossy)

@@ -133,6 +133,17 @@ def test_splat_shares_are_the_window_at_each_sample_over_their_sum(samples, widt
     np.testing.assert_allclose(table.sum(axis=-1), 1.0, atol=1e-5)
 
 
+def test_the_lists_pixels_are_those_marked_in_raster_order():
+    """pixel_list's word-at-a-time scan finds what np.nonzero does, at any frame size."""
+    from rsm_engine.render.pixel_list import _marked_pixels
+    rng = np.random.default_rng(5)
+    for shape in ((1080, 1920), (7, 13), (1, 1), (3, 5), (128, 128)):
+        for share in (0.0, 0.014, 0.5, 1.0):
+            marked = rng.random(shape) < share
+            for got, expected in zip(_marked_pixels(marked), np.nonzero(marked)):
+                np.testing.assert_array_equal(got, expected)
+
+
 def test_one_sample_or_no_width_plan_no_film():
     assert plan_film(1, 1.5, 1, print) is None
     assert plan_film(8, 0.0, 1, print) is None

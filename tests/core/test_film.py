@@ -9,8 +9,8 @@ import pytest
 from rsm_engine.render import Instance, Material, Scene, Settings, World
 from rsm_engine.render import renderer as renderer_module
 from rsm_engine.render.film import (CELL_POINTS, ROOKS, blackman_harris, pixel_weights,
-                                    plan_film, sample_cells, sample_offsets)
-from tests.core.helpers import fast_settings, plane_scene, quad, sun, top_camera
+                                    plan_film, sample_cells, sample_offsets, splat_shares)
+from tests.core.helpers import fast_settings, plane_scene, quad, spot, sun, top_camera
 
 N = 64  # the top camera spans 4 m over N px
 BH = (0.35875, 0.48829, 0.14128, 0.01168)
@@ -112,6 +112,38 @@ def test_pixel_weights_are_the_window_integrated_over_each_pixel(width, scale):
         assert bh_integral(centre - 0.5 / scale, centre + 0.5 / scale, width) < 1e-9
 
 
+@pytest.mark.parametrize("samples,width,scale", [(8, 1.5, 1), (9, 1.5, 1), (16, 2.5, 1),
+                                                  (8, 1.5, 2), (5, 1.5, 4)])
+def test_splat_shares_are_the_window_at_each_sample_over_their_sum(samples, width, scale):
+    """film_splat.frag's table, at every render pixel position inside its output pixel and
+    every output pixel its splat reaches: the window at each sample over the sum at all."""
+    film = plan_film(samples, width, scale, print)
+    size, half = film.splat_size, film.splat_size // 2
+    table = splat_shares(film).reshape(scale, scale, size, size, samples)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        sx, sy = rng.integers(scale, size=2)
+        ox, oy = rng.integers(-half, half + 1, size=2)
+        # the render pixel's centre from the output pixel p's, in output px
+        centre = (np.array([sx, sy]) + 0.5) / scale - 0.5 - np.array([ox, oy])
+        d = centre + film.offsets / scale
+        w = blackman_harris(d[:, 0], width) * blackman_harris(d[:, 1], width)
+        expected = w / w.sum() if w.sum() > 0 else np.full(samples, 1.0 / samples)
+        np.testing.assert_allclose(table[sy, sx, oy + half, ox + half], expected, atol=1e-6)
+    np.testing.assert_allclose(table.sum(axis=-1), 1.0, atol=1e-5)
+
+
+def test_the_lists_pixels_are_those_marked_in_raster_order():
+    """pixel_list's word-at-a-time scan finds what np.nonzero does, at any frame size."""
+    from rsm_engine.render.pixel_list import _marked_pixels
+    rng = np.random.default_rng(5)
+    for shape in ((1080, 1920), (7, 13), (1, 1), (3, 5), (128, 128)):
+        for share in (0.0, 0.014, 0.5, 1.0):
+            marked = rng.random(shape) < share
+            for got, expected in zip(_marked_pixels(marked), np.nonzero(marked)):
+                np.testing.assert_array_equal(got, expected)
+
+
 def test_one_sample_or_no_width_plan_no_film():
     assert plan_film(1, 1.5, 1, print) is None
     assert plan_film(8, 0.0, 1, print) is None
@@ -132,7 +164,8 @@ def expected_edges():
 
 def test_a_silhouette_has_the_films_edge_profile(renderer, expected_edges):
     """Across straight silhouettes at 7 angles and sub-pixel offsets the pixels follow the
-    window's (rms 0.028 over the edge pixels at 8 samples, the 8 rooks' own error; one
+    window's (rms 0.022 over the edge pixels at the default 9 samples, worst 0.085, the
+    9 rooks' own error; 8 rooks, whose centre is moved off their strata: 0.034, 0.131; one
     sample a pixel 0.2), and off the edge (the window under 0.1% there) the value is."""
     errors = []
     for edge, expected in expected_edges.items():
@@ -140,9 +173,9 @@ def test_a_silhouette_has_the_films_edge_profile(renderer, expected_edges):
         image = image.passes["Combined"][..., 0]
         rms, worst, band = edge_errors(image, expected)
         errors.append(rms)
-        assert worst <= 0.16, edge
+        assert worst <= 0.12, edge
         np.testing.assert_allclose(image[~band], np.round(expected[~band]), atol=2e-3)
-    assert np.sqrt(np.mean(np.square(errors))) <= 0.035
+    assert np.sqrt(np.mean(np.square(errors))) <= 0.027
     point = renderer.render(half_plane(*EDGES[3]), fast_settings(resolution=(N, N)))
     assert edge_errors(point.passes["Combined"][..., 0], expected_edges[EDGES[3]])[0] >= 0.15
 
@@ -196,6 +229,20 @@ def test_supersampling_keeps_the_films_edge(renderer, expected_edges):
     assert rms <= 0.025
 
 
+@pytest.mark.parametrize("width,scale", [(1.5, 1), (3.0, 2)])
+def test_the_splats_table_and_its_computed_shares_agree(renderer, monkeypatch, width, scale):
+    """Films whose table would be too long compute the shares in film_splat.frag: the
+    same frame either way."""
+    from rsm_engine.render import film_resolve
+    scene, settings = half_plane(*EDGES[4]), film_settings(resolution=(N, N), antialiasing=scale,
+                                                           filter_size=width)
+    table = renderer.render(scene, settings).passes["Combined"]
+    monkeypatch.setattr(film_resolve, "MAX_SHARE_TABLE", 0)
+    computed = renderer.render(scene, settings).passes["Combined"]
+    np.testing.assert_allclose(table, computed, atol=1e-5)
+    assert np.abs(table - np.round(table)).max() > 0.1  # an edge was splatted
+
+
 # -- shadow edges ----------------------------------------------------------------------------
 def test_a_hard_shadow_edge_has_the_films_edge_profile(renderer):
     """A sun straight down past a hidden half-plane blocker: the floor's shadow edge, with
@@ -213,6 +260,25 @@ def test_a_hard_shadow_edge_has_the_films_edge_profile(renderer):
     point = renderer.render(scene, fast_settings(indirect_strength=0.0, resolution=(N, N),
                                                  shadow_map_size=4096))
     assert np.abs(point.passes["Direct"][N // 2, :, 0] / lit - expected).max() > 0.2
+
+
+def test_a_hard_spot_cone_edge_has_the_films_edge_profile(renderer):
+    """A hard spot's cone edge (Blend 0) on a Lambertian floor: its pixels are flagged as a
+    shadow edge's are (the edge test sees the light without the cone), so the row across
+    it follows the window: over the row rms 0.004, worst 0.03 (unflagged, the filtered
+    centres alone: 0.026, 0.19)."""
+    shift, height = 0.3, 2.0
+    row_y = 0.5 * 4.0 / N  # the middle row's centre, m
+    edge_x = shift * 4.0 / N
+    rows = {}
+    for size in (90.0, 170.0):  # the hard cone, and one whose edge is out of the frame
+        light = spot((edge_x - height, row_y, height), size_deg=size, blend=0.0, power=500.0)
+        settings = film_settings(indirect_strength=0.0, resolution=(N, N))
+        rows[size] = renderer.render(plane_scene(light), settings).passes["Direct"][N // 2, :, 0]
+    row = rows[90.0] / rows[170.0]  # the cone's share, the light's falloff divided out
+    expected = filtered_half_plane(0.0, shift)[N // 2]  # lit where x < shift
+    err = row - expected
+    assert np.sqrt(np.mean(err ** 2)) <= 0.01 and np.abs(err).max() <= 0.06
 
 
 # -- the passes ------------------------------------------------------------------------------

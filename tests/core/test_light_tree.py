@@ -71,15 +71,16 @@ def errors(renderer, request):
 
 
 def test_tree_keeps_the_exhaustive_mean(errors):
-    # measured (spot, point): mean error +0.004, +0.004 with the tree; -0.030, -0.082
-    # uniform (its global samples read the coarse level, whose near field is weaker)
+    # measured (spot, point): mean error +0.003, +0.004 with the tree; -0.004, +0.013
+    # uniform (-0.030, -0.082 before the bounce map's layers: its global samples read the
+    # coarse level, whose near field was weaker)
     assert abs(errors[True].mean()) < 0.015
-    assert abs(errors[False].mean()) < 0.12
+    assert abs(errors[False].mean()) < 0.05
 
 
 def test_tree_cuts_the_floor_noise(errors):
-    # measured (spot, point): rms error 0.0082, 0.0105 with the tree; 0.0462, 0.0972
-    # uniform (5.6 and 9.3 times less)
+    # measured (spot, point): rms error 0.0081, 0.0105 with the tree; 0.0287, 0.0521
+    # uniform (3.5 and 5.0 times less)
     rms = {on: float(np.sqrt((e ** 2).mean())) for on, e in errors.items()}
-    assert rms[True] < 0.025, rms
-    assert rms[True] < 0.3 * rms[False], rms
+    assert rms[True] < 0.02, rms
+    assert rms[True] < 0.45 * rms[False], rms

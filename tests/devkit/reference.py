@@ -134,21 +134,25 @@ def configure_cycles(sc, kind="onebounce", samples=64, seed=1, denoise=False,
     c.min_light_bounces = c.min_transparent_bounces = 0
 
 
-def render_to_array(sc=None, keep=None) -> tuple[np.ndarray, float]:
+def render_to_array(sc=None, keep=None, light_passes=False) -> tuple[np.ndarray, float]:
     """Render the current scene with its engine; return (linear RGB float32 (H,W,3), seconds).
 
     The render result is written as a 32-bit float EXR (linear, no view transform) and read
-    back as float pixels. With `keep`, the EXR is moved there instead of deleted.
+    back as float pixels. With `keep`, the EXR is moved there instead of deleted. With
+    `light_passes`, the light passes are written too (an uncompressed multi-layer EXR) and
+    the indirect light is returned (`read_indirect`, the module docstring).
     """
     sc = sc or bpy.context.scene
     fd, path = tempfile.mkstemp(suffix=".exr", prefix="fidelity_", dir=keep and Path(keep).parent)
     os.close(fd)
     try:
         set_exr_output(sc, path)
+        if light_passes:
+            set_light_passes_output(sc)
         t0 = time.perf_counter()
         bpy.ops.render.render(write_still=True)
         seconds = time.perf_counter() - t0
-        px = read_exr(path)
+        px = read_indirect(path) if light_passes else read_exr(path)
         if keep:
             os.replace(path, keep)
         return px, seconds
@@ -217,36 +221,19 @@ def render_reference(name: str, resolution: int, kind: str, settings=None, keep=
         sc.cycles.pixel_filter_type = KINDS[kind]["pixel_filter"]  # BOX is always 1 px
     if "filter_width" in KINDS[kind]:
         sc.cycles.filter_width = KINDS[kind]["filter_width"]
-    if KINDS[kind].get("passes"):
-        return render_indirect_to_array(sc, keep=keep)
-    return render_to_array(sc, keep=keep)
+    return render_to_array(sc, keep=keep, light_passes=KINDS[kind].get("passes", False))
 
 
-def render_indirect_to_array(sc, keep=None) -> tuple[np.ndarray, float]:
-    """Render with the light passes on; return (the indirect light, seconds), keeping the
-    multi-layer EXR at `keep` if given (see the module docstring)."""
+def set_light_passes_output(sc):
     layer = sc.view_layers[0]
     for light in LIGHT_PASSES:
         for part in ("direct", "indirect", "color"):
             setattr(layer, f"use_pass_{light.lower()}_{part}", True)
-    fd, path = tempfile.mkstemp(suffix=".exr", prefix="fidelity_", dir=keep and Path(keep).parent)
-    os.close(fd)
-    try:
-        set_exr_output(sc, path)
-        if hasattr(sc.render.image_settings, "media_type"):  # Blender 5.0
-            sc.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
-        sc.render.image_settings.file_format = "OPEN_EXR_MULTILAYER"
-        sc.render.image_settings.exr_codec = "NONE"  # what exr.py reads
-        t0 = time.perf_counter()
-        bpy.ops.render.render(write_still=True)
-        seconds = time.perf_counter() - t0
-        px = read_indirect(path)
-        if keep:
-            os.replace(path, keep)
-        return px, seconds
-    finally:
-        if os.path.exists(path):
-            os.remove(path)
+    s = sc.render.image_settings
+    if hasattr(s, "media_type"):  # Blender 5.0
+        s.media_type = "MULTI_LAYER_IMAGE"
+    s.file_format = "OPEN_EXR_MULTILAYER"
+    s.exr_codec = "NONE"  # what exr.py reads
 
 
 def read_indirect(path) -> np.ndarray:

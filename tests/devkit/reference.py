@@ -75,6 +75,13 @@ AA_FILTER_WIDTH = 1.5  # px, Blender's default filter_size / Cycles' filter_widt
 # angles) at 2048: two seeds of onebounce_aa differ by 0.0107, so each has about 0.0076;
 # 1024 left 0.0086 in direct_aa alone (~200 s for onebounce_aa on the loaded host).
 BASE_SAMPLES = {"point_room": 1024, "halo_room": 1024, "disk_wall": 2048}
+# One kind of one scene whose render at its scene's cap is noisier than what it judges:
+# spheres_spot's metal 0.1 sphere holds a 1-2 px highlight of a 0.1 m spot in a near-mirror
+# lobe, where Cycles' filtered pixels are heavy-tailed. direct_aa at 4096: ten seeds differ
+# from the mean of the others by 0.006-0.036 frame rRMSE (seed 1: 0.032; that sphere's
+# energy 59.3-65.1); at 131072 two seeds differ by 0.011. At 524288 (~80 s, most pixels stop
+# early) seed 1 is 0.008 from the mean of two other seeds at 131072 (their own ~0.006).
+KIND_SAMPLES = {("spheres_spot", "direct_aa"): 524288}
 REFERENCE = dict(threshold=0.0015, min_samples=64, seed=1)
 
 
@@ -92,7 +99,7 @@ def reference_settings(name: str, resolution: int, kind: str = "onebounce") -> d
         base = INDIRECT_SAMPLES.get(name, INDIRECT_BASE)
         samples = max(64, int(base * (128 / resolution) ** 2))
         return dict(threshold=None, min_samples=0, seed=REFERENCE["seed"], samples=samples)
-    base = BASE_SAMPLES.get(name, 4096)
+    base = KIND_SAMPLES.get((name, kind), BASE_SAMPLES.get(name, 4096))
     return dict(REFERENCE, samples=max(64, int(base * (128 / resolution) ** 2)))
 
 

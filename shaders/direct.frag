@@ -267,9 +267,6 @@ void main() {
     vec2 offset = vec2(0.0);
     float spread2 = 0.0;
     vec3 energy = sharp ? pixel_glossy(s, f, offset, spread2) * shadow : vec3(0.0);
-    // A small light's highlight is a core and GGX's long tails, for which the spread's
-    // second-order term overshoots (spheres_spot 0.019 -> 0.028): the centroid alone.
-    if (sharp && pixel_highlight_is_small(s, f)) spread2 = 0.0;
     float weight = dot(energy, luma);
     out_sharp = vec4(energy, weight);
     out_sharp_centroid = vec4(weight * offset, weight * spread2, 0.0);

@@ -105,10 +105,7 @@ float reflection_change(SurfaceSample s, Footprint f, vec3 r0, vec2 axis, vec3 d
 // Whether the lobes are sharper than `lobes` widths across a region `side` pixels wide,
 // where the reflection can meet the light (a sharp sphere's rim cannot): the reflected
 // direction within the emitter's radius, the turn and a few lobe widths of it.
-// With `small`, the highlight itself must be that much smaller than the region: the
-// emitter's angular radius counts with the lobe's width.
-bool lobes_are_sharp(SurfaceSample s, vec3 v, Footprint f, float side, float lobes,
-                     bool small) {
+bool lobes_are_sharp(SurfaceSample s, vec3 v, Footprint f, float side, float lobes) {
     vec3 r0 = reflect(-v, s.normal);
     float change = max(reflection_change(s, f, r0, vec2(1.0, 0.0), f.dndx, side),
                        reflection_change(s, f, r0, vec2(0.0, 1.0), f.dndy, side));
@@ -117,7 +114,6 @@ bool lobes_are_sharp(SurfaceSample s, vec3 v, Footprint f, float side, float lob
     float spread;
     vec3 l = light_direction(s.position, spread);
     float radius = asin(spread);
-    if (small && change <= lobes * (alpha + radius)) return false;
     float reach = radius + change + FOOTPRINT_REACH * alpha;
     return acos(clamp(dot(r0, l), -1.0, 1.0)) < reach;
 }
@@ -125,7 +121,7 @@ bool lobes_are_sharp(SurfaceSample s, vec3 v, Footprint f, float side, float lob
 // Whether the lobes are sharper than the share: their light is then its mean over the
 // share's points (footprint_glossy), not the value at the sample.
 bool footprint_is_sharp(SurfaceSample s, vec3 v, Footprint f) {
-    return u_cell_count > 1 && lobes_are_sharp(s, v, f, u_cell_side, FOOTPRINT_LOBES, false);
+    return u_cell_count > 1 && lobes_are_sharp(s, v, f, u_cell_side, FOOTPRINT_LOBES);
 }
 
 vec3 footprint_glossy(SurfaceSample s, Footprint f) {
@@ -147,12 +143,7 @@ const float SHARP_LOBES = 4.0;
 const int SHARP_GRID = 16;  // points per axis over the pixel
 
 bool pixel_is_sharp(SurfaceSample s, Footprint f) {
-    return lobes_are_sharp(s, view_direction(s.position), f, 1.0, SHARP_LOBES, false);
-}
-
-// A highlight smaller than the pixel, not just a sharp lobe (a small light's reflection).
-bool pixel_highlight_is_small(SurfaceSample s, Footprint f) {
-    return lobes_are_sharp(s, view_direction(s.position), f, 1.0, SHARP_LOBES, true);
+    return lobes_are_sharp(s, view_direction(s.position), f, 1.0, SHARP_LOBES);
 }
 
 bool pixel_is_sharp(ivec2 px) {  // the film's samples ask about their centre

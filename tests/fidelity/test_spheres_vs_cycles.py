@@ -23,7 +23,9 @@ from tests.devkit.scenes import spheres  # noqa: E402
 
 RES = 128
 FRAME_MAX = 0.03  # issue 15 (point-sampled 0.0056 / 0.0127, filtered 0.019 / 0.0087)
-FILM_FRAME_MAX = {"spheres_spot": 0.025, "spheres_area": 0.012}  # the film (0.0187, 0.0087)
+# the film (0.0155, 0.0082; spheres_spot against its 524288-cap reference, reference.py
+# KIND_SAMPLES, whose own noise is ~0.006 there)
+FILM_FRAME_MAX = {"spheres_spot": 0.02, "spheres_area": 0.012}
 SPHERE_MAX = 0.03  # each sphere of roughness >= 0.2 (worst measured 0.026, filtered)
 PEAK_PIXELS = 1  # the peak's position, in pixels (either axis)
 PEAK_VALUE = 0.10  # its value, relative, for roughness >= 0.2

@@ -8,8 +8,8 @@ default frame (the film, with extra samples at edges and highlights) against Cyc
 Blackman-Harris film (`direct_aa`). The near-mirror metal sphere of roughness 0.1 under the
 0.1 m spot has a highlight a fraction of a pixel wide: point samples gave 1.6x Cycles'
 filtered peak and the frame 0.31; each sample's share of the pixel, 0.073; the highlight's
-energy splatted at its centroid (direct.frag SHARP, sharp_splat.frag), 0.019 (the area
-light's rows 0.0087 with the spread's term). Every sphere of roughness >= 0.2 is held to the
+energy splatted at its centroid (direct.frag SHARP, sharp_splat.frag), with the spread's
+term 0.0065 (the area light's rows 0.0082). Every sphere of roughness >= 0.2 is held to the
 highlight targets.
 """
 import pytest
@@ -23,9 +23,9 @@ from tests.devkit.scenes import spheres  # noqa: E402
 
 RES = 128
 FRAME_MAX = 0.03  # issue 15 (point-sampled 0.0056 / 0.0127, filtered 0.019 / 0.0087)
-# the film (0.0155, 0.0082; spheres_spot against its 524288-cap reference, reference.py
+# the film (0.0065, 0.0082; spheres_spot against its 524288-cap reference, reference.py
 # KIND_SAMPLES, whose own noise is ~0.006 there)
-FILM_FRAME_MAX = {"spheres_spot": 0.02, "spheres_area": 0.012}
+FILM_FRAME_MAX = {"spheres_spot": 0.012, "spheres_area": 0.012}
 SPHERE_MAX = 0.03  # each sphere of roughness >= 0.2 (worst measured 0.026, filtered)
 PEAK_PIXELS = 1  # the peak's position, in pixels (either axis)
 PEAK_VALUE = 0.10  # its value, relative, for roughness >= 0.2

@@ -16,8 +16,9 @@ if TYPE_CHECKING:
 
 # A study switch, off: the global samples are drawn uniformly over the map. On, it takes
 # the waffle off the floors of area_mesh and spheres_area and lowers the bounce's error
-# on 10 of the 12 scenes, but costs the frame about 30% more CPU at 1080p (docs/design.md
-# "The global samples' light tree"), over the bounce's budget of 1.25x.
+# on 7 of the 12 scenes, but the bounce then costs 1.38x (sun room) / 1.29x (Cornell) its
+# time before issue 14 at 1080p, against 1.21x / 1.09x without it (docs/design.md "The
+# global samples' light tree"), over the bounce's budget of 1.25x.
 ENABLED = False
 EDGE_2D, EDGE_CUBE = 8, 4  # clusters per map edge: 64 on a 2D map, 96 on a cube map
 # The tree's samples read the bounce map, as the local ones do (False: the global level,

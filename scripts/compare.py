@@ -272,8 +272,10 @@ def write_report(a, names, results, breakdowns, md_imgs, have_ours, have_flip):
          "where the cap is a quarter). *Direct*: direct-only rRMSE against "
          f"`{kind_off}`; *indirect*: (one-bounce - direct-only) against Cycles' indirect "
          f"light passes (`{R.INDIRECT_OF[kind_on]}`: Diffuse, Glossy and Transmission Indirect "
-         f"times their Color, {R.reference_settings(names[0], a.res, R.INDIRECT_OF[kind_on])['samples']} "
-         "samples in every pixel: the same quantity as the two renders' difference, without "
+         "times their Color, "
+         + ", ".join(f"{n}: {R.reference_settings(n, a.res, R.INDIRECT_OF[kind_on])['samples']}"
+                     for n in names)
+         + " samples in every pixel: the same quantity as the two renders' difference, without "
          "their direct light's noise and adaptive stop). "
          + ("*FLIP*: mean LDR-FLIP of the sRGB pictures at the strip's exposure; *indirect "
             "FLIP 4x*: of the indirect-only pictures at 4x that exposure. "

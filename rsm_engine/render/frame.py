@@ -340,11 +340,11 @@ class Accumulators:
     """The targets the passes add each light into, cleared once a frame."""
 
     direct: Target  # direct light; with Frame.unshadowed the unshadowed light too (1; with
-    # the film for Combined alone a byte, unread), with the film the luminances of both (2); with Frame.glossy_output the shadowed
-    # light's glossy part (GLOSSY_ATTACHMENT); with Frame.sharp, last, the sharp highlights
-    # and their centroids (SHARP_FORMATS). The gathers' irradiance; with voxel occlusion
-    # attachment 1 holds the marched samples' light (all, visible), which the denoise turns
-    # into the visible share.
+    # the film for Combined alone a byte, unread), with the film the luminances of both
+    # (2); with Frame.glossy_output the shadowed light's glossy part (GLOSSY_ATTACHMENT);
+    # with Frame.sharp, last, the sharp highlights and their centroids (SHARP_FORMATS).
+    # The gathers' irradiance; with voxel occlusion attachment 1 holds the marched
+    # samples' light (all, visible), which the denoise turns into the visible share.
     full: Target  # at full resolution: the dense gather, or the listed pixels
     grid: Target | None  # on the coarse grid, when interpolating
 

@@ -63,7 +63,8 @@ def read_passes(path) -> dict[str, np.ndarray]:
         x0, y0, x1, y1 = struct.unpack("<4i", attrs["dataWindow"][1])
         chans = _channels(attrs["channels"][1])
         height, width = y1 - y0 + 1, x1 - x0 + 1
-        parts.append((y0, width, chans, {n: np.empty((height, width), np.float32) for n, _ in chans}))
+        planes = {n: np.empty((height, width), np.float32) for n, _ in chans}
+        parts.append((y0, width, chans, planes))
     chunks = sum(p[3][p[2][0][0]].shape[0] for p in parts)
     at += 8 * chunks  # the offset tables: chunks follow them in order
     for _ in range(chunks):

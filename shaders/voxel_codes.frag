@@ -13,6 +13,12 @@ void main() {
     ivec2 t = ivec2(gl_FragCoord.xy);
     int group = t.x / u_counts.x;  // voxels 8 group ... 8 group + 7 along z
     int x = t.x - group * u_counts.x;
+#ifdef VOXEL_ROW_SHIFT
+    int row = t.y / u_counts.y;
+    t.y -= row * u_counts.y;
+    group += row << VOXEL_ROW_SHIFT;
+    if (8 * group >= u_counts.z) { out_codes = 0u; return; }  // the last row's unused end
+#endif
     int z = 8 * group;
     uint codes = 0u;
     uint counts[8] = uint[8](0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);

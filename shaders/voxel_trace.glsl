@@ -16,7 +16,14 @@ uniform ivec3 u_grid_counts;  // voxels along x, y, z (multiples of 8)
 uniform int u_voxel_steps;
 
 int voxel_code(ivec3 v) {
+#ifdef VOXEL_ROW_SHIFT  // large grids: the groups in rows (voxels.GridBox.row_shift)
+    int group = v.z >> 3;
+    ivec2 t = ivec2(v.x + u_grid_counts.x * (group & ((1 << VOXEL_ROW_SHIFT) - 1)),
+                    v.y + u_grid_counts.y * (group >> VOXEL_ROW_SHIFT));
+    uint word = texelFetch(u_voxels, t, 0).r;
+#else
     uint word = texelFetch(u_voxels, ivec2(v.x + u_grid_counts.x * (v.z >> 3), v.y), 0).r;
+#endif
     return int((word >> uint(4 * (v.z & 7))) & 15u);
 }
 

@@ -99,7 +99,7 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
     define = dict(cube_define(maps.view), **frame.sample_pass_define(), **tree_define,
                   **STUDY_DEFINES)
     if voxels is not None:
-        define["VOXELS"] = 1
+        define.update(VOXELS=1, **voxels.defines())
         uniforms.update(voxels.uniforms(), **_march_uniforms(frame))
         textures.update(voxels.textures())
     with additive(device.ctx):

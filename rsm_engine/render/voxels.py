@@ -61,9 +61,14 @@ class GridBox:
     lo: np.ndarray
     voxel: float
     counts: tuple  # (n_x, n_y, n_z), multiples of 8
+    # The codes' texture holds 2^row_shift groups of 8 z slices a row of n_x texels: all
+    # n_z / 8 in one row where the texture is that wide (row_shift None), else in rows of
+    # n_y texels stacked (a 512-voxel cube's one row is 32768 texels; llvmpipe and most
+    # GPUs take 16384).
+    row_shift: int | None = None
 
     @classmethod
-    def around(cls, bounds, resolution: int) -> GridBox:
+    def around(cls, bounds, resolution: int, max_texture: int = 16384) -> GridBox:
         lo, hi = (np.asarray(b, np.float64) for b in bounds)
         extent = hi - lo
         longest = max(float(extent.max()), 1e-6)
@@ -73,7 +78,20 @@ class GridBox:
         counts = tuple(int(min(n, 8 * math.ceil((e / voxel + 2 * MARGIN) / 8)))
                        for e in extent)
         centre = (lo + hi) / 2
-        return cls(centre - voxel * np.array(counts) / 2, voxel, counts)
+        return cls(centre - voxel * np.array(counts) / 2, voxel, counts,
+                   _row_shift(counts, max_texture))
+
+    @property
+    def codes_size(self) -> tuple:
+        """The codes' texture (width, height) in texels."""
+        nx, ny, nz = self.counts
+        if self.row_shift is None:
+            return nx * nz // 8, ny
+        per_row = 1 << self.row_shift
+        return nx * per_row, ny * -(-(nz // 8) // per_row)
+
+    def defines(self) -> dict:
+        return {} if self.row_shift is None else {"VOXEL_ROW_SHIFT": self.row_shift}
 
     @property
     def extent(self) -> np.ndarray:
@@ -95,6 +113,9 @@ class VoxelGrid:
     def textures(self) -> dict:
         return dict(u_voxels=self.codes)
 
+    def defines(self) -> dict:
+        return self.box.defines()
+
     @property
     def nbytes(self) -> int:
         return self.codes.width * self.codes.height * 4
@@ -103,7 +124,10 @@ class VoxelGrid:
         """The codes as an int array [x, y, z] (tests): 0 a set voxel, c > 0 the levels
         0 ... c - 1 empty there."""
         nx, ny, nz = self.box.counts
-        words = np.frombuffer(self.codes.read(), np.uint32).reshape(ny, nz // 8, nx)
+        width, height = self.box.codes_size
+        words = np.frombuffer(self.codes.read(), np.uint32).reshape(height // ny, ny,
+                                                                      width // nx, nx)
+        words = words.transpose(1, 0, 2, 3).reshape(ny, -1, nx)[:, :nz // 8]
         nibbles = (words[..., None] >> (4 * np.arange(8, dtype=np.uint32))) & 15
         return nibbles.transpose(2, 0, 1, 3).reshape(nx, ny, nz).astype(np.int32)
 
@@ -136,7 +160,8 @@ class VoxelCache:
         return next(reversed(self._grids.values()), None)
 
     def get(self, device: Device, frame: Frame, geometry: Geometry) -> VoxelGrid:
-        box = GridBox.around(geometry.bounds, frame.voxel_resolution)
+        box = GridBox.around(geometry.bounds, frame.voxel_resolution,
+                             int(device.ctx.info["GL_MAX_TEXTURE_SIZE"]))
         casters = tuple(b.key for b in geometry.casters)
         key = (casters, tuple(box.lo), box.voxel, box.counts)
         grid = self._grids.pop(key, None)
@@ -156,6 +181,16 @@ class VoxelCache:
         for grid in self._grids.values():
             grid.release()
         self._grids.clear()
+
+
+def _row_shift(counts, max_texture: int) -> int | None:
+    nx, ny, nz = counts
+    if nx * nz // 8 <= max_texture:
+        return None
+    shift = int(math.floor(math.log2(max_texture // nx)))
+    if ny * -(-(nz // 8) >> shift) > max_texture:  # (nx, ny, nz <= 512 never get here)
+        raise VoxelError(f"a voxel grid of {nx}x{ny}x{nz} does not fit this GPU's textures")
+    return shift
 
 
 # -- the build -----------------------------------------------------------------------------
@@ -250,7 +285,7 @@ def build_grid(device: Device, casters, box: GridBox, gl: GlCalls | None = None)
             _reduce(build, draws[axis], fbo, columns)
             _transpose(build, reduced, counts, axis, stack)
         _dilate(build, levels, stack, counts)
-        grid = VoxelGrid(box, build.keep(_codes(build, levels, counts)))
+        grid = VoxelGrid(box, build.keep(_codes(build, levels, box)))
     finally:
         build.release()
     return grid
@@ -296,14 +331,14 @@ def _transpose(build: _Build, reduced, counts, axis, level0_fbo):
         build.fullscreen(program, level0_fbo, **{f"u_part{i}": t for i, t in enumerate(parts)})
 
 
-def _codes(build: _Build, levels, counts):
-    nx, ny, nz = counts
-    codes = build.ctx.texture((nx * nz // 8, ny), 1, dtype="u4")
+def _codes(build: _Build, levels, box: GridBox):
+    codes = build.ctx.texture(box.codes_size, 1, dtype="u4")
     codes.filter = (moderngl.NEAREST, moderngl.NEAREST)
     fbo = build.ctx.framebuffer([codes])
     build.made += [codes, fbo]
-    program = build.device.programs.get("fullscreen.vert", "voxel_codes.frag")
-    _set(program, u_counts=tuple(counts), u_levels_count=len(RADII))
+    program = build.device.programs.get("fullscreen.vert", "voxel_codes.frag",
+                                        **box.defines())
+    _set(program, u_counts=tuple(box.counts), u_levels_count=len(RADII))
     build.fullscreen(program, fbo, u_levels=levels)
     return codes
 

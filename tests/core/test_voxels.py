@@ -46,13 +46,13 @@ def thin_things(n) -> Scene:
                  lights=[spot((0, 0, 3))])
 
 
-def build(renderer, scene, n):
+def build(renderer, scene, n, max_texture=16384):
     ctx = renderer._context()
     batches, bounds = renderer.geometry.prepare(scene)
     device = Device(ctx, renderer.programs, renderer.targets, renderer.geometry,
                     renderer.voxels)
     try:
-        return V.build_grid(device, batches, V.GridBox.around(bounds, n))
+        return V.build_grid(device, batches, V.GridBox.around(bounds, n, max_texture))
     finally:
         renderer.geometry.end_frame()
 
@@ -178,7 +178,7 @@ void main() {
 def march(renderer, grid, a, b, loop=1):
     """voxel_trace.glsl's visibility of each segment a[i] -> b[i] (64 x 64 of them)."""
     ctx = renderer._context()
-    source = G.load_source("voxel_trace.glsl")[0] + PROBE
+    source = G.load_source("voxel_trace.glsl", grid.defines())[0] + PROBE
     program = ctx.program(vertex_shader=G.load_source("fullscreen.vert")[0],
                           fragment_shader=source)
     made = [program]
@@ -244,6 +244,40 @@ def test_march_agrees_with_a_dense_march_of_the_same_grid(renderer):
             assert (marched != dense).mean() < 0.003, loop
     finally:
         grid.release()
+
+
+def test_a_grid_wider_than_the_textures_lies_in_rows(renderer):
+    """A grid whose codes would not fit one row of the GPU's textures (a 512-voxel cube:
+    32768 texels; llvmpipe takes 16384) stacks its z groups in rows: the same voxels, the
+    same levels, the same marches as one row."""
+    wide = build(renderer, blocked_wall(), 128)
+    rows = build(renderer, blocked_wall(), 128, max_texture=4 * 128 + 1)
+    try:
+        assert wide.box.row_shift is None and rows.box.row_shift == 2
+        assert rows.codes.width <= 513 < wide.codes.width and rows.codes.height > 128
+        np.testing.assert_array_equal(rows.empty_levels(), wide.empty_levels())
+        assert rows.read().sum() > 1000  # the floor, the wall and the block are there
+        rng = np.random.default_rng(2)
+        n = 64 * 64
+        a = np.stack([np.full(n, -1.95), rng.uniform(-1, 1, n), rng.uniform(0.1, 1.9, n)], 1)
+        b = np.stack([rng.uniform(0.4, 2.0, n), rng.uniform(-1, 1, n), np.full(n, 0.05)], 1)
+        np.testing.assert_array_equal(march(renderer, rows, a, b), march(renderer, wide, a, b))
+    finally:
+        wide.release()
+        rows.release()
+
+
+def test_voxel_resolution_512_renders_a_cube_shaped_room(renderer):
+    """Voxel Resolution's maximum on a room as tall as it is wide: its grid (512 cubed)
+    needs the rows on this GPU, and gives the bounce of a 256 grid within a few percent."""
+    scene = blocked_wall()
+    scene.meshes[1] = quad((-2, -1, 0), (0, 2, 0), (0, 0, 4), "Wall")  # 4 x 2 x 4 m
+    out = {n: renderer.render(scene, fast_settings(resolution=(64, 48), samples=64,
+                                                   voxel_resolution=n)).passes["Indirect"]
+           for n in (256, 512)}
+    box_ = renderer.voxels.grid.box
+    assert box_.counts[0] == box_.counts[2] == 512
+    assert abs(out[512].mean() / out[256].mean() - 1) < 0.05 and out[256].mean() > 0
 
 
 def wall_sums(renderer, scene, **settings):

@@ -12,6 +12,14 @@
 // low. The share bounds the window in the picture, not in grid cells: at small frames a
 // grid cell is a large piece of the scene and the narrow window stays.
 //
+// Each tap's weight also falls with its normal's angle to x's: full within TAP_COS_FULL
+// (2.6 degrees), none past TAP_COS_NONE (8.1). The irradiance of a curved surface turns with
+// its normal, steeply where the light comes from near its horizon (a face turned from the
+// floor that lights it, a crease), and the same-surface test's 26 degrees let a small
+// frame's window mix normals across much of a head: Suzanne's faces turned up from the
+// floor were 1.1-1.25x Cycles' (docs/fidelity.md "The denoise's normals"). On flat
+// surfaces every tap keeps its weight.
+//
 // With VISIBILITY (voxel occlusion) the gathers also hold their marched samples' light, all
 // and visible (indirect.frag); the window sums both over the same taps, and the result is
 // the window's irradiance times the visible share of all its pixels' marched samples; with
@@ -44,6 +52,10 @@ vec3 n;
 float tolerance;
 
 vec2 marched;  // the tap's marched samples' light: all, visible
+float tap_weight;  // the tap's normal's weight (TAP_COS_*)
+
+const float TAP_COS_FULL = 0.999;
+const float TAP_COS_NONE = 0.99;
 
 // Source pixel q's irradiance and its distance to x, if it was gathered on x's surface.
 bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
@@ -57,6 +69,7 @@ bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
     vec3 nq = tested_normal(texelFetch(g_normal, gq, 0));
     vec3 delta = texelFetch(g_position, gq, 0).xyz - x;
     if (!same_surface(nq, n, delta, tolerance, true)) return false;
+    tap_weight = clamp((dot(nq, n) - TAP_COS_NONE) / (TAP_COS_FULL - TAP_COS_NONE), 0.0, 1.0);
     value = e.rgb;
     distance = length(delta);
 #ifdef VISIBILITY
@@ -108,7 +121,7 @@ void main() {
                 whole = false;
                 continue;
             }
-            float w = weight(i, j, h);
+            float w = weight(i, j, h) * tap_weight;
             sum += w * e;
             seen += w * marched;
             total += w;
@@ -127,7 +140,7 @@ void main() {
                     whole = false;
                     break;
                 }
-                float w = weight(i, j, wide);
+                float w = weight(i, j, wide) * tap_weight;
                 wide_sum += w * e;
                 wide_seen += w * marched;
                 wide_total += w;

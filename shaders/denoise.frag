@@ -13,7 +13,7 @@
 // grid cell is a large piece of the scene and the narrow window stays.
 //
 // Each tap's weight also falls with its normal's angle to x's: full within TAP_COS_FULL
-// (2.6 degrees), none past TAP_COS_NONE (8.1). The irradiance of a curved surface turns with
+// (5.7 degrees), none past TAP_COS_NONE (18.2). The irradiance of a curved surface turns with
 // its normal, steeply where the light comes from near its horizon (a face turned from the
 // floor that lights it, a crease), and the same-surface test's 26 degrees let a small
 // frame's window mix normals across much of a head: Suzanne's faces turned up from the
@@ -54,8 +54,8 @@ float tolerance;
 vec2 marched;  // the tap's marched samples' light: all, visible
 float tap_weight;  // the tap's normal's weight (TAP_COS_*)
 
-const float TAP_COS_FULL = 0.999;
-const float TAP_COS_NONE = 0.99;
+const float TAP_COS_FULL = 0.995;
+const float TAP_COS_NONE = 0.95;
 
 // Source pixel q's irradiance and its distance to x, if it was gathered on x's surface.
 bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {

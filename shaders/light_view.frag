@@ -2,6 +2,17 @@
 // and the VSM moments, all float32.
 #include "lights.glsl"
 #include "surface.glsl"
+#ifdef POLYGON_EMITTER
+// An area light's flux on a patch from the whole emitter (its projected solid angle times
+// its radiance), as the direct light takes it: the light's centre as a point with the
+// emitter's cosine overstates the patches near it, 8% under a 0.8 m square at 1.6 m and
+// 5.6% 0.5 m aside, which lit the objects' bounce as much too brightly (area_mesh:
+// docs/fidelity.md "The bounce map's flux under an area light").
+#include "area_lights.glsl"
+uniform vec3 u_emitter_radiance;  // light_views.emitter_uniforms
+uniform vec3 u_emitter_u;
+uniform vec3 u_emitter_v;
+#endif
 #ifdef SPECULAR
 uniform vec3 u_rsm_weight;  // the diffuse weight per unit base colour (material_table.py)
 #endif
@@ -64,7 +75,13 @@ void main() {
 #else
     vec3 albedo = base_color(v_uv);
 #endif
+#ifdef POLYGON_EMITTER
+    vec3 flux = albedo * u_emitter_radiance * area
+              * area_light_projected(v_world, n, u_light_pos, u_light_dir, u_emitter_u,
+                                     u_emitter_v, POLYGON_EMITTER);
+#else
     vec3 flux = albedo * light_intensity_at(w, sqrt(dist2)) * measure;
+#endif
 
     float d = moment_depth(v_world);
     float dx = dFdx(d);

@@ -12,7 +12,8 @@ import moderngl
 import numpy as np
 
 from .brdf_tables import brdf_textures
-from .light_views import LightView, light_size, light_view, uses_cube
+from .light_views import (LightView, emitter, emitter_define, emitter_uniforms, light_size,
+                          light_view, uses_cube)
 from .targets import set_uniforms
 from .uniforms import light_uniforms, set_material
 
@@ -114,8 +115,15 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     the next light's); with ``keep``, a cube light's moments go to a cube map of their own
     named after it, which the film's second direct pass reads (renderer.py)."""
     view = light_view(light, geometry.bounds, shadow_map_edge(frame, light))
+    # an area light's flux from the whole emitter (light_view.frag), as its direct light
+    polygon = emitter(light) == "POLYGON"
     program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
-                                  **frame.material_define(), **frame.surface_define())
+                                  **frame.material_define(), **frame.surface_define(),
+                                  **(emitter_define(light) if polygon else {}))
+    if polygon:
+        emitted = emitter_uniforms(light)
+        set_uniforms(program, **{k: emitted[k] for k in
+                                 ("u_emitter_radiance", "u_emitter_u", "u_emitter_v")})
     # closures set up per pixel need Cycles' tables
     tables = brdf_textures(device) if frame.pixel_closures else None
     set_uniforms(program, **light_uniforms(view, frame.settings), u_texel_size=view.texel_size,

@@ -11,7 +11,8 @@ one linear form, 3 of 4 grid samples enough to interpolate, sin and cos per loca
 them; the interpolation's knots on the samples, the bounce's albedo and the bounce map's
 split layers of 2026-12-24 are not switched back: they change the frame, not these stages'
 work), no raised counts for small frames, and the clamped cosine of a cluster's mean
-normal (CLAMPED_COSINE, with light_maps.NORMAL_SPREAD off: no normal spread). "now, light tree" is the study switch light_tree.ENABLED on. Variants are rendered round-robin, each once
+normal (CLAMPED_COSINE, with light_maps.NORMAL_SPREAD off: no normal spread). "now, light tree" is the study switch light_tree.ENABLED on;
+"now, denoise blind to normals" the denoise without its taps' normal weights (NORMAL_BLIND). Variants are rendered round-robin, each once
 to warm up (shader compiles, the voxel grid), so a change of the shared host's load hits
 all alike; the table shows each stage's fastest run in ms (the voxel grid is built in the
 warm-up frame and kept: its build is shown separately) and the bounce's stages
@@ -40,6 +41,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "before": (dict(occlusion_method="SCREEN", small_frame_boost=False), BEFORE),
     "now (voxels)": ({}, {}),
     "now, light tree": ({}, dict(TREE_ON=1)),
+    "now, denoise blind to normals": ({}, dict(NORMAL_BLIND=1)),
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),

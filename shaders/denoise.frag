@@ -69,7 +69,11 @@ bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
     vec3 nq = tested_normal(texelFetch(g_normal, gq, 0));
     vec3 delta = texelFetch(g_position, gq, 0).xyz - x;
     if (!same_surface(nq, n, delta, tolerance, true)) return false;
+#ifdef NORMAL_BLIND  // scripts/bench_indirect.py: the denoise before its normal weights
+    tap_weight = 1.0;
+#else
     tap_weight = clamp((dot(nq, n) - TAP_COS_NONE) / (TAP_COS_FULL - TAP_COS_NONE), 0.0, 1.0);
+#endif
     value = e.rgb;
     distance = length(delta);
 #ifdef VISIBILITY

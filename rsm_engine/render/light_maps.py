@@ -26,6 +26,9 @@ if TYPE_CHECKING:
 LIGHT_MAP_FORMATS = ((4, "f4"), (4, "f4"), (4, "f4"), (2, "f4"))
 RSM_ATTACHMENTS = ("position", "normal", "flux")
 MIN_MAP_EDGE = 16
+# An area light's flux on each patch from its whole emitter (light_view.frag's
+# POLYGON_EMITTER); False, a study switch: from its centre as a point, as before 2026-12-24.
+EMITTER_FLUX = True
 KEPT_PREFIX = "kept_moments/"  # the pool's names of moments kept for a second direct pass
 GLOBAL_MAP_DIVISOR = 4  # the global samples' map is this many times coarser than the local's
 # The local samples beyond the near field read a map half as fine as the bounce map, but
@@ -116,7 +119,7 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     named after it, which the film's second direct pass reads (renderer.py)."""
     view = light_view(light, geometry.bounds, shadow_map_edge(frame, light))
     # an area light's flux from the whole emitter (light_view.frag), as its direct light
-    polygon = emitter(light) == "POLYGON"
+    polygon = EMITTER_FLUX and emitter(light) == "POLYGON"
     program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
                                   **frame.material_define(), **frame.surface_define(),
                                   **(emitter_define(light) if polygon else {}))

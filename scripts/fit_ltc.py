@@ -10,6 +10,7 @@ Tables (principled.BrdfTables documents the layouts):
   cosine and z = sqrt((eta - 1) / (eta + 1)), for the diffuse layering weight;
 - ltc (n x n x 4): M^-1 entries per (t = sqrt(1 - cos_nv), roughness); ltc_amp (n x n x 4):
   the lobe's albedo E, its Fresnel moments s5, s6, and the fit's relative L1 error.
+(The file's `bounce_share` table is scripts/fit_bounce_share.py's; kept when rewriting.)
 
     .venv/bin/python scripts/fit_ltc.py            # writes shaders/brdf_tables.npz (32^2)
     .venv/bin/python scripts/fit_ltc.py --size 64 --out /tmp/t.npz
@@ -242,9 +243,14 @@ def main(argv=None):
     e, eavg, ior_s = cycles_tables()
     print(f"albedo tables: {time.perf_counter() - t0:.0f} s", flush=True)
     ltc, amp = fit_ltc(args.size)
+    # scripts/fit_bounce_share.py's table stays as it was
+    kept = {}
+    if args.out.exists():
+        with np.load(args.out) as old:
+            kept = {k: old[k] for k in old.files if k == "bounce_share"}
     np.savez_compressed(args.out, ggx_e=e.astype(np.float32), ggx_eavg=eavg.astype(np.float32),
                         ior_s=ior_s.astype(np.float32), ltc=ltc.astype(np.float32),
-                        ltc_amp=amp.astype(np.float32))
+                        ltc_amp=amp.astype(np.float32), **kept)
     print(f"wrote {args.out} in {time.perf_counter() - t0:.0f} s")
 
 

@@ -95,7 +95,16 @@ void write_passes(SurfaceSample s, vec3 direct, vec3 unshadowed, vec3 irradiance
 #endif
         return;
     }
-    vec3 indirect = s.albedo / 3.14159265358979 * irradiance * u_indirect_strength;
+#ifdef SPECULAR
+    // the lobes' share of the bounce as Cycles' reference splits it (lobes.glsl)
+    vec3 glossy_bounce;
+    vec3 bounce_albedo = lobes_bounce(
+        s.lobes, s.albedo, clamp(dot(s.normal, view_direction(s.position)), 0.0, 1.0),
+        glossy_bounce);
+#else
+    vec3 bounce_albedo = s.albedo;
+#endif
+    vec3 indirect = bounce_albedo / 3.14159265358979 * irradiance * u_indirect_strength;
     out_combined = vec4(s.emission + u_world * s.albedo + direct + indirect, 1.0);
 #ifdef ALL_OUTPUTS
     float open = luminance(unshadowed);

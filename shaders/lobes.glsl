@@ -149,4 +149,55 @@ vec3 lobes_albedo(Lobes l, float mu) {
 #endif
     return albedo;
 }
+// How Cycles' one-bounce reference splits a diffuse bounce of irradiance E arriving here:
+// only paths that picked the diffuse closure at this hit bounce, and they carry ALL the
+// closures' evals over the sample-weighted sum of pdfs (docs/materials.md "The bounce on a
+// surface with lobes"). For a bounce light uniform over the hemisphere the reflected light
+// is E / pi times what this returns: the diffuse weight times T_d (the diffuse-picked share
+// of the cosine lobe) plus the lobes' albedo times U (the share of the lobe's reflection the
+// diffuse-picked directions reach), tabulated by scripts/fit_bounce_share.py over roughness,
+// cos(n, v) and z, the lobes' share of the sample weights. `glossy` gets the lobes' part
+// (Cycles' Glossy Indirect). A coat takes the main lobe's T_d and its own U at the same z.
+uniform sampler3D u_bounce_share;  // 16^3: x roughness, y cos(n, v), z; (T_d, U)
+
+vec2 bounce_share(float rough, float mu, float z) {
+    ivec3 size = textureSize(u_bounce_share, 0);
+    int x0, x1, y0, y1, z0, z1;
+    float wx, wy, wz;
+    table_cell(rough, size.x, x0, x1, wx);
+    table_cell(mu, size.y, y0, y1, wy);
+    table_cell(z, size.z, z0, z1, wz);
+    vec2 v[2];
+    for (int k = 0; k < 2; ++k) {
+        int zk = k == 0 ? z0 : z1;
+        vec2 a = mix(texelFetch(u_bounce_share, ivec3(x0, y0, zk), 0).rg,
+                     texelFetch(u_bounce_share, ivec3(x1, y0, zk), 0).rg, wx);
+        vec2 b = mix(texelFetch(u_bounce_share, ivec3(x0, y1, zk), 0).rg,
+                     texelFetch(u_bounce_share, ivec3(x1, y1, zk), 0).rg, wx);
+        v[k] = mix(a, b, wy);
+    }
+    return mix(v[0], v[1], wz);
+}
+
+vec3 lobes_bounce(Lobes l, vec3 diffuse, float mu, out vec3 glossy) {
+    vec3 albedo = lobes_albedo(l, mu);
+    float lobe_weight = dot(albedo, vec3(1.0 / 3.0));  // Cycles' sample weights: the means
+    float diffuse_weight = dot(diffuse, vec3(1.0 / 3.0));
+    glossy = vec3(0.0);
+    if (diffuse_weight <= 0.0) return vec3(0.0);  // no path bounces off this surface
+    float z = lobe_weight / (lobe_weight + diffuse_weight);
+    vec2 main = bounce_share(l.roughness, mu, z);
+#ifdef COAT
+    vec3 coat = vec3(0.0);
+    if (l.coat_weight > 0.0) {
+        float f0 = f0_from_ior(l.coat_eta);
+        coat = vec3(l.coat_weight * table2(u_ggx_e, l.coat_roughness, mu)
+                    * mix(f0, 1.0, ior_s(l.coat_roughness, mu, l.coat_eta)));
+        albedo -= coat;
+        glossy = coat * bounce_share(l.coat_roughness, mu, z).y;
+    }
+#endif
+    glossy += albedo * main.y;
+    return diffuse * main.x + glossy;
+}
 #endif

@@ -1,6 +1,7 @@
 """The GGX lobe's lookup tables (shaders/brdf_tables.npz, from scripts/fit_ltc.py) as float
 textures, uploaded once per context for every program that includes brdf.glsl or ltc.glsl:
-the lobe's albedo E, its mean, the Fresnel remap's mean and the LTC fit."""
+the lobe's albedo E, its mean, the Fresnel remap's mean, the LTC fit and the split of a
+diffuse bounce between the diffuse closure and the lobes (scripts/fit_bounce_share.py)."""
 from __future__ import annotations
 
 import moderngl
@@ -11,7 +12,8 @@ from .gl import SHADER_DIR
 TABLES_FILE = SHADER_DIR / "brdf_tables.npz"
 # sampler name -> (table in the .npz, components); all read with texelFetch (brdf.glsl)
 SAMPLERS = {"u_ggx_e": ("ggx_e", 1), "u_ggx_eavg": ("ggx_eavg", 1), "u_ior_s": ("ior_s", 1),
-            "u_ltc": ("ltc", 4), "u_ltc_amp": ("ltc_amp", 4)}
+            "u_ltc": ("ltc", 4), "u_ltc_amp": ("ltc_amp", 4),
+            "u_bounce_share": ("bounce_share", 2)}
 
 
 class BrdfTextures:
@@ -28,9 +30,9 @@ class BrdfTextures:
             table = arrays[name]
             if table.ndim == 1:
                 table = table[None, :]
-            if components == 1 and table.ndim == 3:  # ior_s: (z, y, x)
-                z, y, x = table.shape
-                tex = ctx.texture3d((x, y, z), 1, table.tobytes(), dtype="f4")
+            if table.ndim == 3 + (components > 1):  # ior_s, bounce_share: (z, y, x[, c])
+                z, y, x = table.shape[:3]
+                tex = ctx.texture3d((x, y, z), components, table.tobytes(), dtype="f4")
             else:
                 y, x = table.shape[:2]
                 tex = ctx.texture((x, y), components, table.tobytes(), dtype="f4")

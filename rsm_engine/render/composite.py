@@ -57,7 +57,8 @@ def composite(device: Device, frame: Frame, gbuffer: GBuffer, accumulators: Accu
                                    u_direct=direct.textures[0],
                                    u_unshadowed=direct.textures[min(1, len(direct.textures) - 1)],
                                    **_bounce_textures(frame, accumulators, interpolation),
-                                   **_light_textures(device, frame, direct,
+                                   **_table_textures(device, frame),
+                                   **_light_textures(frame, direct,
                                                      glossy_attachment(frame)))
     return Composited(out, direct, gbuffer)
 
@@ -73,7 +74,8 @@ def composite_samples(device: Device, frame: Frame, gbuffer: GBuffer,
     textures = dict(gbuffer.textures(), u_pixel_list=edges.pixels.slots.textures[0],
                     u_direct=edges.direct.textures[0], u_unshadowed=edges.direct.textures[1],
                     **_bounce_textures(frame, accumulators, interpolation),
-                    **_light_textures(device, frame, edges.direct, GLOSSY_SAMPLE_ATTACHMENT))
+                    **_table_textures(device, frame),
+                    **_light_textures(frame, edges.direct, GLOSSY_SAMPLE_ATTACHMENT))
     for k in range(1, frame.film.samples):
         set_uniforms(program, u_tile_row=edges.tile_row(k), u_sample_offset=frame.film.offsets[k])
         with edges.tile(out, k):
@@ -103,13 +105,18 @@ def _bounce_textures(frame, accumulators, interpolation) -> dict:
                 u_full_irradiance=full)
 
 
-def _light_textures(device, frame, direct: Target, glossy_index) -> dict:
-    """The light passes' glossy part (the direct light's attachment `glossy_index`) and
-    the lobes' tables for their albedo."""
+def _light_textures(frame, direct: Target, glossy_index) -> dict:
+    """The light passes' glossy part (the direct light's attachment `glossy_index`)."""
     if not frame.light_passes:
         return {}
     glossy = direct.textures[glossy_index] if frame.glossy_output else direct.textures[0]
-    return dict(u_glossy=glossy, **(brdf_textures(device) if frame.specular else {}))
+    return dict(u_glossy=glossy)
+
+
+def _table_textures(device, frame) -> dict:
+    """The lobes' tables: their albedo (the light passes' colours) and the bounce's split
+    between the diffuse closure and the lobes (lobes.glsl lobes_bounce)."""
+    return brdf_textures(device) if frame.specular else {}
 
 
 def resolve(device: Device, frame: Frame, composited: Composited) -> Target:

@@ -116,6 +116,7 @@ class BrdfTables:
     ltc: np.ndarray | None = None  # (n_theta, n_rough, 4) inverse-matrix entries
     ltc_amp: np.ndarray | None = None  # (n_theta, n_rough, 4): E, s5, s6, the fit's L1
     # error (ltc.lobe_polygon_sampled corrects the LTC in proportion to it)
+    bounce_share: np.ndarray | None = None  # (z, mu, rough, 2): scripts/fit_bounce_share.py
 
     @classmethod
     def load(cls, path=TABLES_PATH) -> "BrdfTables":

@@ -24,6 +24,8 @@ stored as (z, mu, roughness, 2) = (T_d, U).
 
     .venv/bin/python scripts/fit_bounce_share.py          # adds/replaces it in the .npz
     .venv/bin/python scripts/fit_bounce_share.py --check  # prints it against a finer grid
+    .venv/bin/python scripts/fit_bounce_share.py --floor  # the uniform-light form against
+        # the exact split under a floor's light, over a sphere (docs/materials.md)
 """
 from __future__ import annotations
 
@@ -102,10 +104,66 @@ def table(size=SIZE, n=256):
     return t
 
 
+def split_under(roughness, n, v, z, radiance, nn=256):
+    """The exact split for a bounce light of `radiance(world directions)` at a point of
+    normal n seen from v (world): (E / pi, the diffuse part, the lobe's part / its albedo)."""
+    alpha = roughness * roughness
+    a2 = alpha * alpha
+    mu = float(n @ v)
+    t = v - n * mu
+    t /= np.linalg.norm(t)
+    to_world = np.stack([t, np.cross(n, t), n])  # rows: the local frame's axes
+    o, h = vndf_samples(alpha, mu, nn)
+    up = o[:, 2] > 0
+    d = a2 / (np.pi * ((1 - h[:, 2] ** 2) + a2 * h[:, 2] ** 2) ** 2)
+    lam_v = ggx_lambda(a2, mu)
+    pdf_s = d / (4 * mu * (1 + lam_v))
+    pdf_d = np.where(up, o[:, 2], 0) / np.pi
+    g = np.where(up, (1 + lam_v) / (1 + lam_v + ggx_lambda(a2, np.abs(o[:, 2]))), 0)
+    k = z / (1 - z)
+    w = np.where(up, pdf_d / np.maximum(pdf_d + k * pdf_s, 1e-300), 0)
+    lit = radiance(o @ to_world)
+    u1, u2 = np.meshgrid((np.arange(nn) + .5) / nn, (np.arange(nn) + .5) / nn, indexing="ij")
+    r, phi = np.sqrt(u1.ravel()), 2 * np.pi * u2.ravel()
+    cosine = np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(1 - r * r)], -1)
+    e = radiance(cosine @ to_world).mean()
+    return e, e - k * (lit * w).mean(), (lit * w * g).mean() / g.mean()
+
+
+def floor_check(z=0.15):
+    """Points over a 0.3 m sphere on a floor, seen from spheres_area's camera, lit by the
+    floor alone (L = 1 below the horizon): exact / uniform-light form, per roughness."""
+    floor = lambda o: (o[:, 2] < 0).astype(float)
+    cam, centre = np.array([0.0, -3.0, 2.9]), np.array([0.0, 0.0, 0.3])
+    for rough in (0.1, 0.3, 0.5, 0.7, 0.9):
+        rows = []
+        for el in (-60, -30, 0, 30, 60):
+            for az in (-60, 0, 60):
+                e, a = np.radians(el), np.radians(az)
+                n = np.array([np.sin(a) * np.cos(e), -np.cos(a) * np.cos(e), np.sin(e)])
+                v = cam - (centre + 0.3 * n)
+                v /= np.linalg.norm(v)
+                if n @ v < 0.05:
+                    continue
+                irr, diffuse, lobe = split_under(rough, n, v, z, floor)
+                if irr < 1e-3:
+                    continue
+                iso = shares(rough, float(n @ v), np.array([z]))[0]
+                rows.append((diffuse / irr / iso[0], lobe / irr / iso[1], irr))
+        rows = np.array(rows)
+        print(f"roughness {rough}: diffuse exact/uniform {np.average(rows[:, 0], weights=rows[:, 2]):.3f}"
+              f" ({rows[:, 0].min():.3f}-{rows[:, 0].max():.3f}), lobe {rows[:, 1].mean():.3f}"
+              f" ({rows[:, 1].min():.3f}-{rows[:, 1].max():.3f})")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--check", action="store_true", help="compare with a finer quadrature")
+    ap.add_argument("--floor", action="store_true", help="the uniform form under a floor's light")
     args = ap.parse_args(argv)
+    if args.floor:
+        floor_check()
+        return
     if args.check:
         grid = np.arange(SIZE) / (SIZE - 1)
         worst = 0.0

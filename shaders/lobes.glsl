@@ -158,25 +158,14 @@ vec3 lobes_albedo(Lobes l, float mu) {
 // diffuse-picked directions reach), tabulated by scripts/fit_bounce_share.py over roughness,
 // cos(n, v) and z, the lobes' share of the sample weights. `glossy` gets the lobes' part
 // (Cycles' Glossy Indirect). A coat takes the main lobe's T_d and its own U at the same z.
-uniform sampler3D u_bounce_share;  // 16^3: x roughness, y cos(n, v), z; (T_d, U)
+uniform sampler3D u_bounce_share;  // 16^3: x roughness, y cos(n, v), z; (T_d, U); LINEAR
 
+// Read with the hardware's trilinear filter (one fetch): the table is smooth, so filtering
+// weights of 8 bits (some GPUs) move it by under 0.002.
 vec2 bounce_share(float rough, float mu, float z) {
-    ivec3 size = textureSize(u_bounce_share, 0);
-    int x0, x1, y0, y1, z0, z1;
-    float wx, wy, wz;
-    table_cell(rough, size.x, x0, x1, wx);
-    table_cell(mu, size.y, y0, y1, wy);
-    table_cell(z, size.z, z0, z1, wz);
-    vec2 v[2];
-    for (int k = 0; k < 2; ++k) {
-        int zk = k == 0 ? z0 : z1;
-        vec2 a = mix(texelFetch(u_bounce_share, ivec3(x0, y0, zk), 0).rg,
-                     texelFetch(u_bounce_share, ivec3(x1, y0, zk), 0).rg, wx);
-        vec2 b = mix(texelFetch(u_bounce_share, ivec3(x0, y1, zk), 0).rg,
-                     texelFetch(u_bounce_share, ivec3(x1, y1, zk), 0).rg, wx);
-        v[k] = mix(a, b, wy);
-    }
-    return mix(v[0], v[1], wz);
+    vec3 n = vec3(textureSize(u_bounce_share, 0));
+    vec3 at = clamp(vec3(rough, mu, z), 0.0, 1.0);
+    return texture(u_bounce_share, (at * (n - 1.0) + 0.5) / n).rg;
 }
 
 vec3 lobes_bounce(Lobes l, vec3 diffuse, float mu, out vec3 glossy) {

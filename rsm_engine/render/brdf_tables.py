@@ -10,10 +10,11 @@ import numpy as np
 from .gl import SHADER_DIR
 
 TABLES_FILE = SHADER_DIR / "brdf_tables.npz"
-# sampler name -> (table in the .npz, components); all read with texelFetch (brdf.glsl)
+# sampler name -> (table in the .npz, components); read with texelFetch (brdf.glsl) but LINEAR's
 SAMPLERS = {"u_ggx_e": ("ggx_e", 1), "u_ggx_eavg": ("ggx_eavg", 1), "u_ior_s": ("ior_s", 1),
             "u_ltc": ("ltc", 4), "u_ltc_amp": ("ltc_amp", 4),
             "u_bounce_share": ("bounce_share", 2)}
+LINEAR = {"bounce_share"}  # smooth tables read with the hardware's filter (lobes.glsl)
 
 
 class BrdfTextures:
@@ -37,6 +38,9 @@ class BrdfTextures:
                 y, x = table.shape[:2]
                 tex = ctx.texture((x, y), components, table.tobytes(), dtype="f4")
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            if name in LINEAR:  # read with texture(), clamped to its edge texels
+                tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+                tex.repeat_x = tex.repeat_y = tex.repeat_z = False
             self.by_sampler[sampler] = tex
 
     def release(self):

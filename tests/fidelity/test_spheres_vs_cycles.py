@@ -10,8 +10,10 @@ Blackman-Harris film (`direct_aa`). The near-mirror metal sphere of roughness 0.
 filtered peak and the frame 0.31; each sample's share of the pixel, 0.073; the highlight's
 energy splatted at its centroid (direct.frag SHARP, sharp_splat.frag), with the spread's
 term 0.0065 (the area light's rows 0.0082). Every sphere of roughness >= 0.2 is held to the
-highlight targets.
+highlight targets. And the indirect light on the rows against Cycles' light passes
+(`indirect_aa`): the bounce on the dielectrics' lobes, none on the metal.
 """
+import numpy as np
 import pytest
 
 bpy = pytest.importorskip("bpy")
@@ -74,3 +76,41 @@ def test_sphere_rows_through_the_film_match_cycles_filtered(addon, name):
     assert not bad, f"{name}: highlights off for {bad}"
     limit = FILM_FRAME_MAX[name]
     assert err <= limit, f"{name}: direct-only rRMSE {err:.4f} > {limit}"
+
+
+# The bounce on the dielectrics (docs/materials.md "The bounce on a surface with lobes"):
+# Cycles' one-bounce reference adds the lobe's reflection of the bounce light (white) and
+# takes some of the diffuse part; with the diffuse part alone the spheres' blue / red was
+# 0.50-0.65 of Cycles' (now 0.85-0.94) and the frames' indirect rRMSE 0.121 / 0.101 (now
+# 0.087 / 0.074). Metal has no diffuse closure: no path bounces off it, in Cycles nor ours
+# (its spheres' mean under 1e-5, the dielectrics' 0.015-0.06).
+INDIRECT_MAX = {"spheres_spot": 0.085, "spheres_area": 0.095}
+TINT_RANGE = (0.8, 1.2)  # each dielectric of roughness >= 0.3: (ours b/r) / (Cycles' b/r)
+
+
+@pytest.mark.parametrize("name", ["spheres_spot", "spheres_area"])
+def test_the_dielectrics_bounce_matches_cycles_indirect(addon, name):
+    ref = R.reference(name, RES, "indirect_aa")
+    scenes.build(name, RES)
+    sc = bpy.context.scene
+    R.configure_ours(sc, indirect_strength=1.0)
+    lit, _ = R.render_to_array(sc)
+    R.configure_ours(sc, indirect_strength=0.0)
+    dark, _ = R.render_to_array(sc)
+    ours = lit - dark
+    err = M.rrmse(ours, ref)
+    tints, metal = {}, {}
+    masks = spheres.sphere_masks(sc)
+    dielectrics = np.mean([ours[m].mean() for (kind, _), m in masks.items()
+                           if kind == "dielectric"])
+    for (kind, r), mask in masks.items():
+        if kind == "dielectric" and r >= 0.3:
+            o, c = ours[mask].mean(axis=0), ref[mask].mean(axis=0)
+            tints[r] = round(float((o[2] / o[0]) / (c[2] / c[0])), 3)
+        elif kind == "metal":
+            metal[r] = float(np.abs(ours[mask]).mean() / dielectrics)
+    print(f"{name}: indirect rRMSE {err:.4f}, blue / red against Cycles' {tints}")
+    assert err <= INDIRECT_MAX[name], f"{name}: indirect rRMSE {err:.4f}"
+    off = {r: t for r, t in tints.items() if not TINT_RANGE[0] <= t <= TINT_RANGE[1]}
+    assert len(tints) == 4 and not off, f"{name}: the dielectrics' tint is off: {off}"
+    assert max(metal.values()) < 2e-3, f"{name}: metal spheres get a bounce: {metal}"

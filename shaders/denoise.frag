@@ -17,6 +17,15 @@
 // the window's irradiance times the visible share of all its pixels' marched samples; with
 // SHARE_FILTERED (all but the listed pixels) the share comes from share_filter.frag's wider
 // window.
+//
+// The listed pixels (PIXEL_LIST) lie on edges, creases and thin objects, where the window's
+// usable taps are one-sided: their mean is the bounce at their mean offset, not at the
+// pixel, and at a contact the bounce changes fast across the edge (a wall's foot by a lit
+// floor is brightest at the floor). There the result is a plane fitted to the taps by
+// least squares, taken at the pixel (FitSums below): on a centred window it is the mean, so
+// the interior's weights and the interleave's balance are unchanged; it is clamped to the
+// taps' range, so it never extrapolates past what they saw (docs/design.md "Edges' windows").
+// Where a line of taps leaves one direction unseen the fit takes no slope along it.
 #include "same_surface.glsl"
 uniform sampler2D u_source;   // irradiance; alpha > 0 where a gather ran
 uniform sampler2D g_position;
@@ -65,6 +74,45 @@ bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
     return true;
 }
 
+#if defined(PIXEL_LIST) && !defined(BOX_LIST)  // BOX_LIST: scripts/bench_indirect.py
+#define FIT_PLANE
+#endif
+// The weighted sums of a least-squares plane over the taps' offsets o: value = a + g.o.
+struct FitSums {
+    vec2 o;        // sum w o
+    vec3 oo;       // sum w (o.x^2, o.y^2, o.x o.y)
+    vec3 eo_x;     // sum w o.x e
+    vec3 eo_y;     // sum w o.y e
+    vec3 lo, hi;   // the taps' range
+};
+
+void add_tap(inout FitSums f, vec2 o, float w, vec3 e) {
+    f.o += w * o;
+    f.oo += w * vec3(o.x * o.x, o.y * o.y, o.x * o.y);
+    f.eo_x += (w * o.x) * e;
+    f.eo_y += (w * o.y) * e;
+    f.lo = min(f.lo, e);
+    f.hi = max(f.hi, e);
+}
+
+// The fitted plane at offset 0, for taps of weight total and weighted sum sum. The offsets'
+// covariance gets FIT_RIDGE (in pixels^2) on its diagonal: a column of taps (a thin
+// object's) then fits its slope along the column and none across.
+const float FIT_RIDGE = 0.05;
+vec3 plane_at_centre(FitSums f, vec3 sum, float total) {
+    vec3 mean = sum / total;
+    vec2 om = f.o / total;
+    float cxx = f.oo.x / total - om.x * om.x + FIT_RIDGE;
+    float cyy = f.oo.y / total - om.y * om.y + FIT_RIDGE;
+    float cxy = f.oo.z / total - om.x * om.y;
+    vec3 sx = f.eo_x / total - om.x * mean;
+    vec3 sy = f.eo_y / total - om.y * mean;
+    float det = cxx * cyy - cxy * cxy;
+    vec3 gx = (cyy * sx - cxy * sy) / det;
+    vec3 gy = (cxx * sy - cxy * sx) / det;
+    return clamp(mean - gx * om.x - gy * om.y, f.lo, f.hi);
+}
+
 // Half weight on the outer rows and columns of a (2h+1)^2 window.
 float weight(int i, int j, int h) {
     return (abs(i) == h ? 0.5 : 1.0) * (abs(j) == h ? 0.5 : 1.0);
@@ -99,6 +147,9 @@ void main() {
     vec2 seen = vec2(0.0);
     float total = 0.0;
     bool whole = true;  // every tap on x's surface
+#ifdef FIT_PLANE
+    FitSums fit = FitSums(vec2(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(1e30), vec3(0.0));
+#endif
     vec3 e;
     float distance;
     int h = u_period / 2;
@@ -112,8 +163,14 @@ void main() {
             sum += w * e;
             seen += w * marched;
             total += w;
+#ifdef FIT_PLANE
+            add_tap(fit, vec2(i, j), w, e);
+#endif
         }
     }
+#ifdef FIT_PLANE
+    sum = plane_at_centre(fit, sum, total) * total;  // the list has no wide window
+#endif
 
     int wide = u_wide_period / 2;
     if (whole && wide > h) {

@@ -5,8 +5,9 @@
 //
 // Each RSM texel is a small Lambertian emitter of flux F_p, normal n_p, area A_p. Its
 // irradiance at x with normal n is F_p/pi * cos_p * cos / d^2. The 1/d^4 singularity is
-// regularised as a disc of the texel's area would be: 1/(d^2 (d^2 + A_p/pi)), which is the
-// exact on-axis disc form factor and leaves the far field unchanged to O(A_p/d^2).
+// regularised as a disc of the texel's area would be (disc_factor): on the disc's axis its
+// exact form factor, 1/(d^2 (d^2 + A_p/pi)), elsewhere the disc's mean to O(A_p/d^2),
+// never above the point's value; the far field is unchanged to O(A_p/d^2).
 //
 // Two sample sets, combined with the balance heuristic so the sum is an unbiased estimate
 // of the exhaustive sum over every texel of the map:
@@ -168,6 +169,31 @@ float depth_x;
 // One texel's irradiance at x: F_p/pi cos_p cos / (d^2 (d^2 + A_p/pi)) without the 1/pi.
 // A reduced cluster's cos_p is its normals' spread, a wrapped cosine (rsm_reduce.frag):
 // max(n_p.v + (w_p - 1) |v|, 0), the plain clamped cosine where w_p = 1.
+// The near field: the texel is a disc of its area A_p = pi R^2 about x_p in its plane, and
+// the mean of cos_p cos / d^4 over that disc is its centre's value times 1 + c, to second
+// order in R/d, with (the disc's tangential Laplacian of the integrand, R^2/8 of it)
+//     c = (A_p/pi) / d^2 (1 - 3 cos_p^2 - (n.n_p) cos_p / cos).
+// Where c < 0 the factor is 1/(1 - c), bounded and exact on the axis (c = -A_p/(pi d^2):
+// the disc's exact form factor, 1/(d^2 (d^2 + A_p/pi))); where c > 0 it is 1, so no texel
+// counts for more than its point value (that side raised fireflies: docs/design.md
+// "The near field at a crease"). At a crease (x on a wall h above a floor texel s away,
+// n.n_p = 0) c = (A_p/pi) (s^2 - 2 h^2) / d^4: the on-axis form used everywhere before,
+// -(A_p/pi) / d^2, darkened the contact between a lit floor and a wall standing on it.
+float disc_factor(vec3 v, float d2, float b, vec3 np, float area) {
+#ifdef ON_AXIS_DISC  // scripts/bench_indirect.py: the regularisation as it was
+    return 1.0 / (d2 * (d2 + area / PI) + 1e-30);
+#else
+    vec3 n_p = np * inversesqrt(max(dot(np, np), 1e-30));  // a spread's normal is scaled
+    float a = dot(n_p, v);
+    float c = area / PI * (1.0 - 3.0 * a * a / d2 - dot(n, n_p) * a / max(b, 1e-30)) / d2;
+    return 1.0 / (d2 * d2 * (1.0 - min(c, 0.0)) + 1e-30);
+#endif
+}
+
+// One texel's irradiance at x: F_p/pi cos_p cos / d^4 (v = x - x_p) without the 1/pi,
+// times the near field's factor (disc_factor above).
+// A reduced cluster's cos_p is its normals' spread, a wrapped cosine (rsm_reduce.frag):
+// max(n_p.v + (w_p - 1) |v|, 0), the plain clamped cosine where w_p = 1.
 vec3 texel_light(vec4 xp, vec4 np, vec3 flux) {
     vec3 v = x - xp.xyz;
     float d2 = dot(v, v);
@@ -176,7 +202,8 @@ vec3 texel_light(vec4 xp, vec4 np, vec3 flux) {
 #else
     float cos_p = dot(np.xyz, v) + (np.w - 1.0) * sqrt(d2);
 #endif
-    float k = max(cos_p, 0.0) * max(-dot(n, v), 0.0) / (d2 * (d2 + xp.w / PI) + 1e-30);
+    float b = -dot(n, v);
+    float k = max(cos_p, 0.0) * max(b, 0.0) * disc_factor(v, d2, b, np.xyz, xp.w);
     if (k > 0.0 && u_occlusion) k *= screen_visibility(clip_x, depth_x, xp.xyz);
     return flux * k;
 }

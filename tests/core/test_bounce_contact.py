@@ -1,0 +1,117 @@
+"""The bounce where a wall stands on a lit floor, against a quadrature of the floor's light:
+the near field of a texel beside the crease (indirect.frag's disc_factor), and the listed
+pixels' window along a crease that runs diagonally through the picture (denoise.frag's
+plane fit). Both darkened or brightened the contacts of soft_light and shadow_shapes
+against Cycles (docs/design.md "The near field at a crease", "Edges' windows")."""
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from rsm_engine.render import Camera, Instance, Material, Scene
+from rsm_engine.render import indirect
+from rsm_engine.render.transforms import look_at, perspective
+
+from tests.core.helpers import fast_settings, pixel_world, quad, sun
+from tests.core.test_indirect_light import ALBEDO, SIZE, floor_and_wall
+
+E_SUN = 3.0
+N = 2000  # quadrature cells along each side of the 2 x 2 m floor
+_X = (np.arange(N) + 0.5) / N * 2
+_XX, _YY = np.meshgrid(_X, _X - 1)
+
+
+def wall_irradiance(x, exitance):
+    """E at x on the wall x = 0 (normal +x) from the floor z = 0, 0 < x < 2, |y| < 1, of
+    Lambertian exitance ``exitance`` (an array over the quadrature cells)."""
+    r2 = _XX**2 + (_YY - x[1]) ** 2 + x[2] ** 2
+    return (exitance / math.pi * x[2] * _XX / r2**2).sum() * (2 / N) ** 2
+
+
+def wall_on_sunlit_floor() -> Scene:
+    """floor_and_wall's floor and wall under a sun straight down: the floor lit evenly up to
+    the wall, which gets no direct light."""
+    floor = quad((0, -1, 0), (2, 0, 0), (0, 2, 0), "Floor")
+    wall = quad((0, -1, 0), (0, 2, 0), (0, 0, 2), "Wall")
+    camera = Camera(look_at((3.0, 0.0, 1.0), (0.0, 0.0, 1.0)),
+                    perspective(math.tan(math.radians(25)), 0.1, 50.0), 0.1, 50.0)
+    return Scene(camera=camera, meshes=[floor, wall],
+                 instances=[Instance(0, np.eye(4), (0,)), Instance(1, np.eye(4), (0,))],
+                 materials=[Material("White", (ALBEDO,) * 3)], lights=[sun((0, 0, -1), E_SUN)])
+
+
+def test_wall_foot_by_a_lit_floor_keeps_its_bounce(renderer):
+    """A floor texel beside the wall's foot is off the axis of the receiving pixel: the
+    on-axis disc form factor used for it before took 20% of the lowest row's bounce at a
+    32-texel bounce map (0.80 / 0.93 / 0.95 of the quadrature on the three lowest rows;
+    now 0.91 / 0.97 / 0.98)."""
+    scene = wall_on_sunlit_floor()
+    settings = fast_settings(resolution=SIZE, samples=4096, shadow_map_size=256,
+                             bounce_map_size=32, indirect_downscale=2, small_frame_boost=False)
+    res = renderer.render(scene, settings)
+    irradiance = res.passes["Indirect"][..., 0] * math.pi / ALBEDO
+    depth = res.passes["Depth"][..., 0]
+    exitance = np.full(_XX.shape, ALBEDO * E_SUN)
+    rows = []
+    for py in range(SIZE[1]):
+        ratios = []
+        for px in range(36, 60, 4):
+            x = pixel_world(scene, depth[py, px], px, py, SIZE)
+            if abs(x[0]) < 1e-3:
+                ratios.append(irradiance[py, px] / wall_irradiance(x, exitance))
+        if ratios:
+            rows.append(np.mean(ratios))
+        if len(rows) == 3:
+            break
+    assert len(rows) == 3
+    assert np.mean(rows) > 0.93, rows
+    assert min(rows) > 0.88, rows
+
+
+def spot_exitance():
+    """floor_and_wall's floor: ALBEDO times the spot's irradiance (its smoothstep blend)."""
+    dx, dz = _XX - 1.2, 1.5
+    d2 = dx**2 + _YY**2 + dz**2
+    cos_axis = dz / np.sqrt(d2)
+    cos_half = math.cos(math.radians(30))
+    t = np.clip((cos_axis - cos_half) / ((1 - cos_half) * 0.1), 0, 1)
+    intensity = 2000 / (4 * math.pi) * np.where(cos_axis > cos_half, t * t * (3 - 2 * t), 0)
+    return ALBEDO * intensity * cos_axis / d2
+
+
+def test_listed_pixels_along_a_diagonal_crease_keep_the_gradient(renderer, monkeypatch):
+    """floor_and_wall seen obliquely, so the crease runs diagonally and its listed pixels form
+    a staircase two or three pixels wide; the wall's bounce grows from 0 at the floor. A box
+    window over the listed taps took the mean of taps above and below each pixel: on the
+    listed wall pixels below 15 cm, up to 6x the quadrature by the floor and 0.6x higher
+    up, a mean absolute error of 0.37 of the light; the plane fit 0.07."""
+    scene = floor_and_wall()
+    scene = replace(scene, camera=Camera(look_at((3.0, 2.0, 1.6), (0.0, 0.0, 0.4)),
+                                         perspective(math.tan(math.radians(25)), 0.1, 50.0),
+                                         0.1, 50.0))
+    masks = []
+    mask = indirect.interpolation_mask
+
+    def keep_mask(*args):
+        result = mask(*args)
+        masks.append(result.weights.read(1, 1, "f1")[..., 0] > 127)
+        return result
+
+    monkeypatch.setattr(indirect, "interpolation_mask", keep_mask)
+    settings = fast_settings(resolution=SIZE, samples=4096, shadow_map_size=256,
+                             indirect_downscale=2, small_frame_boost=False)
+    res = renderer.render(scene, settings)
+    irradiance = res.passes["Indirect"][..., 0] * math.pi / ALBEDO
+    depth = res.passes["Depth"][..., 0]
+    exitance = spot_exitance()
+    ours, exact = [], []
+    for py, px in zip(*np.nonzero(masks[-1])):
+        x = pixel_world(scene, depth[py, px], px, py, SIZE)
+        if abs(x[0]) < 1e-3 and 0.0 < x[2] < 0.15 and abs(x[1]) < 0.7:
+            ours.append(irradiance[py, px])
+            exact.append(wall_irradiance(x, exitance))
+    assert len(ours) >= 12
+    ours, exact = np.array(ours), np.array(exact)
+    assert np.sum(ours) / np.sum(exact) < 1.1
+    # Box: brighter by the floor (up to 6x) and darker higher up (0.6x): 0.37; fit 0.07.
+    assert np.abs(ours - exact).sum() / exact.sum() < 0.12

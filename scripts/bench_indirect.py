@@ -11,7 +11,9 @@ one linear form, 3 of 4 grid samples enough to interpolate, sin and cos per loca
 them; the interpolation's knots on the samples, the bounce's albedo and the bounce map's
 split layers of 2026-12-24 are not switched back: they change the frame, not these stages'
 work), no raised counts for small frames, and the clamped cosine of a cluster's mean
-normal (CLAMPED_COSINE, with light_maps.NORMAL_SPREAD off: no normal spread). "now, light tree" is the study switch light_tree.ENABLED on. Variants are rendered round-robin, each once
+normal (CLAMPED_COSINE, with light_maps.NORMAL_SPREAD off: no normal spread), the near
+field's on-axis disc form and the listed pixels' box window (ON_AXIS_DISC, BOX_LIST: "now,
+on-axis disc, box list" is today's core with only those two back). "now, light tree" is the study switch light_tree.ENABLED on. Variants are rendered round-robin, each once
 to warm up (shader compiles, the voxel grid), so a change of the shared host's load hits
 all alike; the table shows each stage's fastest run in ms (the voxel grid is built in the
 warm-up frame and kept: its build is shown separately) and the bounce's stages
@@ -32,7 +34,8 @@ from rsm_engine.render.demo_scene import cornell_box  # noqa: E402
 from rsm_engine.render.renderer import Renderer  # noqa: E402
 from tests.devkit import bounce_scenes  # noqa: E402
 
-BEFORE = dict(THREE_VALID=1, ONE_FORM_SHIFT=1, LEGACY_TRIG=1, CLAMPED_COSINE=1)
+BEFORE = dict(THREE_VALID=1, ONE_FORM_SHIFT=1, LEGACY_TRIG=1, CLAMPED_COSINE=1, ON_AXIS_DISC=1,
+              BOX_LIST=1)
 BOUNCE_STAGES = ("Interpolation", "Indirect", "Denoise")
 SCENES = {"cornell": cornell_box, "halo_room": lambda size: bounce_scenes.halo_room(size)[0],
           "sun_room": lambda size: bounce_scenes.sun_room(size)[0]}
@@ -41,6 +44,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now (voxels)": ({}, {}),
     "now, light tree": ({}, dict(TREE_ON=1)),
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
+    "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
 }
@@ -63,13 +67,13 @@ def render(renderer, scene, size, settings, defines):
         light_tree.ENABLED = tree
 
 
-def bench_scene(renderer, name, size, repeat):
+def bench_scene(renderer, name, size, repeat, variants=VARIANTS):
     """Fastest time per stage and variant, and the voxel grid's build (in the warm-up
     frame: a new scene's casters)."""
     scene = SCENES[name](size)
-    best, build = {v: {} for v in VARIANTS}, 0.0
+    best, build = {v: {} for v in variants}, 0.0
     for rep in range(repeat + 1):
-        for variant, (settings, defines) in VARIANTS.items():
+        for variant, (settings, defines) in variants.items():
             timings = render(renderer, scene, size, settings, defines).timings
             if rep == 0:
                 build = max(build, timings.get("Voxels", 0.0))
@@ -95,14 +99,16 @@ def table(name, size, best, build, memory):
     return lines
 
 
-def bench_indirect(size=(1920, 1080), repeat=3, names=tuple(SCENES), out=print):
+def bench_indirect(size=(1920, 1080), repeat=3, names=tuple(SCENES), out=print,
+                   variants=tuple(VARIANTS)):
     renderer = Renderer()
     info = renderer.gl_info()
     out(f"GL: {info['renderer']}; fastest of {repeat} runs after a warm-up, round-robin.")
     out("")
     for name in names:
         start = time.perf_counter()
-        best, build = bench_scene(renderer, name, size, repeat)
+        picked = {v: VARIANTS[v] for v in VARIANTS if v in variants or v == "before"}
+        best, build = bench_scene(renderer, name, size, repeat, picked)
         memory = renderer.voxels.grid.nbytes if renderer.voxels.grid is not None else 0
         for line in table(name, size, best, build, memory):
             out(line)
@@ -116,9 +122,14 @@ def main(argv=None):
     ap.add_argument("--size", default="1920x1080")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--scenes", default=",".join(SCENES))
+    ap.add_argument("--variants", default="|".join(VARIANTS),
+                    help="the variants to run, separated by '|' (before always runs)")
     a = ap.parse_args(argv)
     size = tuple(int(v) for v in a.size.split("x"))
-    bench_indirect(size, a.repeat, a.scenes.split(","))
+    unknown = set(a.variants.split("|")) - set(VARIANTS)
+    if unknown:
+        ap.error(f"unknown variants {sorted(unknown)}; choose from {list(VARIANTS)}")
+    bench_indirect(size, a.repeat, a.scenes.split(","), variants=a.variants.split("|"))
 
 
 if __name__ == "__main__":

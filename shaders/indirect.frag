@@ -5,7 +5,7 @@
 //
 // Each RSM texel is a small Lambertian emitter of flux F_p, normal n_p, area A_p. Its
 // irradiance at x with normal n is F_p/pi * cos_p * cos / d^2. The 1/d^4 singularity is
-// regularised as a disc of the texel's area would be (disc_factor): on the disc's axis its
+// regularised as a disc of the texel's area would be (near_light): on the disc's axis its
 // exact form factor, 1/(d^2 (d^2 + A_p/pi)), elsewhere the disc's mean to O(A_p/d^2),
 // never above the point's value; the far field is unchanged to O(A_p/d^2).
 //
@@ -166,9 +166,6 @@ vec3 n;
 vec4 clip_x;    // its clip-space position and view depth, for the occlusion test
 float depth_x;
 
-// One texel's irradiance at x: F_p/pi cos_p cos / (d^2 (d^2 + A_p/pi)) without the 1/pi.
-// A reduced cluster's cos_p is its normals' spread, a wrapped cosine (rsm_reduce.frag):
-// max(n_p.v + (w_p - 1) |v|, 0), the plain clamped cosine where w_p = 1.
 // The near field: the texel is a disc of its area A_p = pi R^2 about x_p in its plane, and
 // the mean of cos_p cos / d^4 over that disc is its centre's value times 1 + c, to second
 // order in R/d, with (the disc's tangential Laplacian of the integrand, R^2/8 of it)
@@ -179,19 +176,23 @@ float depth_x;
 // "The near field at a crease"). At a crease (x on a wall h above a floor texel s away,
 // n.n_p = 0) c = (A_p/pi) (s^2 - 2 h^2) / d^4: the on-axis form used everywhere before,
 // -(A_p/pi) / d^2, darkened the contact between a lit floor and a wall standing on it.
-float disc_factor(vec3 v, float d2, float b, vec3 np, float area) {
+// Returned as cos_p cos times that factor over d^4, without a division of its own (the
+// loop's cost: a reduced cluster's normal n_p' = L n_p is scaled, L <= 1, so with
+// a' = n_p'.v the whole is multiplied through by L^2 b):
+//     cos_p b^2 L^2 / (L^2 b d^4 + (A_p/pi) max(b (3 a'^2 - L^2 d^2) + (n.n_p') a' d^2, 0)).
+float near_light(float cos_p, vec3 v, float d2, float b, vec3 np, float area) {
 #ifdef ON_AXIS_DISC  // scripts/bench_indirect.py: the regularisation as it was
-    return 1.0 / (d2 * (d2 + area / PI) + 1e-30);
+    return cos_p * b / (d2 * (d2 + area / PI) + 1e-30);
 #else
-    vec3 n_p = np * inversesqrt(max(dot(np, np), 1e-30));  // a spread's normal is scaled
-    float a = dot(n_p, v);
-    float c = area / PI * (1.0 - 3.0 * a * a / d2 - dot(n, n_p) * a / max(b, 1e-30)) / d2;
-    return 1.0 / (d2 * d2 * (1.0 - min(c, 0.0)) + 1e-30);
+    float l2 = dot(np, np);
+    float a = dot(np, v);
+    float t = max(b * (3.0 * a * a - l2 * d2) + dot(n, np) * a * d2, 0.0);
+    return cos_p * b * b * l2 / (l2 * b * d2 * d2 + area / PI * t + 1e-30);
 #endif
 }
 
 // One texel's irradiance at x: F_p/pi cos_p cos / d^4 (v = x - x_p) without the 1/pi,
-// times the near field's factor (disc_factor above).
+// times the near field's factor (near_light above).
 // A reduced cluster's cos_p is its normals' spread, a wrapped cosine (rsm_reduce.frag):
 // max(n_p.v + (w_p - 1) |v|, 0), the plain clamped cosine where w_p = 1.
 vec3 texel_light(vec4 xp, vec4 np, vec3 flux) {
@@ -202,8 +203,7 @@ vec3 texel_light(vec4 xp, vec4 np, vec3 flux) {
 #else
     float cos_p = dot(np.xyz, v) + (np.w - 1.0) * sqrt(d2);
 #endif
-    float b = -dot(n, v);
-    float k = max(cos_p, 0.0) * max(b, 0.0) * disc_factor(v, d2, b, np.xyz, xp.w);
+    float k = near_light(max(cos_p, 0.0), v, d2, max(-dot(n, v), 0.0), np.xyz, xp.w);
     if (k > 0.0 && u_occlusion) k *= screen_visibility(clip_x, depth_x, xp.xyz);
     return flux * k;
 }

@@ -22,10 +22,10 @@
 // usable taps are one-sided: their mean is the bounce at their mean offset, not at the
 // pixel, and at a contact the bounce changes fast across the edge (a wall's foot by a lit
 // floor is brightest at the floor). There the result is a plane fitted to the taps by
-// least squares, taken at the pixel (FitSums below): on a centred window it is the mean, so
-// the interior's weights and the interleave's balance are unchanged; it is clamped to the
-// taps' range, so it never extrapolates past what they saw (docs/design.md "Edges' windows").
-// Where a line of taps leaves one direction unseen the fit takes no slope along it.
+// least squares, taken at the pixel (fit_slope below): on a centred window it is the mean,
+// so the interior's weights and the interleave's balance are unchanged. Its weights depend
+// on the geometry only, so the filter stays linear in the gathers (sample passes average to
+// the whole frame; docs/design.md "Edges' windows").
 #include "same_surface.glsl"
 uniform sampler2D u_source;   // irradiance; alpha > 0 where a gather ran
 uniform sampler2D g_position;
@@ -77,40 +77,18 @@ bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
 #if defined(PIXEL_LIST) && !defined(BOX_LIST)  // BOX_LIST: scripts/bench_indirect.py
 #define FIT_PLANE
 #endif
-// The weighted sums of a least-squares plane over the taps' offsets o: value = a + g.o.
-struct FitSums {
-    vec2 o;        // sum w o
-    vec3 oo;       // sum w (o.x^2, o.y^2, o.x o.y)
-    vec3 eo_x;     // sum w o.x e
-    vec3 eo_y;     // sum w o.y e
-    vec3 lo, hi;   // the taps' range
-};
-
-void add_tap(inout FitSums f, vec2 o, float w, vec3 e) {
-    f.o += w * o;
-    f.oo += w * vec3(o.x * o.x, o.y * o.y, o.x * o.y);
-    f.eo_x += (w * o.x) * e;
-    f.eo_y += (w * o.y) * e;
-    f.lo = min(f.lo, e);
-    f.hi = max(f.hi, e);
-}
-
-// The fitted plane at offset 0, for taps of weight total and weighted sum sum. The offsets'
-// covariance gets FIT_RIDGE (in pixels^2) on its diagonal: a column of taps (a thin
-// object's) then fits its slope along the column and none across.
+// The least-squares plane a + g.o over the taps' offsets o, at o = 0, is a weighted mean
+// with weights w (1 - (o - m).k), m the taps' mean offset and k = C^-1 m, C their offsets'
+// covariance (geometry only: fit_slope). The covariance gets FIT_RIDGE (pixels^2) on its
+// diagonal, so a column of taps (a thin object's) fits its slope along the column and none
+// across; a weight below 0 counts as 0 (the result never negative, still linear).
 const float FIT_RIDGE = 0.05;
-vec3 plane_at_centre(FitSums f, vec3 sum, float total) {
-    vec3 mean = sum / total;
-    vec2 om = f.o / total;
-    float cxx = f.oo.x / total - om.x * om.x + FIT_RIDGE;
-    float cyy = f.oo.y / total - om.y * om.y + FIT_RIDGE;
-    float cxy = f.oo.z / total - om.x * om.y;
-    vec3 sx = f.eo_x / total - om.x * mean;
-    vec3 sy = f.eo_y / total - om.y * mean;
-    float det = cxx * cyy - cxy * cxy;
-    vec3 gx = (cyy * sx - cxy * sy) / det;
-    vec3 gy = (cxx * sy - cxy * sx) / det;
-    return clamp(mean - gx * om.x - gy * om.y, f.lo, f.hi);
+vec2 fit_slope(vec2 mo, vec3 moo, float total) {
+    vec2 m = mo / total;
+    float cxx = moo.x / total - m.x * m.x + FIT_RIDGE;
+    float cyy = moo.y / total - m.y * m.y + FIT_RIDGE;
+    float cxy = moo.z / total - m.x * m.y;
+    return vec2(cyy * m.x - cxy * m.y, cxx * m.y - cxy * m.x) / (cxx * cyy - cxy * cxy);
 }
 
 // Half weight on the outer rows and columns of a (2h+1)^2 window.
@@ -148,7 +126,8 @@ void main() {
     float total = 0.0;
     bool whole = true;  // every tap on x's surface
 #ifdef FIT_PLANE
-    FitSums fit = FitSums(vec2(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(1e30), vec3(0.0));
+    vec2 mo = vec2(0.0);  // sum w o
+    vec3 moo = vec3(0.0); // sum w (o.x^2, o.y^2, o.x o.y)
 #endif
     vec3 e;
     float distance;
@@ -164,12 +143,27 @@ void main() {
             seen += w * marched;
             total += w;
 #ifdef FIT_PLANE
-            add_tap(fit, vec2(i, j), w, e);
+            mo += w * vec2(i, j);
+            moo += w * vec3(i * i, j * j, i * j);
 #endif
         }
     }
 #ifdef FIT_PLANE
-    sum = plane_at_centre(fit, sum, total) * total;  // the list has no wide window
+    {  // the list has no wide window: its sum becomes the plane's, over the same taps
+        vec2 m = mo / total;
+        vec2 k = fit_slope(mo, moo, total);
+        vec3 fitted = vec3(0.0);
+        float fit_total = 0.0;
+        for (int j = -h; j <= h; ++j) {
+            for (int i = -h; i <= h; ++i) {
+                if (!gathered_on_surface(p + ivec2(i, j), e, distance)) continue;
+                float w = weight(i, j, h) * max(1.0 - dot(vec2(i, j) - m, k), 0.0);
+                fitted += w * e;
+                fit_total += w;
+            }
+        }
+        if (fit_total > 0.0) sum = fitted * (total / fit_total);
+    }
 #endif
 
     int wide = u_wide_period / 2;

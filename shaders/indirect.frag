@@ -4,10 +4,8 @@
 // compact list (the pixels the interpolation could not serve), so the pass runs densely.
 //
 // Each RSM texel is a small Lambertian emitter of flux F_p, normal n_p, area A_p. Its
-// irradiance at x with normal n is F_p/pi * cos_p * cos / d^2. The 1/d^4 singularity is
-// regularised as a disc of the texel's area would be (near_light): on the disc's axis its
-// exact form factor, 1/(d^2 (d^2 + A_p/pi)), elsewhere the disc's mean to O(A_p/d^2),
-// never above the point's value; the far field is unchanged to O(A_p/d^2).
+// irradiance at x with normal n is F_p/pi * cos_p * cos / d^2, its 1/d^4 singularity
+// regularised as a disc of the texel's area would be (near_field.glsl).
 //
 // Two sample sets, combined with the balance heuristic so the sum is an unbiased estimate
 // of the exhaustive sum over every texel of the map:
@@ -166,33 +164,9 @@ vec3 n;
 vec4 clip_x;    // its clip-space position and view depth, for the occlusion test
 float depth_x;
 
-// The near field: the texel is a disc of its area A_p = pi R^2 about x_p in its plane, and
-// the mean of cos_p cos / d^4 over that disc is its centre's value times 1 + c, to second
-// order in R/d, with (the disc's tangential Laplacian of the integrand, R^2/8 of it)
-//     c = (A_p/pi) / d^2 (1 - 3 cos_p^2 - (n.n_p) cos_p / cos).
-// Where c < 0 the factor is 1/(1 - c), bounded and exact on the axis (c = -A_p/(pi d^2):
-// the disc's exact form factor, 1/(d^2 (d^2 + A_p/pi))); where c > 0 it is 1, so no texel
-// counts for more than its point value (that side raised fireflies: docs/design.md
-// "The near field at a crease"). At a crease (x on a wall h above a floor texel s away,
-// n.n_p = 0) c = (A_p/pi) (s^2 - 2 h^2) / d^4: the on-axis form used everywhere before,
-// -(A_p/pi) / d^2, darkened the contact between a lit floor and a wall standing on it.
-// Returned as cos_p cos times that factor over d^4, without a division of its own (the
-// loop's cost: a reduced cluster's normal n_p' = L n_p is scaled, L <= 1, so with
-// a' = n_p'.v the whole is multiplied through by L^2 b):
-//     cos_p b^2 L^2 / (L^2 b d^4 + (A_p/pi) max(b (3 a'^2 - L^2 d^2) + (n.n_p') a' d^2, 0)).
-float near_light(float cos_p, vec3 v, float d2, float b, vec3 np, float area) {
-#ifdef ON_AXIS_DISC  // scripts/bench_indirect.py: the regularisation as it was
-    return cos_p * b / (d2 * (d2 + area / PI) + 1e-30);
-#else
-    float l2 = dot(np, np);
-    float a = dot(np, v);
-    float t = max(b * (3.0 * a * a - l2 * d2) + dot(n, np) * a * d2, 0.0);
-    return cos_p * b * b * l2 / (l2 * b * d2 * d2 + area / PI * t + 1e-30);
-#endif
-}
-
+#include "near_field.glsl"
 // One texel's irradiance at x: F_p/pi cos_p cos / d^4 (v = x - x_p) without the 1/pi,
-// times the near field's factor (near_light above).
+// times the near field's factor (near_field.glsl).
 // A reduced cluster's cos_p is its normals' spread, a wrapped cosine (rsm_reduce.frag):
 // max(n_p.v + (w_p - 1) |v|, 0), the plain clamped cosine where w_p = 1.
 vec3 texel_light(vec4 xp, vec4 np, vec3 flux) {
@@ -203,7 +177,7 @@ vec3 texel_light(vec4 xp, vec4 np, vec3 flux) {
 #else
     float cos_p = dot(np.xyz, v) + (np.w - 1.0) * sqrt(d2);
 #endif
-    float k = near_light(max(cos_p, 0.0), v, d2, max(-dot(n, v), 0.0), np.xyz, xp.w);
+    float k = near_light(max(cos_p, 0.0), v, d2, max(-dot(n, v), 0.0), np.xyz, n, xp.w);
     if (k > 0.0 && u_occlusion) k *= screen_visibility(clip_x, depth_x, xp.xyz);
     return flux * k;
 }

@@ -84,7 +84,7 @@ def test_listed_pixels_along_a_diagonal_crease_keep_the_gradient(renderer, monke
     a staircase two or three pixels wide; the wall's bounce grows from 0 at the floor. A box
     window over the listed taps took the mean of taps above and below each pixel: on the
     listed wall pixels below 15 cm, up to 6x the quadrature by the floor and 0.6x higher
-    up, a mean absolute error of 0.37 of the light; the plane fit 0.07."""
+    up, a mean absolute error of 0.37 of the light; the plane fit under 0.12."""
     scene = floor_and_wall()
     scene = replace(scene, camera=Camera(look_at((3.0, 2.0, 1.6), (0.0, 0.0, 0.4)),
                                          perspective(math.tan(math.radians(25)), 0.1, 50.0),
@@ -113,5 +113,5 @@ def test_listed_pixels_along_a_diagonal_crease_keep_the_gradient(renderer, monke
     assert len(ours) >= 12
     ours, exact = np.array(ours), np.array(exact)
     assert np.sum(ours) / np.sum(exact) < 1.1
-    # Box: brighter by the floor (up to 6x) and darker higher up (0.6x): 0.37; fit 0.07.
+    # Box: brighter by the floor (up to 6x) and darker higher up (0.6x): 0.37.
     assert np.abs(ours - exact).sum() / exact.sum() < 0.12

@@ -1,0 +1,29 @@
+// The near field of one RSM texel (indirect.frag's texel_light): F_p/pi cos_p cos / d^4,
+// regularised as a disc of the texel's area. v = x - x_p, d2 = |v|^2, b = max(n.(x_p - x), 0)
+// (cos times d), np the texel's normal (scaled for a reduced cluster's spread), n the
+// receiver's normal, area A_p.
+//
+// The near field: the texel is a disc of its area A_p = pi R^2 about x_p in its plane, and
+// the mean of cos_p cos / d^4 over that disc is its centre's value times 1 + c, to second
+// order in R/d, with (the disc's tangential Laplacian of the integrand, R^2/8 of it)
+//     c = (A_p/pi) / d^2 (1 - 3 cos_p^2 - (n.n_p) cos_p / cos).
+// Where c < 0 the factor is 1/(1 - c), bounded and exact on the axis (c = -A_p/(pi d^2):
+// the disc's exact form factor, 1/(d^2 (d^2 + A_p/pi))); where c > 0 it is 1, so no texel
+// counts for more than its point value (that side raised fireflies: docs/design.md
+// "The near field at a crease"). At a crease (x on a wall h above a floor texel s away,
+// n.n_p = 0) c = (A_p/pi) (s^2 - 2 h^2) / d^4: the on-axis form used everywhere before,
+// -(A_p/pi) / d^2, darkened the contact between a lit floor and a wall standing on it.
+// Returned as cos_p cos times that factor over d^4, without a division of its own (the
+// loop's cost: a reduced cluster's normal n_p' = L n_p is scaled, L <= 1, so with
+// a' = n_p'.v the whole is multiplied through by L^2 b):
+//     cos_p b^2 L^2 / (L^2 b d^4 + (A_p/pi) max(b (3 a'^2 - L^2 d^2) + (n.n_p') a' d^2, 0)).
+float near_light(float cos_p, vec3 v, float d2, float b, vec3 np, vec3 n, float area) {
+#ifdef ON_AXIS_DISC  // scripts/bench_indirect.py: the regularisation as it was
+    return cos_p * b / (d2 * (d2 + area / PI) + 1e-30);
+#else
+    float l2 = dot(np, np);
+    float a = dot(np, v);
+    float t = max(b * (3.0 * a * a - l2 * d2) + dot(n, np) * a * d2, 0.0);
+    return cos_p * b * b * l2 / (l2 * b * d2 * d2 + area / PI * t + 1e-30);
+#endif
+}

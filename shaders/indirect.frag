@@ -169,7 +169,7 @@ float depth_x;
 // times the near field's factor (near_field.glsl).
 // A reduced cluster's cos_p is its normals' spread, a wrapped cosine (rsm_reduce.frag):
 // max(n_p.v + (w_p - 1) |v|, 0), the plain clamped cosine where w_p = 1.
-vec3 texel_light(vec4 xp, vec4 np, vec3 flux) {
+vec3 texel_light(vec4 xp, vec4 np, vec3 flux, bool local) {
     vec3 v = x - xp.xyz;
     float d2 = dot(v, v);
 #ifdef CLAMPED_COSINE  // scripts/bench_indirect.py: the gather without the spread's term
@@ -177,7 +177,8 @@ vec3 texel_light(vec4 xp, vec4 np, vec3 flux) {
 #else
     float cos_p = dot(np.xyz, v) + (np.w - 1.0) * sqrt(d2);
 #endif
-    float k = near_light(max(cos_p, 0.0), v, d2, max(-dot(n, v), 0.0), np.xyz, n, xp.w);
+    float k = near_light(max(cos_p, 0.0), v, d2, max(-dot(n, v), 0.0), np.xyz, n, xp.w,
+                         local);
     if (k > 0.0 && u_occlusion) k *= screen_visibility(clip_x, depth_x, xp.xyz);
     return flux * k;
 }
@@ -371,7 +372,7 @@ void main() {
                         / (2.0 * PI * max(r, 1e-12) * r_max);
         }
         vec4 xp = texture(rsm_global_position, d);
-        vec3 light = texel_light(xp, np, texture(rsm_global_flux, d).rgb);
+        vec3 light = texel_light(xp, np, texture(rsm_global_flux, d).rgb, false);
 #else
         ivec2 t = ivec2(xi * u_global_map_size);
         vec4 np = texelFetch(rsm_global_normal, t, 0);
@@ -380,7 +381,7 @@ void main() {
         float p_local = (n_local > 0 && r <= r_max)
             ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
         vec4 xp = texelFetch(rsm_global_position, t, 0);
-        vec3 light = texel_light(xp, np, texelFetch(rsm_global_flux, t, 0).rgb);
+        vec3 light = texel_light(xp, np, texelFetch(rsm_global_flux, t, 0).rgb, false);
 #endif
         add_sample(global_share * light / (float(n_local) * p_local + n_global * p_global),
                    xp.xyz, np.xyz);

@@ -58,7 +58,7 @@ void tree_samples(vec2 shift, ivec2 pixel) {
                         / (2.0 * PI * max(rr, 1e-12) * r_max);
         }
         vec4 xp = texture(TREE_POSITION, d);
-        vec3 light = texel_light(xp, np, texture(TREE_FLUX, d).rgb);
+        vec3 light = texel_light(xp, np, texture(TREE_FLUX, d).rgb, false);
 #else
         ivec2 t = ivec2(s * TREE_MAP_EDGE);
         vec4 np = texelFetch(TREE_NORMAL, t, 0);
@@ -67,7 +67,7 @@ void tree_samples(vec2 shift, ivec2 pixel) {
         float p_local = (n_local > 0 && rr <= r_max)
             ? 1.0 / (texels * 2.0 * PI * max(rr, 1e-12) * r_max) : 0.0;
         vec4 xp = texelFetch(TREE_POSITION, t, 0);
-        vec3 light = texel_light(xp, np, texelFetch(TREE_FLUX, t, 0).rgb);
+        vec3 light = texel_light(xp, np, texelFetch(TREE_FLUX, t, 0).rgb, false);
 #endif
         add_sample(global_share * light
                    / (float(n_local) * p_local + n_global * tree_share[c] * cluster_density),

@@ -28,7 +28,7 @@ void local_sample(float radius, vec2 direction, MAP position_map, MAP normal_map
     float m = max(max(abs(s.x), abs(s.y)), 1.0);
     float p_local = texel_width * texel_width * m * m * m / (2.0 * PI * radius * r_max * r_max);
     vec4 xp = texture(position_map, d);
-    vec3 light = texel_light(xp, np, texture(flux_map, d).rgb);
+    vec3 light = texel_light(xp, np, texture(flux_map, d).rgb, true);
 #define LOCAL_WHERE d
 #else
     vec2 uv = uv0 + offset;
@@ -38,7 +38,7 @@ void local_sample(float radius, vec2 direction, MAP position_map, MAP normal_map
     if (np.w == 0.0) return;
     float p_local = 1.0 / (texels * 2.0 * PI * radius * r_max * r_max);
     vec4 xp = texelFetch(position_map, t, 0);
-    vec3 light = texel_light(xp, np, texelFetch(flux_map, t, 0).rgb);
+    vec3 light = texel_light(xp, np, texelFetch(flux_map, t, 0).rgb, true);
 #define LOCAL_WHERE uv
 #endif
     add_sample(share * light / (float(n_local) * p_local + n_global * GLOBAL_DENSITY(LOCAL_WHERE)), xp.xyz,

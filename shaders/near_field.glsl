@@ -17,13 +17,19 @@
 // loop's cost: a reduced cluster's normal n_p' = L n_p is scaled, L <= 1, so with
 // a' = n_p'.v the whole is multiplied through by L^2 b):
 //     cos_p b^2 L^2 / (L^2 b d^4 + (A_p/pi) max(b (3 a'^2 - L^2 d^2) + (n.n_p') a' d^2, 0)).
-float near_light(float cos_p, vec3 v, float d2, float b, vec3 np, vec3 n, float area) {
-#ifdef ON_AXIS_DISC  // scripts/bench_indirect.py: the regularisation as it was
-    return cos_p * b / (d2 * (d2 + area / PI) + 1e-30);
-#else
-    float l2 = dot(np, np);
-    float a = dot(np, v);
-    float t = max(b * (3.0 * a * a - l2 * d2) + dot(n, np) * a * d2, 0.0);
-    return cos_p * b * b * l2 / (l2 * b * d2 * d2 + area / PI * t + 1e-30);
+// Only the local samples (`local`, a constant at each call) take it: they carry the near
+// field (the bounce map about x's projection), and the global ones, spread over the whole
+// map and weighed down near x by the local samples' density there, keep the on-axis form,
+// which costs less in the loop (docs/design.md "The near field at a crease").
+float near_light(float cos_p, vec3 v, float d2, float b, vec3 np, vec3 n, float area,
+                 bool local) {
+#ifndef ON_AXIS_DISC  // ON_AXIS_DISC: scripts/bench_indirect.py, the rule as it was
+    if (local) {
+        float l2 = dot(np, np);
+        float a = dot(np, v);
+        float t = max(b * (3.0 * a * a - l2 * d2) + dot(n, np) * a * d2, 0.0);
+        return cos_p * b * b * l2 / (l2 * b * d2 * d2 + area / PI * t + 1e-30);
+    }
 #endif
+    return cos_p * b / (d2 * (d2 + area / PI) + 1e-30);
 }

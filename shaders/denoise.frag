@@ -25,6 +25,15 @@
 // the window's irradiance times the visible share of all its pixels' marched samples; with
 // SHARE_FILTERED (all but the listed pixels) the share comes from share_filter.frag's wider
 // window.
+//
+// The listed pixels (PIXEL_LIST) lie on edges, creases and thin objects, where the window's
+// usable taps are one-sided: their mean is the bounce at their mean offset, not at the
+// pixel, and at a contact the bounce changes fast across the edge (a wall's foot by a lit
+// floor is brightest at the floor). There the result is a plane fitted to the taps by
+// least squares, taken at the pixel (fit_slope below): on a centred window it is the mean,
+// so the interior's weights and the interleave's balance are unchanged. Its weights depend
+// on the geometry only, so the filter stays linear in the gathers (sample passes average to
+// the whole frame; docs/design.md "Edges' windows").
 #include "same_surface.glsl"
 uniform sampler2D u_source;   // irradiance; alpha > 0 where a gather ran
 uniform sampler2D g_position;
@@ -82,6 +91,23 @@ bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
     return true;
 }
 
+#if defined(PIXEL_LIST) && !defined(BOX_LIST)  // BOX_LIST: scripts/bench_indirect.py
+#define FIT_PLANE
+#endif
+// The least-squares plane a + g.o over the taps' offsets o, at o = 0, is a weighted mean
+// with weights w (1 - (o - m).k), m the taps' mean offset and k = C^-1 m, C their offsets'
+// covariance (geometry only: fit_slope). The covariance gets FIT_RIDGE (pixels^2) on its
+// diagonal, so a column of taps (a thin object's) fits its slope along the column and none
+// across; a weight below 0 counts as 0 (the result never negative, still linear).
+const float FIT_RIDGE = 0.05;
+vec2 fit_slope(vec2 mo, vec3 moo, float total) {
+    vec2 m = mo / total;
+    float cxx = moo.x / total - m.x * m.x + FIT_RIDGE;
+    float cyy = moo.y / total - m.y * m.y + FIT_RIDGE;
+    float cxy = moo.z / total - m.x * m.y;
+    return vec2(cyy * m.x - cxy * m.y, cxx * m.y - cxy * m.x) / (cxx * cyy - cxy * cxy);
+}
+
 // Half weight on the outer rows and columns of a (2h+1)^2 window.
 float weight(int i, int j, int h) {
     return (abs(i) == h ? 0.5 : 1.0) * (abs(j) == h ? 0.5 : 1.0);
@@ -116,6 +142,10 @@ void main() {
     vec2 seen = vec2(0.0);
     float total = 0.0;
     bool whole = true;  // every tap on x's surface
+#ifdef FIT_PLANE
+    vec2 mo = vec2(0.0);  // sum w o
+    vec3 moo = vec3(0.0); // sum w (o.x^2, o.y^2, o.x o.y)
+#endif
     vec3 e;
     float distance;
     int h = u_period / 2;
@@ -129,8 +159,29 @@ void main() {
             sum += w * e;
             seen += w * marched;
             total += w;
+#ifdef FIT_PLANE
+            mo += w * vec2(i, j);
+            moo += w * vec3(i * i, j * j, i * j);
+#endif
         }
     }
+#ifdef FIT_PLANE
+    {  // the list has no wide window: its sum becomes the plane's, over the same taps
+        vec2 m = mo / total;
+        vec2 k = fit_slope(mo, moo, total);
+        vec3 fitted = vec3(0.0);
+        float fit_total = 0.0;
+        for (int j = -h; j <= h; ++j) {
+            for (int i = -h; i <= h; ++i) {
+                if (!gathered_on_surface(p + ivec2(i, j), e, distance)) continue;
+                float w = weight(i, j, h) * max(1.0 - dot(vec2(i, j) - m, k), 0.0);
+                fitted += w * e;
+                fit_total += w;
+            }
+        }
+        if (fit_total > 0.0) sum = fitted * (total / fit_total);
+    }
+#endif
 
     int wide = u_wide_period / 2;
     if (whole && wide > h) {

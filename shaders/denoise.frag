@@ -174,7 +174,7 @@ void main() {
         for (int j = -h; j <= h; ++j) {
             for (int i = -h; i <= h; ++i) {
                 if (!gathered_on_surface(p + ivec2(i, j), e, distance)) continue;
-                float w = weight(i, j, h) * max(1.0 - dot(vec2(i, j) - m, k), 0.0);
+                float w = weight(i, j, h) * tap_weight * max(1.0 - dot(vec2(i, j) - m, k), 0.0);
                 fitted += w * e;
                 fit_total += w;
             }

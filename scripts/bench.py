@@ -212,23 +212,37 @@ def our_engine(b: Bench):
 
 def film_cost(b: Bench):
     """The default anti-aliased frame against one sample a pixel (film_samples 1, the
-    frame before the film), alternately at the largest size, with their stages."""
+    frame before the film) and against the default with its samples' bounce taken from the
+    neighbouring centre (composite.frag's NEIGHBOUR_BOUNCE, the rule before 2026-12-24),
+    round-robin at the largest size, with their stages."""
+    import importlib
     from rsm_engine.render.scene import Settings
+    composite = importlib.import_module(b.pkg + ".rsm_engine.render.composite")
     a, mid, size = b.a, b.mid, b.a.sizes[-1]
-    runs = {1: [], Settings().film_samples: []}
+    n = Settings().film_samples
+    variants = {"1": (1, {}), f"{n}": (n, {}), f"{n}, neighbour's bounce": (
+        n, dict(NEIGHBOUR_BOUNCE=1))}
+    runs = {name: [] for name in variants}
     for _ in range(a.film_rounds):
-        for n, got in runs.items():
-            got.append(ours(b.sc, b.probe, size, mid, 4, 1, warm=not got, film_samples=n))
-    best = {n: min(got, key=lambda r: r["total"]) for n, got in runs.items()}
-    one, film = best[1], best[max(best)]
-    stages = [s for s in STAGES if s in one["timings"] or s in film["timings"]]
-    rows = [[f"{n}", ms(r["total"]), ms(r["core"])] + [ms(r["timings"].get(s)) for s in stages]
-            for n, r in best.items()]
+        for name, (samples, defines) in variants.items():
+            composite.STUDY_DEFINES.clear()
+            composite.STUDY_DEFINES.update(defines)
+            try:
+                runs[name].append(ours(b.sc, b.probe, size, mid, 4, 1, warm=not runs[name],
+                                       film_samples=samples))
+            finally:
+                composite.STUDY_DEFINES.clear()
+    best = {name: min(got, key=lambda r: r["total"]) for name, got in runs.items()}
+    one, film, before = best["1"], best[f"{n}"], best[f"{n}, neighbour's bounce"]
+    stages = [s for s in STAGES if any(s in r["timings"] for r in best.values())]
+    rows = [[name, ms(r["total"]), ms(r["core"])] + [ms(r["timings"].get(s)) for s in stages]
+            for name, r in best.items()]
     b.film_ratio = film["total"] / one["total"]
     b.rep.add(f"## The film's cost ({sz(size)}, {mid} samples, best of {a.film_rounds}, "
-              "alternating)\n\nfilm samples 1: one sample at each pixel centre, unfiltered "
-              f"(the frame before the film); {max(best)}: the default. F12 "
-              f"{b.film_ratio:.2f}x, core {film['core'] / one['core']:.2f}x.\n\n"
+              "round-robin)\n\nfilm samples 1: one sample at each pixel centre, unfiltered "
+              f"(the frame before the film); {n}: the default. F12 "
+              f"{b.film_ratio:.2f}x, core {film['core'] / one['core']:.2f}x; with the "
+              f"neighbour's bounce {before['total'] / one['total']:.2f}x.\n\n"
               + table(["film samples", "F12 ms", "Core ms"] + stages, rows))
 
 

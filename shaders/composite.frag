@@ -2,9 +2,10 @@
 // Shadow (light visibility) and Depth, and with LIGHT_PASSES the numerators and colours of
 // Cycles' Diffuse and Glossy Direct passes (the lobes' albedo computed here for them); at
 // every pixel centre or, with SAMPLE_LIST, at one of the film's extra samples of each
-// listed edge pixel (edges.py), whose bounce comes from the neighbouring centre on its
-// surface (the bounce is smooth and gathered on a coarse grid). Both through
-// write_passes() below. (With SPECULAR the G-buffer's emission holds the world's light on
+// listed edge pixel (edges.py), whose bounce is the coarse grid's interpolated at the
+// sample's own point where its 4 grid samples lie on its surface, else the neighbouring
+// centre's that lies best on its surface (the bounce is smooth and gathered coarsely).
+// Both through write_passes() below. (With SPECULAR the G-buffer's emission holds the world's light on
 // the lobes, and albedo is the diffuse closure's weight.)
 #include "surface_sample.glsl"
 #include "same_surface.glsl"
@@ -115,6 +116,38 @@ void write_passes(SurfaceSample s, vec3 direct, vec3 unshadowed, vec3 irradiance
 }
 
 #ifdef SAMPLE_LIST
+// The grid's bounce interpolated at the sample's own position, by the interpolation
+// mask's rule (interpolation_mask.frag) tested against the sample's own point and normal;
+// false where one of its 4 grid samples is off its surface (taking the usable ones alone
+// lost on the silhouettes, where a listed neighbour's full gather does better: fidelity.md).
+bool own_irradiance(ivec2 pixel, SurfaceSample s, out vec3 irradiance) {
+    irradiance = vec3(0.0);
+    if (!u_interpolate) return false;
+    ivec2 gsize = textureSize(g_position, 0);
+    ivec2 lsize = textureSize(u_grid_irradiance, 0);
+    float spacing = float(u_scale) * pixel_size(s.depth);
+    vec2 q = (vec2(pixel - u_scale / 2) + u_sample_offset) / float(u_scale);
+    ivec2 i0 = ivec2(floor(q));
+    vec2 f = q - vec2(i0);
+    float w[4] = float[4]((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y),
+                          (1.0 - f.x) * f.y, f.x * f.y);
+    float total = 0.0;
+    for (int k = 0; k < 4; ++k) {
+        ivec2 c = clamp(i0 + ivec2(k & 1, k >> 1), ivec2(0), lsize - 1);
+        ivec2 cpx = min(c * u_scale + u_scale / 2, gsize - 1);
+        vec4 cn = texelFetch(g_normal, cpx, 0);
+        vec3 delta = texelFetch(g_position, cpx, 0).xyz - s.position;
+        if (!(cn.w > 0.0
+              && same_surface(tested_normal(cn), s.surface_normal, delta, 0.5 * spacing, false)
+              && length(delta) < 8.0 * spacing)) return false;
+        total += w[k];
+        irradiance += w[k] * texelFetch(u_grid_irradiance, c, 0).rgb;
+    }
+    if (total <= 0.0) return false;
+    irradiance /= total;
+    return true;
+}
+
 // The pixel centre around `pixel` that lies best on the sample's surface: near its
 // tangent plane, with a similar normal, and near it.
 ivec2 bounce_source(ivec2 pixel, SurfaceSample s) {
@@ -142,21 +175,25 @@ ivec2 bounce_source(ivec2 pixel, SurfaceSample s) {
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
+    float recomputed = 0.0;
 #ifdef SAMPLE_LIST
     vec2 pixel = texelFetch(u_pixel_list, px - ivec2(0, u_tile_row), 0).xy;
     SurfaceSample s;
     s.hit = false;
-    ivec2 source = ivec2(0);
-    if (pixel.x >= 0.0) {
-        s = film_sample(ivec2(pixel), u_sample_offset);
-        source = s.hit ? bounce_source(ivec2(pixel), s) : ivec2(pixel);
-    }
+    vec3 irradiance = vec3(0.0);
+    if (pixel.x >= 0.0) s = film_sample(ivec2(pixel), u_sample_offset);
+    // its own point's interpolation where the grid serves it, else the neighbour's bounce
+    // (NEIGHBOUR_BOUNCE: the rule before, for scripts/bench.py's side by side)
+#ifdef NEIGHBOUR_BOUNCE
+    bool own = false;
+#else
+    bool own = s.hit && own_irradiance(ivec2(pixel), s, irradiance);
+#endif
+    if (s.hit && !own) irradiance = irradiance_at(bounce_source(ivec2(pixel), s), recomputed);
 #else
     SurfaceSample s = centre_sample(px);
-    ivec2 source = px;
+    vec3 irradiance = s.hit ? irradiance_at(px, recomputed) : vec3(0.0);
 #endif
-    float recomputed = 0.0;
-    vec3 irradiance = s.hit ? irradiance_at(source, recomputed) : vec3(0.0);
     vec3 direct = texelFetch(u_direct, px, 0).rgb;
     write_passes(s, direct, texelFetch(u_unshadowed, px, 0).rgb, irradiance, recomputed);
 #ifdef LIGHT_PASSES

@@ -28,6 +28,9 @@ if TYPE_CHECKING:
     from .targets import Target
 
 
+STUDY_DEFINES: dict = {}  # study scripts: composite.frag's film-sample defines
+
+
 @dataclass(frozen=True)
 class Composited:
     """The frame's passes on the GPU, at the render size."""
@@ -68,7 +71,8 @@ def composite_samples(device: Device, frame: Frame, gbuffer: GBuffer,
                       samples: FilmSamples, edges: EdgeList) -> Target:
     """The composite at the film's extra samples of the edge pixels, laid out as their
     list (edges.EdgeList), with the attachments of the frame's composite."""
-    program = _program(device, frame, accumulators, interpolation, SAMPLE_LIST=1)
+    program = _program(device, frame, accumulators, interpolation, SAMPLE_LIST=1,
+                       **STUDY_DEFINES)
     set_uniforms(program, **gbuffer.camera, **footprint(frame))
     out = edges.target(device, f"film_composite_{len(_outputs(frame))}", _outputs(frame))
     textures = dict(gbuffer.textures(), u_pixel_list=edges.pixels.slots.textures[0],

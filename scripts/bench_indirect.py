@@ -13,7 +13,8 @@ split layers of 2026-12-24 are not switched back: they change the frame, not the
 work), no raised counts for small frames, and the clamped cosine of a cluster's mean
 normal (CLAMPED_COSINE, with light_maps.NORMAL_SPREAD off: no normal spread), the near
 field's on-axis disc form and the listed pixels' box window (ON_AXIS_DISC, BOX_LIST: "now,
-on-axis disc, box list" is today's core with only those two back), and the denoise blind
+on-axis disc, box list" is today's core with only those two back; "now, one-sided disc"
+today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the denoise blind
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
 normal weights). "now, light tree" is the study switch light_tree.ENABLED on. Variants are
 rendered round-robin, each once
@@ -49,6 +50,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, denoise blind to normals": ({}, dict(NORMAL_BLIND=1)),
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
+    "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
 }

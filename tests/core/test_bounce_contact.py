@@ -1,5 +1,5 @@
 """The bounce where a wall stands on a lit floor, against a quadrature of the floor's light:
-the near field of a texel beside the crease (indirect.frag's disc_factor), and the listed
+the near field of a texel beside the crease (near_field.glsl's near_light), and the listed
 pixels' window along a crease that runs diagonally through the picture (denoise.frag's
 plane fit). Both darkened or brightened the contacts of soft_light and shadow_shapes
 against Cycles (docs/design.md "The near field at a crease", "Edges' windows")."""
@@ -44,7 +44,7 @@ def test_wall_foot_by_a_lit_floor_keeps_its_bounce(renderer):
     """A floor texel beside the wall's foot is off the axis of the receiving pixel: the
     on-axis disc form factor used for it before took 20% of the lowest row's bounce at a
     32-texel bounce map (0.80 / 0.93 / 0.95 of the quadrature on the three lowest rows;
-    now 0.90 / 0.96 / 0.98)."""
+    0.90 / 0.96 / 0.98 with the disc's loss side only, 0.95 / 0.97 / 0.98 with its gain)."""
     scene = wall_on_sunlit_floor()
     settings = fast_settings(resolution=SIZE, samples=4096, shadow_map_size=256,
                              bounce_map_size=32, indirect_downscale=2, small_frame_boost=False)

@@ -28,17 +28,20 @@ def floor_and_wall() -> Scene:
                  materials=[Material("White", (ALBEDO,) * 3)], lights=[light])
 
 
-def disc_factor(v, d2, b, normal, area, n):
-    """indirect.frag's near field: 1/d^4 times 1/(1 - min(c, 0)), c the disc's second-order
-    term (A_p/pi)/d^2 (1 - 3 cos_p^2 - (n.n_p) cos_p/cos); 1/(d^2 (d^2 + A_p/pi)) on axis."""
+def near_light(cos_p, v, d2, b, normal, area, n):
+    """near_field.glsl's near field of the local samples: cos_p cos / d^4 times
+    1/(1 - c) where c < 0 and 1 + min(c, 1) where c > 0, c the disc's second-order term
+    (A_p/pi)/d^2 (1 - 3 cos_p^2 - (n.n_p) cos_p/cos) (1/(d^2 (d^2 + A_p/pi)) on axis), at
+    most its whole plane's (1 - n.n_p) pi / (2 A_p)."""
     n_p = normal / np.linalg.norm(normal, axis=1, keepdims=True)
     a = np.einsum("ij,ij->i", n_p, v)
     c = area / math.pi * (1 - 3 * a * a / d2 - (n_p @ n) * a / np.maximum(b, 1e-30)) / d2
-    return 1 / (d2 * d2 * (1 - np.minimum(c, 0)))
+    gain = np.where(c < 0, 1 / (1 - np.minimum(c, 0)), 1 + np.clip(c, 0, 1))
+    return np.minimum(cos_p * b * gain / (d2 * d2), (1 - n_p @ n) * math.pi / (2 * area))
 
 
 def brute_force_irradiance(maps, x, n):
-    """E(x, n) = sum over all texels of F_p/pi cos_p cos times the near field's disc_factor."""
+    """E(x, n) = sum over all texels of F_p/pi cos_p cos times the near field's factor."""
     pos = maps["position"].reshape(-1, 4).astype(np.float64)
     nrm = maps["normal"].reshape(-1, 4).astype(np.float64)
     flux = maps["flux"].reshape(-1, 4)[:, :3].astype(np.float64)
@@ -47,8 +50,8 @@ def brute_force_irradiance(maps, x, n):
     v = x - pos[:, :3]
     d2 = np.einsum("ij,ij->i", v, v)
     b = -(v @ n)
-    k = (np.maximum(np.einsum("ij,ij->i", nrm[:, :3], v), 0) * np.maximum(b, 0)
-         * disc_factor(v, d2, b, nrm[:, :3], pos[:, 3], n))
+    k = near_light(np.maximum(np.einsum("ij,ij->i", nrm[:, :3], v), 0), v, d2,
+                   np.maximum(b, 0), nrm[:, :3], pos[:, 3], n)
     return (flux * k[:, None]).sum(axis=0) / math.pi
 
 

@@ -15,7 +15,9 @@ normal (CLAMPED_COSINE, with light_maps.NORMAL_SPREAD off: no normal spread), th
 field's on-axis disc form and the listed pixels' box window (ON_AXIS_DISC, BOX_LIST: "now,
 on-axis disc, box list" is today's core with only those two back), and the denoise blind
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
-normal weights). "now, light tree" is the study switch light_tree.ENABLED on. Variants are
+normal weights). "now, light tree" is the study switch light_tree.ENABLED on. "now, old mask
+and taps": the interpolation's same-surface cosine 0.9 and the denoise's taps' 0.995 / 0.95
+(before the small curved receivers' change: more pixels listed on curved objects). Variants are
 rendered round-robin, each once
 to warm up (shader compiles, the voxel grid), so a change of the shared host's load hits
 all alike; the table shows each stage's fastest run in ms (the voxel grid is built in the
@@ -46,6 +48,8 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "before": (dict(occlusion_method="SCREEN", small_frame_boost=False), BEFORE),
     "now (voxels)": ({}, {}),
     "now, light tree": ({}, dict(TREE_ON=1)),
+    "now, old mask and taps": ({}, dict(INTERPOLATION_COS=0.9, TAP_COS_FULL=0.995,
+                                        TAP_COS_NONE=0.95)),
     "now, denoise blind to normals": ({}, dict(NORMAL_BLIND=1)),
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),

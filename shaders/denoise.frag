@@ -13,12 +13,14 @@
 // grid cell is a large piece of the scene and the narrow window stays.
 //
 // Each tap's weight also falls with its normal's angle to x's: full within TAP_COS_FULL
-// (5.7 degrees), none past TAP_COS_NONE (18.2). The irradiance of a curved surface turns with
+// (2.6 degrees), none past TAP_COS_NONE (11.5). The irradiance of a curved surface turns with
 // its normal, steeply where the light comes from near its horizon (a face turned from the
-// floor that lights it, a crease), and the same-surface test's 26 degrees let a small
-// frame's window mix normals across much of a head: Suzanne's faces turned up from the
-// floor were 1.1-1.25x Cycles' (docs/fidelity.md "The denoise's normals"). On flat
-// surfaces every tap keeps its weight.
+// floor that lights it, a crease, a sphere's cap), and the same-surface test's 26 degrees
+// let a small frame's window mix normals across much of a head: Suzanne's faces turned up
+// from the floor were 1.1-1.25x Cycles' (docs/fidelity.md "The denoise's normals"); with
+// 5.7 / 18.2 degrees the caps of 0.3 m spheres at 128^2 still 1.06-1.24x (with the
+// interpolation's tighter test, "The small curved receivers"). On flat surfaces every tap
+// keeps its weight.
 //
 // With VISIBILITY (voxel occlusion) the gathers also hold their marched samples' light, all
 // and visible (indirect.frag); the window sums both over the same taps, and the result is
@@ -63,8 +65,10 @@ float tolerance;
 vec2 marched;  // the tap's marched samples' light: all, visible
 float tap_weight;  // the tap's normal's weight (TAP_COS_*)
 
-const float TAP_COS_FULL = 0.995;
-const float TAP_COS_NONE = 0.95;
+#ifndef TAP_COS_FULL  // scripts/bench_indirect.py sets the old 0.995 / 0.95
+#define TAP_COS_FULL 0.999
+#define TAP_COS_NONE 0.98
+#endif
 
 // Source pixel q's irradiance and its distance to x, if it was gathered on x's surface.
 bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {

@@ -6,6 +6,16 @@
 // instead of 1.2% at 1080p, and the listed ones are gathered in full.
 // Out: the normalised bilinear weights of the usable samples, or a mark asking for a full
 // gather (the renderer lists the marked pixels and gathers only those).
+//
+// Its normals' test is tighter than the denoise's (INTERPOLATION_COS, 9.9 degrees against
+// 26): on a small curved receiver (a 0.3 m sphere at 128^2, 7 grid cells across) the 4
+// samples' normals span up to 25 degrees, and where the bounce turns fast with the normal
+// (a sphere's cap, lit from near its horizon) their bilinear blend read 1.1-1.2x Cycles';
+// such pixels are now gathered in full (docs/fidelity.md "The small curved receivers").
+#ifndef INTERPOLATION_COS  // scripts/bench_indirect.py sets the old 0.9
+#define INTERPOLATION_COS 0.985
+#endif
+#define SAME_SURFACE_COS INTERPOLATION_COS
 #include "same_surface.glsl"
 uniform sampler2D g_position;
 uniform sampler2D g_normal;

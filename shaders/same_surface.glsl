@@ -8,7 +8,10 @@
 uniform float u_footprint;  // world size of one G-buffer pixel at depth 1 (perspective)
 uniform bool u_ortho;       // then u_footprint is the pixel size itself
 
-const float SAME_SURFACE_COS = 0.9;
+// A program may set its own before including this (interpolation_mask.frag does).
+#ifndef SAME_SURFACE_COS
+#define SAME_SURFACE_COS 0.9
+#endif
 
 // World size of one G-buffer pixel at view depth `depth`.
 float pixel_size(float depth) {

@@ -114,3 +114,39 @@ def test_the_dielectrics_bounce_matches_cycles_indirect(addon, name):
     off = {r: t for r, t in tints.items() if not TINT_RANGE[0] <= t <= TINT_RANGE[1]}
     assert len(tints) == 4 and not off, f"{name}: the dielectrics' tint is off: {off}"
     assert max(metal.values()) < 2e-3, f"{name}: metal spheres get a bounce: {metal}"
+
+
+# The caps (docs/fidelity.md "The small curved receivers"): the top third of each dielectric
+# in the picture faces the sky and takes its bounce from near its horizon, so it turns fast
+# with the normal; the grid's bilinear blend over normals up to 25 degrees apart and the
+# denoise's taps over 18 degrees read 1.06-1.24x Cycles' there (no denoise at all: 0.95-1.10).
+# Measured now 1.00-1.08.
+CAP_RANGE = (0.92, 1.10)
+
+
+def cap_ratios(ours, ref, sc):
+    """{roughness: ours / Cycles' over the top third of each dielectric in the picture}."""
+    out = {}
+    for (kind, r), mask in spheres.sphere_masks(sc).items():
+        if kind != "dielectric":
+            continue
+        rows = np.nonzero(mask.any(axis=1))[0]  # row 0 is the picture's bottom
+        cap = mask.copy()
+        cap[:rows.max() + 1 - (rows.max() + 1 - rows.min()) // 3] = False
+        out[r] = round(float(ours[cap].sum() / ref[cap].sum()), 3)
+    return out
+
+
+@pytest.mark.parametrize("name", ["spheres_spot", "spheres_area"])
+def test_the_dielectrics_caps_match_cycles_indirect(addon, name):
+    ref = R.reference(name, RES, "indirect_aa")
+    scenes.build(name, RES)
+    sc = bpy.context.scene
+    R.configure_ours(sc, indirect_strength=1.0)
+    lit, _ = R.render_to_array(sc)
+    R.configure_ours(sc, indirect_strength=0.0)
+    dark, _ = R.render_to_array(sc)
+    caps = cap_ratios(lit - dark, ref, sc)
+    print(f"{name}: the dielectrics' caps against Cycles' {caps}")
+    off = {r: c for r, c in caps.items() if not CAP_RANGE[0] <= c <= CAP_RANGE[1]}
+    assert len(caps) == 5 and not off, f"{name}: the caps' bounce is off: {off}"

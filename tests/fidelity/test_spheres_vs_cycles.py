@@ -81,8 +81,8 @@ def test_sphere_rows_through_the_film_match_cycles_filtered(addon, name):
 # The bounce on the dielectrics (docs/materials.md "The bounce on a surface with lobes"):
 # Cycles' one-bounce reference adds the lobe's reflection of the bounce light (white) and
 # takes some of the diffuse part; with the diffuse part alone the spheres' blue / red was
-# 0.50-0.65 of Cycles' (now 0.85-0.94) and the frames' indirect rRMSE 0.121 / 0.101 (now
-# 0.087 / 0.074). Metal has no diffuse closure: no path bounces off it, in Cycles nor ours
+# 0.50-0.65 of Cycles' (now 0.85-0.94) and the frames' indirect rRMSE 0.121 / 0.101 (then
+# 0.087 / 0.074; 0.0723 / 0.0615 with the later merges and the caps' change below). Metal has no diffuse closure: no path bounces off it, in Cycles nor ours
 # (its spheres' mean under 1e-5, the dielectrics' 0.015-0.06).
 INDIRECT_MAX = {"spheres_spot": 0.085, "spheres_area": 0.095}
 TINT_RANGE = (0.8, 1.2)  # each dielectric of roughness >= 0.3: (ours b/r) / (Cycles' b/r)

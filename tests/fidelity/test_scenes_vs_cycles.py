@@ -19,26 +19,27 @@ RES = 128
 
 # Regression guards: today's value at RES with default settings plus ~10%, against the
 # anti-aliased references (Blender's default film), which the default frame is made for
-# since issue 13: rRMSE one-bounce 0.0428 / 0.0182 / 0.0397 / 0.0113 / 0.0281 (cornell, sun
-# room, point room, shadow shapes, soft light; with the screen-space test); direct-only on
-# every scene 0.0170 / 0.0123 / 0.0047 / 0.0085 / 0.0278 and area mesh 0.094, pole sun
-# 0.0093, disk wall 0.234, textured sun 0.0183 (before the film, one sample a pixel: 0.118 /
-# 0.137 / 0.028 / 0.045 / 0.058 / 0.152 / 0.057 / 0.234 / 0.054). Indirect-only with the
-# bounce's occlusion through the voxel grid and the structure fixes (issue 14,
-# docs/design.md): 0.0725 / 0.0462 / 0.0392 / 0.150 / 0.0802, area mesh 0.128, pole sun
-# 0.0733, disk wall 0.0637, textured sun 0.133 (with the screen-space test: 0.103 / 0.070 /
-# 0.128 / 0.218 / 0.116 for the first five). The halo room's: tests/fidelity/test_halos.py.
-# With the lights shaded as the whole emitter (issue 13 part 3): area mesh 0.0604, disk
-# wall 0.0147 direct-only.
+# since issue 13. Measured on 2026-12-24 (issue 13 resolved, issue 14's contacts, denoise
+# normals, the bounce map's whole-emitter flux and the curved receivers merged): one-bounce
+# 0.0248 / 0.0142 / 0.0113 / 0.0088 / 0.0079 (cornell, sun room, point room, shadow shapes,
+# soft light); direct-only 0.0144 / 0.0131 / 0.0045 / 0.0080 / 0.0079, area mesh 0.0102,
+# pole sun 0.0088, disk wall 0.0073, textured sun 0.0146; indirect-only, (ours on - off)
+# against (Cycles one-bounce - direct): 0.0552 / 0.0314 / 0.0343 / 0.110 / 0.0655, area mesh
+# 0.103, pole sun 0.0725, disk wall 0.0568, textured sun 0.0959 (issue 14's own measure,
+# against Cycles' light passes, is scripts/compare.py's: these references' difference holds
+# 0.02-0.06 of noise of their own, docs/fidelity.md). Before the film (one sample a pixel)
+# direct-only was 0.118 / 0.137 / 0.028 / 0.045 / 0.058 / 0.152 / 0.057 / 0.234 / 0.054, and
+# before issue 14 indirect-only 0.103 / 0.070 / 0.128 / 0.218 / 0.116 (the screen-space test).
+# The halo room's: tests/fidelity/test_halos.py.
 # They are not goals; lowering them is the point of fidelity work.
-ONEBOUNCE_MAX = {"cornell_spot": 0.047, "sun_room": 0.020, "point_room": 0.044,
-                 "shadow_shapes": 0.0125, "soft_light": 0.031}
-INDIRECT_MAX = {"cornell_spot": 0.080, "sun_room": 0.051, "point_room": 0.043,
-                "shadow_shapes": 0.165, "soft_light": 0.088, "area_mesh": 0.141,
-                "pole_sun": 0.081, "disk_wall": 0.070, "textured_sun": 0.146}
-DIRECT_MAX = {"cornell_spot": 0.019, "sun_room": 0.0135, "point_room": 0.0052,
-              "shadow_shapes": 0.0094, "soft_light": 0.031, "area_mesh": 0.067,
-              "pole_sun": 0.0102, "disk_wall": 0.0165, "textured_sun": 0.020}
+ONEBOUNCE_MAX = {"cornell_spot": 0.028, "sun_room": 0.016, "point_room": 0.013,
+                 "shadow_shapes": 0.0100, "soft_light": 0.0090}
+INDIRECT_MAX = {"cornell_spot": 0.062, "sun_room": 0.036, "point_room": 0.039,
+                "shadow_shapes": 0.124, "soft_light": 0.074, "area_mesh": 0.116,
+                "pole_sun": 0.081, "disk_wall": 0.064, "textured_sun": 0.108}
+DIRECT_MAX = {"cornell_spot": 0.016, "sun_room": 0.0135, "point_room": 0.0052,
+              "shadow_shapes": 0.0090, "soft_light": 0.0090, "area_mesh": 0.0115,
+              "pole_sun": 0.0100, "disk_wall": 0.0082, "textured_sun": 0.0162}
 
 
 def render_ours(name, **settings):

@@ -151,7 +151,8 @@ def floor_check(z=0.15):
                 iso = shares(rough, float(n @ v), np.array([z]))[0]
                 rows.append((diffuse / irr / iso[0], lobe / irr / iso[1], irr))
         rows = np.array(rows)
-        print(f"roughness {rough}: diffuse exact/uniform {np.average(rows[:, 0], weights=rows[:, 2]):.3f}"
+        mean_diffuse = np.average(rows[:, 0], weights=rows[:, 2])
+        print(f"roughness {rough}: diffuse exact/uniform {mean_diffuse:.3f}"
               f" ({rows[:, 0].min():.3f}-{rows[:, 0].max():.3f}), lobe {rows[:, 1].mean():.3f}"
               f" ({rows[:, 1].min():.3f}-{rows[:, 1].max():.3f})")
 

@@ -139,6 +139,7 @@ bool own_irradiance(ivec2 pixel, SurfaceSample s, out vec3 irradiance) {
         vec3 delta = texelFetch(g_position, cpx, 0).xyz - s.position;
         if (!(cn.w > 0.0
               && same_surface(tested_normal(cn), s.surface_normal, delta, 0.5 * spacing, false)
+              && dot(tested_normal(cn), s.surface_normal) > INTERPOLATION_COS
               && length(delta) < 8.0 * spacing)) return false;
         total += w[k];
         irradiance += w[k] * texelFetch(u_grid_irradiance, c, 0).rgb;

@@ -12,10 +12,7 @@
 // samples' normals span up to 25 degrees, and where the bounce turns fast with the normal
 // (a sphere's cap, lit from near its horizon) their bilinear blend read 1.1-1.2x Cycles';
 // such pixels are now gathered in full (docs/fidelity.md "The small curved receivers").
-#ifndef INTERPOLATION_COS  // scripts/bench_indirect.py sets the old 0.9
-#define INTERPOLATION_COS 0.985
-#endif
-#define SAME_SURFACE_COS INTERPOLATION_COS
+#define SAME_SURFACE_COS INTERPOLATION_COS  // (same_surface.glsl defines it)
 #include "same_surface.glsl"
 uniform sampler2D g_position;
 uniform sampler2D g_normal;

@@ -1,5 +1,6 @@
 // The near field of one RSM texel (indirect.frag's texel_light): F_p/pi cos_p cos / d^4,
-// regularised as a disc of the texel's area and capped at its plane's form factor. v = x - x_p, d2 = |v|^2, b = max(n.(x_p - x), 0)
+// regularised as a disc of the texel's area and capped at its plane's form factor.
+// v = x - x_p, d2 = |v|^2, b = max(n.(x_p - x), 0)
 // (cos times d), np the texel's normal (scaled for a reduced cluster's spread), n the
 // receiver's normal, area A_p.
 //

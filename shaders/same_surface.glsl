@@ -12,6 +12,12 @@ uniform bool u_ortho;       // then u_footprint is the pixel size itself
 #ifndef SAME_SURFACE_COS
 #define SAME_SURFACE_COS 0.9
 #endif
+// The interpolation's own, tighter test of the grid samples' normals: the mask's
+// (interpolation_mask.frag) and the film samples' own bounce's (composite.frag), which
+// must agree, or the film's samples blend what the mask lists.
+#ifndef INTERPOLATION_COS  // scripts/bench_indirect.py sets the old 0.9
+#define INTERPOLATION_COS 0.985
+#endif
 
 // World size of one G-buffer pixel at view depth `depth`.
 float pixel_size(float depth) {

@@ -82,9 +82,10 @@ def test_sphere_rows_through_the_film_match_cycles_filtered(addon, name):
 # Cycles' one-bounce reference adds the lobe's reflection of the bounce light (white) and
 # takes some of the diffuse part; with the diffuse part alone the spheres' blue / red was
 # 0.50-0.65 of Cycles' (now 0.85-0.94) and the frames' indirect rRMSE 0.121 / 0.101 (then
-# 0.087 / 0.074; 0.0723 / 0.0615 with the later merges and the caps' change below). Metal has no diffuse closure: no path bounces off it, in Cycles nor ours
-# (its spheres' mean under 1e-5, the dielectrics' 0.015-0.06).
-INDIRECT_MAX = {"spheres_spot": 0.085, "spheres_area": 0.095}
+# 0.087 / 0.074; 0.0711 / 0.0616 with the later merges and the caps' change below; the
+# bounds are those plus ~10%). Metal has no diffuse closure: no path bounces off it, in
+# Cycles nor ours (its spheres' mean under 1e-5, the dielectrics' 0.015-0.06).
+INDIRECT_MAX = {"spheres_spot": 0.068, "spheres_area": 0.079}
 TINT_RANGE = (0.8, 1.2)  # each dielectric of roughness >= 0.3: (ours b/r) / (Cycles' b/r)
 
 

@@ -355,6 +355,19 @@ def configure_ours(sc, **settings):
         setattr(s, k, v)
 
 
+def ours_indirect(name: str, resolution: int = 128):
+    """(our indirect-only picture, the scene): the default frame with Indirect Strength 1
+    minus the same frame with 0, as issue 14 measures the bounce."""
+    import bpy
+    scenes.build(name, resolution)
+    sc = bpy.context.scene
+    configure_ours(sc, indirect_strength=1.0)
+    lit, _ = render_to_array(sc)
+    configure_ours(sc, indirect_strength=0.0)
+    dark, _ = render_to_array(sc)
+    return lit - dark, sc
+
+
 def configure_eevee(sc, samples=16):
     """EEVEE's most comparable settings in 5.0: ray tracing on (screen traces, and the
     horizon-scan fast GI that diffuse surfaces use), shadows on, no clamping; one

@@ -14,7 +14,6 @@ bpy = pytest.importorskip("bpy")
 
 from tests.devkit import metrics as M  # noqa: E402
 from tests.devkit import reference as R  # noqa: E402
-from tests.devkit import scenes  # noqa: E402
 
 RES = 128
 LUMA = np.array([0.2126, 0.7152, 0.0722])
@@ -24,13 +23,7 @@ TEXTURED_SUN_MAX = 0.098  # indirect-only rRMSE: 0.1016 unweighed, 0.0946
 
 
 def indirect(name):
-    scenes.build(name, RES)
-    sc = bpy.context.scene
-    R.configure_ours(sc, indirect_strength=1.0)
-    on, _ = R.render_to_array(sc)
-    R.configure_ours(sc, indirect_strength=0.0)
-    off, _ = R.render_to_array(sc)
-    return on - off, sc
+    return R.ours_indirect(name, RES)
 
 
 def face_normals_z(sc, mask):

@@ -92,13 +92,7 @@ TINT_RANGE = (0.8, 1.2)  # each dielectric of roughness >= 0.3: (ours b/r) / (Cy
 @pytest.mark.parametrize("name", ["spheres_spot", "spheres_area"])
 def test_the_dielectrics_bounce_matches_cycles_indirect(addon, name):
     ref = R.reference(name, RES, "indirect_aa")
-    scenes.build(name, RES)
-    sc = bpy.context.scene
-    R.configure_ours(sc, indirect_strength=1.0)
-    lit, _ = R.render_to_array(sc)
-    R.configure_ours(sc, indirect_strength=0.0)
-    dark, _ = R.render_to_array(sc)
-    ours = lit - dark
+    ours, sc = R.ours_indirect(name, RES)
     err = M.rrmse(ours, ref)
     tints, metal = {}, {}
     masks = spheres.sphere_masks(sc)
@@ -141,13 +135,8 @@ def cap_ratios(ours, ref, sc):
 @pytest.mark.parametrize("name", ["spheres_spot", "spheres_area"])
 def test_the_dielectrics_caps_match_cycles_indirect(addon, name):
     ref = R.reference(name, RES, "indirect_aa")
-    scenes.build(name, RES)
-    sc = bpy.context.scene
-    R.configure_ours(sc, indirect_strength=1.0)
-    lit, _ = R.render_to_array(sc)
-    R.configure_ours(sc, indirect_strength=0.0)
-    dark, _ = R.render_to_array(sc)
-    caps = cap_ratios(lit - dark, ref, sc)
+    ours, sc = R.ours_indirect(name, RES)
+    caps = cap_ratios(ours, ref, sc)
     print(f"{name}: the dielectrics' caps against Cycles' {caps}")
     off = {r: c for r, c in caps.items() if not CAP_RANGE[0] <= c <= CAP_RANGE[1]}
     assert len(caps) == 5 and not off, f"{name}: the caps' bounce is off: {off}"

@@ -13,7 +13,7 @@ from rsm_engine.render import indirect
 from rsm_engine.render.transforms import look_at, perspective
 
 from tests.core.helpers import fast_settings, pixel_world, quad, sun
-from tests.core.test_indirect_light import ALBEDO, SIZE, floor_and_wall
+from tests.core.test_indirect_light import ALBEDO, SIZE, floor_and_wall, spot_irradiance
 
 E_SUN = 3.0
 N = 2000  # quadrature cells along each side of the 2 x 2 m floor
@@ -70,13 +70,7 @@ def test_wall_foot_by_a_lit_floor_keeps_its_bounce(renderer):
 
 def spot_exitance():
     """floor_and_wall's floor: ALBEDO times the spot's irradiance (its smoothstep blend)."""
-    dx, dz = _XX - 1.2, 1.5
-    d2 = dx**2 + _YY**2 + dz**2
-    cos_axis = dz / np.sqrt(d2)
-    cos_half = math.cos(math.radians(30))
-    t = np.clip((cos_axis - cos_half) / ((1 - cos_half) * 0.1), 0, 1)
-    intensity = 2000 / (4 * math.pi) * np.where(cos_axis > cos_half, t * t * (3 - 2 * t), 0)
-    return ALBEDO * intensity * cos_axis / d2
+    return ALBEDO * spot_irradiance(_XX, _YY)
 
 
 def test_listed_pixels_along_a_diagonal_crease_keep_the_gradient(renderer, monkeypatch):

@@ -128,20 +128,25 @@ def test_bounce_map_reduction_keeps_flux_area_and_light(renderer, fine, coarse):
     assert wall[coarse] == pytest.approx(wall[fine], rel=0.02)
 
 
-def test_total_flux_is_what_the_floor_reflects(renderer):
-    """Summed RSM flux = albedo x the light's flux through the floor (numerical integral)."""
-    scene = floor_and_wall()
-    maps = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=512))
-    g = np.linspace(0, 2, 801)[:-1] + 1 / 800
-    gy = np.linspace(-1, 1, 801)[:-1] + 1 / 800
-    xx, yy = np.meshgrid(g, gy)
+def spot_irradiance(xx, yy):
+    """floor_and_wall's spot's irradiance on its floor at (xx, yy, 0): 2000 W, 60 degrees,
+    Blender's smoothstep blend 0.1, from (1.2, 0, 1.5) straight down."""
     dx, dz = xx - 1.2, 1.5
     d2 = dx**2 + yy**2 + dz**2
     cos_axis = dz / np.sqrt(d2)
     cos_half = math.cos(math.radians(30))
     t = np.clip((cos_axis - cos_half) / ((1 - cos_half) * 0.1), 0, 1)
     intensity = 2000 / (4 * math.pi) * np.where(cos_axis > cos_half, t * t * (3 - 2 * t), 0)
-    incident = (intensity * cos_axis / d2).sum() * (2 / 800) ** 2
+    return intensity * cos_axis / d2
+
+
+def test_total_flux_is_what_the_floor_reflects(renderer):
+    """Summed RSM flux = albedo x the light's flux through the floor (numerical integral)."""
+    scene = floor_and_wall()
+    maps = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=512))
+    g = np.linspace(0, 2, 801)[:-1] + 1 / 800
+    gy = np.linspace(-1, 1, 801)[:-1] + 1 / 800
+    incident = spot_irradiance(*np.meshgrid(g, gy)).sum() * (2 / 800) ** 2
     assert maps["flux"][..., 0].sum() == pytest.approx(ALBEDO * incident, rel=0.01)
 
 

@@ -21,6 +21,9 @@ uniform int u_coarse_size;
 #ifndef SPREAD_AREAS
 #define SPREAD_AREAS 1.0
 #endif
+#ifndef SPLIT_FLOAT  // study switch (light_maps.LAYERS): the float that splits, in sizes
+#define SPLIT_FLOAT 1.0
+#endif
 
 layout(location = 0) out vec4 out_position;
 layout(location = 1) out vec4 out_normal;
@@ -92,7 +95,8 @@ void choose_layer(ivec2 lo, ivec2 hi) {
         }
     }
     split = false;
-    if (weight <= 0.0 || floating_height(lo, hi, mean / weight) <= sqrt(area / texels)) return;
+    if (weight <= 0.0
+        || floating_height(lo, hi, mean / weight) <= SPLIT_FLOAT * sqrt(area / texels)) return;
     float brightest = -1.0;
     for (int y = lo.y; y < hi.y; ++y) {
         for (int x = lo.x; x < hi.x; ++x) {

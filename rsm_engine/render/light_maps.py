@@ -44,7 +44,8 @@ NORMAL_SPREAD = ("rsm_local", "rsm_mid", "rsm_global")
 # rsm_reduce.frag: a cluster whose mean floats in front of a member (several layers: a
 # pole's edge and the floor far behind it) takes the shape of the layer with most of its
 # flux, a layer being the members within LAYER_PLANE sizes of its brightest member's plane
-# ({}: the mean of all, as before 2026-12-24; docs/design.md "Clusters of several layers")
+# ({}: the mean of all, as before 2026-12-24; docs/design.md "Clusters of several layers");
+# a study may add SPLIT_FLOAT, the float that splits in member sizes (1; "The pole's foot")
 LAYERS = {"LAYERS": 1, "LAYER_PLANE": 2.0}
 SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
 

@@ -28,6 +28,17 @@
 // SHARE_FILTERED (all but the listed pixels) the share comes from share_filter.frag's wider
 // window.
 //
+// Near another surface the narrow window on a small frame's grid is narrower still: where a
+// tap of the wide window's ring (u_wide_period) lies on another surface (a contact, a
+// silhouette) its outer rows and columns weigh u_near_outer instead of a half (a quarter on
+// grids of fewer than 80 rows, indirect.near_outer: on larger ones a cell is a small piece
+// of the picture, the bias small and the noise of fewer taps larger). The bounce there is peaked (a
+// floor in front of a sphere's foot brightens fast towards it and along its front), and the
+// 3x3 window's half-weight rows, two pixels away at 2x downscale, took 4-6% off that band
+// on the spheres at 128^2 (docs/fidelity.md "The floor in front of the spheres"). The test
+// (near_other_surface: a 7x7 ring, the frame's border no other surface) runs only there,
+// and its weights depend on the geometry only, so the filter stays linear in the gathers.
+//
 // The listed pixels (PIXEL_LIST) lie on edges, creases and thin objects, where the window's
 // usable taps are one-sided: their mean is the bounce at their mean offset, not at the
 // pixel, and at a contact the bounce changes fast across the edge (a wall's foot by a lit
@@ -117,6 +128,34 @@ float weight(int i, int j, int h) {
     return (abs(i) == h ? 0.5 : 1.0) * (abs(j) == h ? 0.5 : 1.0);
 }
 
+uniform float u_near_outer;  // indirect.near_outer: 0.5 (no change) on grids of many rows
+// How many of a tap's two coordinates lie on the window's outer rows and columns: its
+// weight is outer^that (weight() with outer = 0.5).
+int outer_count(int i, int j, int h) {
+    return (abs(i) == h ? 1 : 0) + (abs(j) == h ? 1 : 0);
+}
+
+bool outside_frame(ivec2 q) {
+    return any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size));
+}
+
+// Another surface (or none: the sky) within NEAR_RING cells of x; the frame's border is not.
+const int NEAR_RING = 3;
+bool near_other_surface(ivec2 p) {
+    for (int j = -NEAR_RING; j <= NEAR_RING; ++j) {
+        for (int i = -NEAR_RING; i <= NEAR_RING; ++i) {
+            ivec2 q = p + ivec2(i, j);
+            if (outside_frame(q)) continue;
+            ivec2 gq = min(q * u_scale + u_scale / 2, gsize - 1);
+            vec4 nq = texelFetch(g_normal, gq, 0);
+            if (nq.w == 0.0) return true;
+            vec3 delta = texelFetch(g_position, gq, 0).xyz - x;
+            if (!same_surface(tested_normal(nq), n, delta, tolerance, true)) return true;
+        }
+    }
+    return false;
+}
+
 void main() {
 #ifdef PIXEL_LIST
     vec2 listed = texelFetch(u_pixel_list, ivec2(gl_FragCoord.xy), 0).xy;
@@ -146,6 +185,10 @@ void main() {
     vec2 seen = vec2(0.0);
     float total = 0.0;
     bool whole = true;  // every tap on x's surface
+    bool near = false;  // a tap on another surface (not past the frame's border)
+    // the taps' sums by outer_count (0, 1, 2): value, marched light, weight
+    vec3 sums[3] = vec3[3](vec3(0.0), vec3(0.0), vec3(0.0));
+    vec3 seens[3] = vec3[3](vec3(0.0), vec3(0.0), vec3(0.0));
 #ifdef FIT_PLANE
     vec2 mo = vec2(0.0);  // sum w o
     vec3 moo = vec3(0.0); // sum w (o.x^2, o.y^2, o.x o.y)
@@ -157,15 +200,20 @@ void main() {
         for (int i = -h; i <= h; ++i) {
             if (!gathered_on_surface(p + ivec2(i, j), e, distance)) {
                 whole = false;
+                near = near || !outside_frame(p + ivec2(i, j));
                 continue;
             }
+#ifdef FIT_PLANE
             float w = weight(i, j, h) * tap_weight;
             sum += w * e;
             seen += w * marched;
             total += w;
-#ifdef FIT_PLANE
             mo += w * vec2(i, j);
             moo += w * vec3(i * i, j * j, i * j);
+#else
+            int c = outer_count(i, j, h);
+            sums[c] += tap_weight * e;
+            seens[c] += vec3(tap_weight * marched, tap_weight);
 #endif
         }
     }
@@ -188,11 +236,11 @@ void main() {
 #endif
 
     int wide = u_wide_period / 2;
+    vec3 wide_sum = vec3(0.0);
+    vec2 wide_seen = vec2(0.0);
+    float wide_total = 0.0;
     if (whole && wide > h) {
         float reach = u_wide_share * float(gsize.y) * pixel;
-        vec3 wide_sum = vec3(0.0);
-        vec2 wide_seen = vec2(0.0);
-        float wide_total = 0.0;
         for (int j = -wide; j <= wide && whole; ++j) {
             for (int i = -wide; i <= wide; ++i) {
                 if (!gathered_on_surface(p + ivec2(i, j), e, distance) || distance > reach) {
@@ -205,12 +253,27 @@ void main() {
                 wide_total += w;
             }
         }
-        if (whole) {
-            sum = wide_sum;
-            seen = wide_seen;
-            total = wide_total;
-        }
     }
+#ifndef FIT_PLANE
+    if (whole && wide > h) {
+        sum = wide_sum;
+        seen = wide_seen;
+        total = wide_total;
+    } else {  // the narrow window, its outer taps' weight near another surface
+#ifdef NEAR_OUTER  // a study's value for every grid
+        float near_weight = float(NEAR_OUTER);
+#else
+        float near_weight = u_near_outer;
+#endif
+        if (u_scale > 1 && near_weight != 0.5 && !near) near = near_other_surface(p);
+        float outer = near && u_scale > 1 ? near_weight : 0.5;
+        vec3 k = vec3(1.0, outer, outer * outer);
+        sum = k.x * sums[0] + k.y * sums[1] + k.z * sums[2];
+        vec3 s3 = k.x * seens[0] + k.y * seens[1] + k.z * seens[2];
+        seen = s3.xy;
+        total = s3.z;
+    }
+#endif
 #ifdef SHARE_FILTERED
     seen = texelFetch(u_visibility, p, 0).xy;  // share_filter.frag's wider window
 #endif

@@ -26,6 +26,12 @@ if TYPE_CHECKING:
 
 GRID_WIDE_PERIOD = 6  # the coarse grid's wider denoise window, 7x7 cells (denoise.frag) ...
 GRID_WIDE_SHARE = 0.05  # ... used where it lies within this share of the frame height
+# On a grid of fewer than NEAR_MAX_ROWS rows (with Settings.small_frame_boost: such frames
+# gather more a cell) the narrow window's outer taps weigh NEAR_OUTER, not a half, where
+# its wide ring touches another surface: there a cell is a large piece of the picture and
+# the bounce's peak by a contact only a few cells wide (denoise.frag).
+NEAR_OUTER = 0.25
+NEAR_MAX_ROWS = 80
 # The visible share's wider window on the grid (share_filter.frag): a Gaussian of radius
 # SHARE_RADIUS_SHARE of the grid's rows (sigma half that), 3 to 8 cells (docs/design.md).
 SHARE_FILTER = True  # off only where a test or script measures the share without it
@@ -210,12 +216,20 @@ def denoise(device: Device, frame: Frame, gbuffer: GBuffer, source: Target, name
     program = device.programs.get("fullscreen.vert", "denoise.frag", **defines, **STUDY_DEFINES)
     set_uniforms(program, u_scale=scale, u_period=period(scale),
                  u_wide_period=GRID_WIDE_PERIOD if scale > 1 else 0,
-                 u_wide_share=GRID_WIDE_SHARE, **footprint(frame))
+                 u_wide_share=GRID_WIDE_SHARE, u_near_outer=near_outer(source.size[1], frame.settings.small_frame_boost),
+                 **footprint(frame))
     device.targets.draw_fullscreen(
         program, out, u_source=source.textures[0], u_visibility=visibility,
         g_position=gbuffer.position, g_normal=gbuffer.normal,
         u_pixel_list=pixel_list.slots.textures[0] if pixel_list is not None else None)
     return out
+
+
+def near_outer(rows: int, boosted: bool = True) -> float:
+    """The grid's narrow window's outer weight near another surface, for a grid of ``rows``:
+    NEAR_OUTER below NEAR_MAX_ROWS rows of a small frame's raised counts (``boosted``), else
+    the half weight of everywhere else."""
+    return NEAR_OUTER if boosted and rows < NEAR_MAX_ROWS else 0.5
 
 
 def share_radius(rows: int) -> int:

@@ -109,3 +109,41 @@ def test_listed_pixels_along_a_diagonal_crease_keep_the_gradient(renderer, monke
     assert np.sum(ours) / np.sum(exact) < 1.1
     # Box: brighter by the floor (up to 6x) and darker higher up (0.6x): 0.37.
     assert np.abs(ours - exact).sum() / exact.sum() < 0.12
+
+
+def test_grid_narrows_its_window_near_another_surface_only_on_small_frames(renderer,
+                                                                           monkeypatch):
+    """indirect.near_outer: the grid's 3x3 denoise window weighs its outer taps a quarter
+    near another surface on small frames' grids (fewer than NEAR_MAX_ROWS rows, raised
+    counts), a half elsewhere (docs/fidelity.md "The floor in front of the spheres"). A
+    640x360 frame (a 90-row grid) is the one with the half weight everywhere; a 128x128 one
+    (64 rows) changes near the wall's foot and nowhere else on the wall."""
+    assert indirect.near_outer(64) == indirect.NEAR_OUTER == 0.25
+    assert indirect.near_outer(90) == indirect.near_outer(64, boosted=False) == 0.5
+    scene = floor_and_wall()
+
+    def frames(size):
+        settings = fast_settings(resolution=size, samples=256, shadow_map_size=256,
+                                 indirect_downscale=2 if size[1] <= 128 else 4,
+                                 passes=("Indirect", "Depth"))
+        now = renderer.render(scene, settings).passes
+        monkeypatch.setitem(indirect.STUDY_DEFINES, "NEAR_OUTER", 0.5)
+        half = renderer.render(scene, settings).passes["Indirect"]
+        monkeypatch.undo()
+        return now, half
+
+    now, half = frames((640, 360))
+    np.testing.assert_array_equal(now["Indirect"], half)
+    size = (128, 128)
+    now, half = frames(size)
+    depth = now["Depth"][..., 0]
+    changed, far_changed = 0, 0
+    for py in range(size[1]):
+        for px in range(size[0]):
+            x = pixel_world(scene, depth[py, px], px, py, size)
+            if abs(x[0]) < 1e-3 and abs(x[1]) < 0.6:  # on the wall, clear of its sides
+                moved = not np.array_equal(now["Indirect"][py, px], half[py, px])
+                changed += moved
+                # 8 cells of 44 mm clear of the floor and of the wall's top
+                far_changed += moved and 0.35 < x[2] < 1.65
+    assert changed > 20 and far_changed == 0, (changed, far_changed)

@@ -140,3 +140,35 @@ def test_the_dielectrics_caps_match_cycles_indirect(addon, name):
     print(f"{name}: the dielectrics' caps against Cycles' {caps}")
     off = {r: c for r, c in caps.items() if not CAP_RANGE[0] <= c <= CAP_RANGE[1]}
     assert len(caps) == 5 and not off, f"{name}: the caps' bounce is off: {off}"
+
+
+# The floor just in front of the dielectric row (docs/fidelity.md "The floor in front of the
+# spheres"): its bounce comes from the spheres' lower fronts and rises fast towards them, and
+# the grid's 3x3 denoise window (half-weight rows two pixels away) took 4-6% off it; there
+# the window's outer taps now weigh a quarter on small frames' grids (indirect.near_outer).
+# Measured 0.902 / 0.892 of Cycles' (0.887 / 0.878 with the half weight). What is left: the bounce map's
+# resolution (its exhaustive sum is 0.95-0.99 of the exact one there) and the voxels'
+# occlusion (the neighbours as if ~1 voxel fatter: 0.88-0.92 visible where Cycles has
+# 0.91-0.96).
+FLOOR_BAND = (-0.44, -0.25)  # world y of the floor strip in front of the row (front at -0.3)
+FLOOR_BAND_MIN = {"spheres_spot": 0.897, "spheres_area": 0.887}
+
+
+def floor_band(sc):
+    """The floor's pixels (1 px from other objects) whose point lies in FLOOR_BAND."""
+    ids, names = R.object_ids(sc)
+    floor = M.erode(ids == names.index("Floor"), 1)
+    origin, d = R.pixel_rays(sc)
+    y = origin[1] + (-origin[2] / d[..., 2]) * d[..., 1]
+    return floor & (y > FLOOR_BAND[0]) & (y < FLOOR_BAND[1])
+
+
+@pytest.mark.parametrize("name", ["spheres_spot", "spheres_area"])
+def test_the_floor_in_front_of_the_spheres_keeps_its_bounce(addon, name):
+    ref = R.reference(name, RES, "indirect_aa")
+    ours, sc = R.ours_indirect(name, RES)
+    band = floor_band(sc)
+    ratio = float(ours[band].sum() / ref[band].sum())
+    print(f"{name}: the floor in front of the spheres {ratio:.3f} of Cycles' ({band.sum()} px)")
+    assert band.sum() > 300
+    assert ratio >= FLOOR_BAND_MIN[name], f"{name}: the floor's band {ratio:.3f} of Cycles'"

@@ -34,7 +34,7 @@ uniform sampler2D g_normal;
 // the gathered sum by the visible share over its window (denoise.frag). Choosing by
 // contribution matters: marching every K-th sample weighted by its contribution left the
 // share dominated by a few near texels, and far noisier.
-#include "voxel_trace.glsl"
+#include "contact_trace.glsl"
 #define MAX_GROUPS 32
 uniform int u_group;         // gather samples per group
 uniform float u_voxel_push;  // voxels the segment's ends are moved along their normals
@@ -203,7 +203,7 @@ vec2 marched_light() {
     vec2 light = vec2(0.0);
     for (int g = 0; g < groups; ++g) {
         float w = group_light[g];
-        if (w > 0.0) light += vec2(w, w * voxel_visibility(start, kept_end[g], u_voxel_skip));
+        if (w > 0.0) light += vec2(w, w * segment_visibility(x, start, kept_end[g], u_voxel_skip));
     }
     return light;
 }

@@ -37,6 +37,13 @@ SET_SHIFTS = set_shifts().astype(np.float32).tobytes()
 # the normals and VOXEL_SKIP voxels at either end left untested (docs/design.md).
 VOXEL_PUSH = 1.0
 VOXEL_SKIP = 1.5
+# The segment's first CONTACT_REACH voxels from the receiver, which the march does not see,
+# tested against the G-buffer (contact_trace.glsl), blocked behind a seen surface's plane
+# by more than CONTACT_BIAS voxels. SCREEN_CONTACT off only where a script measures without.
+SCREEN_CONTACT = True
+CONTACT_REACH = 1.5
+CONTACT_BIAS = 0.1
+CONTACT_THICKNESS = 1.0
 LOOP_LIMIT = 65535  # llvmpipe's iterations per shader invocation, all loops together
 # Defines added to the mask's and the gather's programs: empty but where a script measures
 # the passes as they were before issue 14 (scripts/bench.py: THREE_VALID, ONE_FORM_SHIFT).
@@ -100,7 +107,9 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
                   **STUDY_DEFINES)
     if voxels is not None:
         define.update(VOXELS=1, **voxels.defines())
-        uniforms.update(voxels.uniforms(), **_march_uniforms(frame))
+        uniforms.update(voxels.uniforms(), **_march_uniforms(frame, voxels.box.voxel))
+        if SCREEN_CONTACT:
+            define.update(SCREEN_CONTACT=1)
         textures.update(voxels.textures())
     with additive(device.ctx):
         _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation)
@@ -149,7 +158,7 @@ def near_samples(local_samples, maps) -> int:
     return int(round(light_maps.NEAR_SHARE * local_samples))
 
 
-def _march_uniforms(frame) -> dict:
+def _march_uniforms(frame, voxel) -> dict:
     """The occlusion's groups (indirect.frag: one segment marched per group) and march."""
     group = -(-frame.samples // frame.march_groups)
     modulus = frame.sample_pass[1]
@@ -160,7 +169,9 @@ def _march_uniforms(frame) -> dict:
     loops = frame.samples * (2 if modulus > 1 else 1)
     steps = max(16, (LOOP_LIMIT - loops - 1000) // groups)
     return dict(u_group=group, u_voxel_push=VOXEL_PUSH, u_voxel_skip=VOXEL_SKIP,
-                u_voxel_steps=int(steps))
+                u_voxel_steps=int(steps), u_contact_reach=float(CONTACT_REACH * voxel),
+                u_contact_bias=float(CONTACT_BIAS * voxel),
+                u_contact_thickness=float(CONTACT_THICKNESS * voxel))
 
 
 def _gather_textures(gbuffer, maps) -> dict:

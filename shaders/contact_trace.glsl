@@ -1,0 +1,51 @@
+// A marched segment's visibility: the voxel march (voxel_trace.glsl), and with
+// SCREEN_CONTACT the part of the segment next to the receiver that the march cannot see
+// tested against the G-buffer. The march starts a push off the surface, skips its first
+// voxels and takes a run of set voxels around its start as the receiver's own, so an
+// occluder within a voxel or two of the receiver (a crease, the gap round Suzanne's eyes)
+// is open to it. The contact test projects CONTACT_TAPS points of the first u_contact_reach
+// metres of the segment from x into the camera's G-buffer and counts the segment blocked
+// where one lies behind the tangent plane of the surface seen there, by more than
+// u_contact_bias and at most u_contact_reach along the view (docs/design.md).
+#include "voxel_trace.glsl"
+#ifdef SCREEN_CONTACT
+#define CONTACT_TAPS 3
+uniform float u_contact_reach;  // metres of the segment from x tested on screen
+uniform float u_contact_bias;   // metres behind the seen surface that count ...
+uniform float u_contact_thickness;  // ... up to this far (EEVEE's "thickness")
+
+float contact_visibility(vec3 x, vec3 end) {
+    // Not past the segment's end (pushed off the texel's surface): beyond it lies the
+    // texel's own surface.
+    float len = length(end - x);
+    vec3 dir = (end - x) / len;
+    float reach = min(u_contact_reach, len);
+    vec2 size = vec2(textureSize(g_position, 0));
+    for (int k = 1; k <= CONTACT_TAPS; ++k) {
+        vec3 p = x + (reach * float(k) / float(CONTACT_TAPS)) * dir;
+        vec4 clip = u_camera_view_proj * vec4(p, 1.0);
+        if (clip.w <= 0.0) continue;
+        vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
+        if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
+        ivec2 q = ivec2(uv * size);
+        vec4 nq = texelFetch(g_normal, q, 0);
+        if (nq.w <= 0.0) continue;  // background
+        // p under the seen surface's plane, and behind it along the view by at most the
+        // thickness; a surface seen edge-on (a silhouette's) does not count.
+        if (-dot(normalize(p - u_camera_pos), nq.xyz) < 0.1) continue;
+        vec3 seen = texelFetch(g_position, q, 0).xyz;
+        float along = dot(p - seen, u_camera_forward);
+        if (dot(seen - p, nq.xyz) > u_contact_bias && along > 0.0 && along < u_contact_thickness)
+            return 0.0;
+    }
+    return 1.0;
+}
+#endif
+
+float segment_visibility(vec3 x, vec3 start, vec3 end, float skip) {
+    float v = voxel_visibility(start, end, skip);
+#ifdef SCREEN_CONTACT
+    if (v > 0.0) v = contact_visibility(x, end);
+#endif
+    return v;
+}

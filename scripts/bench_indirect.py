@@ -16,7 +16,8 @@ field's on-axis disc form and the listed pixels' box window (ON_AXIS_DISC, BOX_L
 on-axis disc, box list" is today's core with only those two back; "now, one-sided disc"
 today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the denoise blind
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
-normal weights). "now, light tree" is the study switch light_tree.ENABLED on. "now, old mask
+normal weights), and without the contact test on screen (NO_CONTACT: indirect.SCREEN_CONTACT
+off, "now, no contact test"). "now, light tree" is the study switch light_tree.ENABLED on. "now, old mask
 and taps": the interpolation's same-surface cosine 0.9 and the denoise's taps' 0.995 / 0.95
 (before the small curved receivers' change: more pixels listed on curved objects). Variants are
 rendered round-robin, each once
@@ -52,6 +53,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, old mask and taps": ({}, dict(INTERPOLATION_COS=0.9, TAP_COS_FULL=0.995,
                                         TAP_COS_NONE=0.95)),
     "now, denoise blind to normals": ({}, dict(NORMAL_BLIND=1)),
+    "now, no contact test": ({}, dict(NO_CONTACT=1)),
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
@@ -68,6 +70,8 @@ def render(renderer, scene, size, settings, defines):
         light_maps.NORMAL_SPREAD = ()
     tree = light_tree.ENABLED
     light_tree.ENABLED = "TREE_ON" in defines or tree
+    contact = indirect.SCREEN_CONTACT
+    indirect.SCREEN_CONTACT = contact and "NO_CONTACT" not in defines
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -75,6 +79,7 @@ def render(renderer, scene, size, settings, defines):
         indirect.STUDY_DEFINES.clear()
         light_maps.NORMAL_SPREAD = spread
         light_tree.ENABLED = tree
+        indirect.SCREEN_CONTACT = contact
 
 
 def bench_scene(renderer, name, size, repeat, variants=VARIANTS):

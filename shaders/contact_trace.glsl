@@ -4,15 +4,20 @@
 // voxels and takes a run of set voxels around its start as the receiver's own, so an
 // occluder within a voxel or two of the receiver (a crease, the gap round Suzanne's eyes)
 // is open to it. The contact test projects CONTACT_TAPS points of the first u_contact_reach
-// metres of the segment from x into the camera's G-buffer and counts the segment blocked
-// where one lies behind the tangent plane of the surface seen there, by more than
-// u_contact_bias and at most u_contact_reach along the view (docs/design.md).
+// metres of the segment from x (never past its end) into the camera's G-buffer and counts
+// the segment blocked where one lies under the tangent plane of the surface seen there by
+// more than u_contact_bias and behind that surface along the view by at most
+// u_contact_thickness (docs/design.md "The contact test on screen"). indirect.py runs it at
+// the listed pixels (edges, creases) and in a dense gather, not on the coarse grid.
 #include "voxel_trace.glsl"
 #ifdef SCREEN_CONTACT
+#ifndef CONTACT_TAPS
 #define CONTACT_TAPS 3
+#endif
 uniform float u_contact_reach;  // metres of the segment from x tested on screen
 uniform float u_contact_bias;   // metres behind the seen surface that count ...
 uniform float u_contact_thickness;  // ... up to this far (EEVEE's "thickness")
+uniform bool u_camera_ortho;
 
 float contact_visibility(vec3 x, vec3 end) {
     // Not past the segment's end (pushed off the texel's surface): beyond it lies the
@@ -32,7 +37,8 @@ float contact_visibility(vec3 x, vec3 end) {
         if (nq.w <= 0.0) continue;  // background
         // p under the seen surface's plane, and behind it along the view by at most the
         // thickness; a surface seen edge-on (a silhouette's) does not count.
-        if (-dot(normalize(p - u_camera_pos), nq.xyz) < 0.1) continue;
+        vec3 view = u_camera_ortho ? u_camera_forward : normalize(p - u_camera_pos);
+        if (-dot(view, nq.xyz) < 0.1) continue;
         vec3 seen = texelFetch(g_position, q, 0).xyz;
         float along = dot(p - seen, u_camera_forward);
         if (dot(seen - p, nq.xyz) > u_contact_bias && along > 0.0 && along < u_contact_thickness)

@@ -38,8 +38,10 @@ SET_SHIFTS = set_shifts().astype(np.float32).tobytes()
 VOXEL_PUSH = 1.0
 VOXEL_SKIP = 1.5
 # The segment's first CONTACT_REACH voxels from the receiver, which the march does not see,
-# tested against the G-buffer (contact_trace.glsl), blocked behind a seen surface's plane
-# by more than CONTACT_BIAS voxels. SCREEN_CONTACT off only where a script measures without.
+# tested against the G-buffer (contact_trace.glsl) at the listed pixels (or densely): a
+# point of it more than CONTACT_BIAS voxels under a seen surface's plane and at most
+# CONTACT_THICKNESS voxels behind it along the view is blocked. SCREEN_CONTACT is off only
+# where a script measures without it.
 SCREEN_CONTACT = True
 CONTACT_REACH = 1.5
 CONTACT_BIAS = 0.1
@@ -108,26 +110,27 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
     if voxels is not None:
         define.update(VOXELS=1, **voxels.defines())
         uniforms.update(voxels.uniforms(), **_march_uniforms(frame, voxels.box.voxel))
-        if SCREEN_CONTACT:
-            define.update(SCREEN_CONTACT=1)
         textures.update(voxels.textures())
     with additive(device.ctx):
         _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation)
 
 
 def _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation):
-    """One program of the gather drawn densely, or on the grid and the listed pixels."""
-    program = device.programs.get("fullscreen.vert", "indirect.frag", **define)
+    """One program of the gather drawn densely, or on the grid and the listed pixels. The
+    contact test runs where creases are: at the listed pixels, or everywhere when dense."""
+    contact = {"SCREEN_CONTACT": 1} if SCREEN_CONTACT and "VOXELS" in define else {}
     if not frame.interpolate:
+        program = device.programs.get("fullscreen.vert", "indirect.frag", **define, **contact)
         set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=False)
         device.targets.draw_fullscreen(program, accumulators.full, **textures)
         return
+    program = device.programs.get("fullscreen.vert", "indirect.frag", **define)
     set_uniforms(program, **uniforms, u_scale=frame.grid_scale, u_pixel_shift=True)
     device.targets.draw_fullscreen(program, accumulators.grid, **textures)
     pixel_list = interpolation.pixel_list
     if pixel_list is not None:
         program = device.programs.get("fullscreen.vert", "indirect.frag", PIXEL_LIST=1,
-                                      **define)
+                                      **define, **contact)
         set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=True)
         device.targets.draw_fullscreen(program, pixel_list.values, **textures,
                                        u_pixel_list=pixel_list.slots.textures[0])

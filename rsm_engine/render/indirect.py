@@ -43,6 +43,7 @@ VOXEL_SKIP = 1.5
 # CONTACT_THICKNESS voxels behind it along the view is blocked. SCREEN_CONTACT is off only
 # where a script measures without it.
 SCREEN_CONTACT = True
+CONTACT_ON_GRID = False  # also on the coarse grid (a study: +6% of the sun room's pixels)
 CONTACT_REACH = 1.5
 CONTACT_BIAS = 0.1
 CONTACT_THICKNESS = 1.0
@@ -124,7 +125,8 @@ def _gather_pass(device, frame, define, uniforms, textures, accumulators, interp
         set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=False)
         device.targets.draw_fullscreen(program, accumulators.full, **textures)
         return
-    program = device.programs.get("fullscreen.vert", "indirect.frag", **define)
+    program = device.programs.get("fullscreen.vert", "indirect.frag", **define,
+                                  **(contact if CONTACT_ON_GRID else {}))
     set_uniforms(program, **uniforms, u_scale=frame.grid_scale, u_pixel_shift=True)
     device.targets.draw_fullscreen(program, accumulators.grid, **textures)
     pixel_list = interpolation.pixel_list

@@ -43,6 +43,16 @@ SET_SHIFTS = set_shifts().astype(np.float32).tobytes()
 # the normals and VOXEL_SKIP voxels at either end left untested (docs/design.md).
 VOXEL_PUSH = 1.0
 VOXEL_SKIP = 1.5
+# The segment's first CONTACT_REACH voxels from the receiver, which the march does not see,
+# tested against the G-buffer (contact_trace.glsl) at the listed pixels (or densely): a
+# point of it more than CONTACT_BIAS voxels under a seen surface's plane and at most
+# CONTACT_THICKNESS voxels behind it along the view is blocked. SCREEN_CONTACT is off only
+# where a script measures without it.
+SCREEN_CONTACT = True
+CONTACT_ON_GRID = False  # also on the coarse grid (a study: +6% of the sun room's pixels)
+CONTACT_REACH = 1.5
+CONTACT_BIAS = 0.1
+CONTACT_THICKNESS = 1.0
 LOOP_LIMIT = 65535  # llvmpipe's iterations per shader invocation, all loops together
 # Defines added to the mask's and the gather's programs: empty but where a script measures
 # the passes as they were before issue 14 (scripts/bench.py: THREE_VALID, ONE_FORM_SHIFT).
@@ -106,25 +116,29 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
                   **STUDY_DEFINES)
     if voxels is not None:
         define.update(VOXELS=1, **voxels.defines())
-        uniforms.update(voxels.uniforms(), **_march_uniforms(frame))
+        uniforms.update(voxels.uniforms(), **_march_uniforms(frame, voxels.box.voxel))
         textures.update(voxels.textures())
     with additive(device.ctx):
         _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation)
 
 
 def _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation):
-    """One program of the gather drawn densely, or on the grid and the listed pixels."""
-    program = device.programs.get("fullscreen.vert", "indirect.frag", **define)
+    """One program of the gather drawn densely, or on the grid and the listed pixels. The
+    contact test runs where creases are: at the listed pixels, or everywhere when dense."""
+    contact = {"SCREEN_CONTACT": 1} if SCREEN_CONTACT and "VOXELS" in define else {}
     if not frame.interpolate:
+        program = device.programs.get("fullscreen.vert", "indirect.frag", **define, **contact)
         set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=False)
         device.targets.draw_fullscreen(program, accumulators.full, **textures)
         return
+    program = device.programs.get("fullscreen.vert", "indirect.frag", **define,
+                                  **(contact if CONTACT_ON_GRID else {}))
     set_uniforms(program, **uniforms, u_scale=frame.grid_scale, u_pixel_shift=True)
     device.targets.draw_fullscreen(program, accumulators.grid, **textures)
     pixel_list = interpolation.pixel_list
     if pixel_list is not None:
         program = device.programs.get("fullscreen.vert", "indirect.frag", PIXEL_LIST=1,
-                                      **define)
+                                      **define, **contact)
         set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=True)
         device.targets.draw_fullscreen(program, pixel_list.values, **textures,
                                        u_pixel_list=pixel_list.slots.textures[0])
@@ -155,7 +169,7 @@ def near_samples(local_samples, maps) -> int:
     return int(round(light_maps.NEAR_SHARE * local_samples))
 
 
-def _march_uniforms(frame) -> dict:
+def _march_uniforms(frame, voxel) -> dict:
     """The occlusion's groups (indirect.frag: one segment marched per group) and march."""
     group = -(-frame.samples // frame.march_groups)
     modulus = frame.sample_pass[1]
@@ -166,7 +180,9 @@ def _march_uniforms(frame) -> dict:
     loops = frame.samples * (2 if modulus > 1 else 1)
     steps = max(16, (LOOP_LIMIT - loops - 1000) // groups)
     return dict(u_group=group, u_voxel_push=VOXEL_PUSH, u_voxel_skip=VOXEL_SKIP,
-                u_voxel_steps=int(steps))
+                u_voxel_steps=int(steps), u_contact_reach=float(CONTACT_REACH * voxel),
+                u_contact_bias=float(CONTACT_BIAS * voxel),
+                u_contact_thickness=float(CONTACT_THICKNESS * voxel))
 
 
 def _gather_textures(gbuffer, maps) -> dict:

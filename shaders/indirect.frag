@@ -241,9 +241,11 @@ void write_nothing() {
 #endif
 }
 
+#include "off_plane.glsl"
 #include "light_tree.glsl"
 #include "local_samples.glsl"
 #include "light_tree_samples.glsl"
+#include "global_samples.glsl"
 
 void main() {
 #ifdef PIXEL_LIST
@@ -299,6 +301,9 @@ void main() {
 #ifdef LIGHT_TREE
     tree_shares(texels);
 #endif
+#ifdef OFF_PLANE
+    off_plane_setup(n, p_global);
+#endif
     // Each sample counts f / (n_local p_local + n_global p_global); p_local per texel is
     // the polar density 1 / (2 pi r r_max) times the texel's area.
 
@@ -344,48 +349,10 @@ void main() {
 #ifdef LIGHT_TREE
     tree_samples(shift, pattern_px);
 #else
-    // Global samples, uniform over the map: R2 points n_local + 1 ...
-    vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
-    for (int k = 0; k < PASS_FIRST; ++k) xi = fract(xi + R2);
-    float global_share = (u_global_map_size * u_global_map_size) / texels;  // per fine texel
-    for (int i = n_local + PASS_FIRST; i < u_samples; i += PASS_STEP,
-                                                        xi = r2_steps(xi, PASS_STEP - 1)) {
-        COUNT_FOR_MARCH();
-        xi = fract(xi + R2);
-#ifdef CUBE
-        int g = min(int(xi.x * 6.0), 5);
-        vec2 s = vec2(fract(xi.x * 6.0), xi.y) * 2.0 - 1.0;
-        vec3 d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
-        vec4 np = texture(rsm_global_normal, d);
-        if (np.w == 0.0) continue;
-        // Its local density, should the local pattern reach it: the polar density on the
-        // home face's plane times the texel's area there (texel_width^2 max|d/h|^3).
-        float p_local = 0.0;
-        float h = dot(d, d0);
-        if (n_local > 0 && h > 0.0) {
-            vec3 dh = d / h;
-            float r = length(vec2(dot(dh, ds), dot(dh, dt)) - st0);
-            vec3 a = abs(dh);
-            float m = max(a.x, max(a.y, a.z));
-            if (r <= r_max)
-                p_local = texel_width * texel_width * m * m * m
-                        / (2.0 * PI * max(r, 1e-12) * r_max);
-        }
-        vec4 xp = texture(rsm_global_position, d);
-        vec3 light = texel_light(xp, np, texture(rsm_global_flux, d).rgb, false);
-#else
-        ivec2 t = ivec2(xi * u_global_map_size);
-        vec4 np = texelFetch(rsm_global_normal, t, 0);
-        if (np.w == 0.0) continue;
-        float r = length(xi - uv0);
-        float p_local = (n_local > 0 && r <= r_max)
-            ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
-        vec4 xp = texelFetch(rsm_global_position, t, 0);
-        vec3 light = texel_light(xp, np, texelFetch(rsm_global_flux, t, 0).rgb, false);
+#ifdef OFF_PLANE
+    if (on_plane) off_plane_samples(shift); else
 #endif
-        add_sample(global_share * light / (float(n_local) * p_local + n_global * p_global),
-                   xp.xyz, np.xyz);
-    }
+    uniform_samples(shift);
 #endif
 #ifdef SAMPLE_PASS
     sum *= float(u_pass_modulus);

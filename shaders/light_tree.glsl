@@ -9,8 +9,10 @@
 // global_density() of the texel they hit, so the sum stays unbiased.
 // Included after x and n are declared, before local_samples.glsl (which reads
 // GLOBAL_DENSITY); the samples themselves are light_tree_samples.glsl.
-#ifndef LIGHT_TREE  // the uniform global set
+#ifndef LIGHT_TREE
+#ifndef OFF_PLANE  // the uniform global set (OFF_PLANE: off_plane.glsl's)
 #define GLOBAL_DENSITY(where) p_global
+#endif
 #else
 #define TREE_NEAR 0.5  // the bound's distance: sqrt(d^2 + (TREE_NEAR R)^2)
 #define MAX_CLUSTERS 96  // 8 x 8 on a 2D map, 4 x 4 on each of a cube map's faces

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
-from . import light_maps, light_tree, pixel_list
+from . import light_maps, light_tree, off_plane, pixel_list
 from .sampling import set_shifts
 from .targets import additive, bind_textures, set_uniforms
 from .uniforms import cube_define, footprint, light_uniforms
@@ -94,6 +94,8 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
     uniforms = _gather_uniforms(frame, gbuffer, maps)
     textures = _gather_textures(gbuffer, maps)
     tree_define, tree_uniforms, tree_textures = light_tree.clusters(device, maps)
+    if not tree_define:  # the global samples off the dominant plane (off_plane.py)
+        tree_define, tree_uniforms, tree_textures = off_plane.cells(device, maps)
     uniforms.update(tree_uniforms)
     textures.update(tree_textures)
     define = dict(cube_define(maps.view), **frame.sample_pass_define(), **tree_define,

@@ -1,0 +1,85 @@
+"""The global samples off the dominant plane (issue 14, the floors' waffle): a receiver
+whose normal is the scene's dominant one (the map's largest set of lit global-level cells
+sharing a flat normal, e.g. the floor) gets nothing from any of those cells, in both
+cosines, wherever they lie; so for such a receiver the gather draws its global samples
+uniformly over the other lit cells only, from a compacted list of them (built once per
+light map), and both sets' balance heuristic reads that density (`GLOBAL_DENSITY`:
+off_plane.glsl). Receivers with another normal keep the uniform draw, bit for bit."""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .targets import set_uniforms
+
+if TYPE_CHECKING:
+    from .frame import Device
+    from .light_maps import LightMaps
+
+# A study switch (docs/design.md "The global samples off the dominant plane").
+ENABLED = False
+# A cell (or receiver) is on the plane where its unit normal's cosine to the plane's is
+# above NORMAL_COS (0.8 degrees) and, for a cell, all its lit bounce-map texels' normals
+# are within UNIFORM_COS of each other and without a spread (wrap below FLAT_WRAP; a flat
+# cluster's is ~1e-6 from the reduce's bisection): a texel at an angle delta to the
+# receiver's normal sends it at most ~delta^2 / 4 of a frontal texel's light (< 2e-4).
+NORMAL_COS = 0.9999
+UNIFORM_COS = 0.99995  # a cell's lit members' normals within 0.6 degrees of each other
+FLAT_WRAP = 1e-4
+BIN = 16.0  # the normals' histogram: components rounded to 1 / BIN
+LIST_WIDTH = 256  # list entries per row
+LIST_ROWS_STEP = 8  # the list's height in steps of this many rows (targets reused)
+
+
+def dominant_normal(normal: np.ndarray, flux: np.ndarray):
+    """(plane normal or None, on-plane mask, lit mask) of the cells as plane_cells.frag
+    writes them: ``normal`` (..., 4), ``flux`` (..., 4)."""
+    lit = flux[..., 0] > 0.0
+    # flat: all lit members share one normal (within UNIFORM_COS) without a spread
+    flat = lit & (normal[..., 3] > UNIFORM_COS) & (flux[..., 1] < FLAT_WRAP)
+    if not flat.any():
+        return None, np.zeros_like(lit), lit
+    unit = normal[..., :3]
+    keys, inverse, counts = np.unique(np.round(unit[flat] * BIN).astype(np.int32), axis=0,
+                                      return_inverse=True, return_counts=True)
+    members = unit[flat][inverse.reshape(-1) == np.argmax(counts)]
+    plane = members.mean(axis=0)
+    plane /= np.linalg.norm(plane)
+    on = flat & (unit @ plane.astype(np.float32) > NORMAL_COS)
+    return plane, on, lit
+
+
+def cells(device: Device, maps: LightMaps) -> tuple:
+    """(defines, uniforms, textures) the gather adds; empty where off (and where the
+    bounce map's edge is not a whole multiple of the global level's: a cell's place then
+    spans parts of texels)."""
+    cube, edge, fine = maps.view.cube, maps.global_rsm.edge, maps.local_rsm.edge
+    if not ENABLED or fine % edge:
+        return {}, {}, {}
+    faces = 6 if cube else 1
+    target = device.targets.target("plane_cells", (faces * edge, edge),
+                                   [(4, "f4"), (4, "f4"), (4, "f4")])
+    program = device.programs.get("fullscreen.vert", "plane_cells.frag",
+                                  **({"CUBE": 1} if cube else {}))
+    set_uniforms(program, u_edge=edge, u_ratio=fine // edge)
+    rsm = maps.local_rsm
+    device.targets.draw_fullscreen(program, target, u_normal=rsm.normal, u_flux=rsm.flux)
+    normal, flux, where = (target.read(k, 4) for k in range(3))
+    plane, on, lit = dominant_normal(normal, flux)
+    if plane is None:
+        return {}, {}, {}
+    off = lit & ~on
+    count = int(off.sum())
+    mask = device.targets.target("plane_mask", (faces * edge, edge), [(1, "f4")])
+    mask.textures[0].write(off.astype(np.float32).tobytes())
+    rows = max(-(-count // (LIST_WIDTH * LIST_ROWS_STEP)), 1) * LIST_ROWS_STEP
+    entries = np.zeros((rows * LIST_WIDTH, 4), np.float32)
+    entries[:count] = where[off]
+    listed = device.targets.target("plane_list", (LIST_WIDTH, rows), [(4, "f4")])
+    listed.textures[0].write(entries.tobytes())
+    uniforms = dict(u_plane_normal=tuple(float(c) for c in plane), u_plane_cos=NORMAL_COS,
+                    u_off_count=count,
+                    u_off_scale=faces * edge * edge / count if count else 0.0)
+    textures = dict(u_off_mask=mask.textures[0], u_off_list=listed.textures[0])
+    return {"OFF_PLANE": 1}, uniforms, textures

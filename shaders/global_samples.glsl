@@ -1,0 +1,104 @@
+// indirect.frag's global samples (but the light tree's, light_tree_samples.glsl): R2 points
+// n_local + 1 ... over the global level, uniformly, or with OFF_PLANE for a receiver on
+// the dominant plane over the listed cells off it (off_plane.glsl). Included after
+// local_samples.glsl.
+void uniform_samples(vec2 shift) {
+    // Global samples, uniform over the map: R2 points n_local + 1 ...
+    vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
+    for (int k = 0; k < PASS_FIRST; ++k) xi = fract(xi + R2);
+    float global_share = (u_global_map_size * u_global_map_size) / texels;  // per fine texel
+    for (int i = n_local + PASS_FIRST; i < u_samples; i += PASS_STEP,
+                                                        xi = r2_steps(xi, PASS_STEP - 1)) {
+        COUNT_FOR_MARCH();
+        xi = fract(xi + R2);
+#ifdef CUBE
+        int g = min(int(xi.x * 6.0), 5);
+        vec2 s = vec2(fract(xi.x * 6.0), xi.y) * 2.0 - 1.0;
+        vec3 d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
+        vec4 np = texture(rsm_global_normal, d);
+        if (np.w == 0.0) continue;
+        // Its local density, should the local pattern reach it: the polar density on the
+        // home face's plane times the texel's area there (texel_width^2 max|d/h|^3).
+        float p_local = 0.0;
+        float h = dot(d, d0);
+        if (n_local > 0 && h > 0.0) {
+            vec3 dh = d / h;
+            float r = length(vec2(dot(dh, ds), dot(dh, dt)) - st0);
+            vec3 a = abs(dh);
+            float m = max(a.x, max(a.y, a.z));
+            if (r <= r_max)
+                p_local = texel_width * texel_width * m * m * m
+                        / (2.0 * PI * max(r, 1e-12) * r_max);
+        }
+        vec4 xp = texture(rsm_global_position, d);
+        vec3 light = texel_light(xp, np, texture(rsm_global_flux, d).rgb, false);
+#else
+        ivec2 t = ivec2(xi * u_global_map_size);
+        vec4 np = texelFetch(rsm_global_normal, t, 0);
+        if (np.w == 0.0) continue;
+        float r = length(xi - uv0);
+        float p_local = (n_local > 0 && r <= r_max)
+            ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
+        vec4 xp = texelFetch(rsm_global_position, t, 0);
+        vec3 light = texel_light(xp, np, texelFetch(rsm_global_flux, t, 0).rgb, false);
+#endif
+        add_sample(global_share * light / (float(n_local) * p_local + n_global * p_global),
+                   xp.xyz, np.xyz);
+    }
+}
+
+#ifdef OFF_PLANE
+// The same R2 points for a receiver on the plane: point xi's first coordinate picks entry
+// floor(xi.x u_off_count) of the list of lit cells off the plane, its fraction and xi.y the
+// place within the cell, read from the bounce map (as the local samples' near stratum
+// is, with their near field: on the coarse level a small object's near field was weaker,
+// and the sum a floor receives is mostly that object's). Per texel of the bounce map the
+// density is p_off (the cell's r^2 fine texels, r = the levels' edges' ratio). A pass's
+// samples are still those i of the frame's with i % modulus == residue.
+void off_plane_samples(vec2 shift) {
+    if (u_off_count == 0) return;  // nothing off the plane is lit: the sum is the local one
+    vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
+    for (int k = 0; k < PASS_FIRST; ++k) xi = fract(xi + R2);
+    float count = float(u_off_count);
+    for (int i = n_local + PASS_FIRST; i < u_samples; i += PASS_STEP,
+                                                        xi = r2_steps(xi, PASS_STEP - 1)) {
+        COUNT_FOR_MARCH();
+        xi = fract(xi + R2);
+        float pick = xi.x * count;
+        int k = min(int(pick), u_off_count - 1);
+        vec4 entry = texelFetch(u_off_list, ivec2(k & ((1 << OFF_LIST_SHIFT) - 1),
+                                                  k >> OFF_LIST_SHIFT), 0);
+        vec2 cell = (entry.xy + vec2(fract(pick), xi.y)) / u_global_map_size;
+#ifdef CUBE
+        int g = int(entry.z);
+        vec2 s = cell * 2.0 - 1.0;
+        vec3 d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
+        vec4 np = texture(rsm_local_normal, d);
+        if (np.w == 0.0) continue;
+        float p_local = 0.0;
+        float h = dot(d, d0);
+        if (n_local > 0 && h > 0.0) {
+            vec3 dh = d / h;
+            float r = length(vec2(dot(dh, ds), dot(dh, dt)) - st0);
+            vec3 a = abs(dh);
+            float m = max(a.x, max(a.y, a.z));
+            if (r <= r_max)
+                p_local = texel_width * texel_width * m * m * m
+                        / (2.0 * PI * max(r, 1e-12) * r_max);
+        }
+        vec4 xp = texture(rsm_local_position, d);
+        vec3 light = texel_light(xp, np, texture(rsm_local_flux, d).rgb, true);
+#else
+        ivec2 t = ivec2(cell * u_local_map_size);
+        vec4 np = texelFetch(rsm_local_normal, t, 0);
+        if (np.w == 0.0) continue;
+        float r = length(cell - uv0);
+        float p_local = (n_local > 0 && r <= r_max)
+            ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
+        vec4 xp = texelFetch(rsm_local_position, t, 0);
+        vec3 light = texel_light(xp, np, texelFetch(rsm_local_flux, t, 0).rgb, true);
+#endif
+        add_sample(light / (float(n_local) * p_local + n_global * p_off), xp.xyz, np.xyz);
+    }
+}
+#endif

@@ -1,0 +1,58 @@
+"""The global samples off the dominant plane (off_plane.py, off_plane.glsl): on a floor lit
+only by the bounce off a small panel standing on it, the floor's own texels send its points
+nothing, so drawing the global samples from the lit cells off the floor's plane only keeps
+the exhaustive sum's mean over every texel and cuts the noise, on a spot's 2D map and a
+point light's cube map. The draw is a study switch (off_plane.ENABLED): these tests switch
+it on; the panel's own points (another normal) keep the uniform draw, bit for bit."""
+import numpy as np
+import pytest
+
+from rsm_engine.render import off_plane
+
+from tests.core.helpers import fast_settings
+from tests.core.test_light_tree import SIZE, floor_and_panel, floor_errors
+
+
+@pytest.fixture(scope="module", params=["SPOT", "POINT"])
+def errors(renderer, request):
+    with pytest.MonkeyPatch.context() as mp:
+        out = {}
+        for on in (False, True):
+            mp.setattr(off_plane, "ENABLED", on)
+            out[on] = floor_errors(renderer, False, mp, request.param)
+        return out
+
+
+def test_off_plane_keeps_the_exhaustive_mean(errors):
+    # measured (spot, point): mean error +0.005, +0.005 off the plane; -0.004, +0.013
+    # uniform
+    assert abs(errors[True].mean()) < 0.015, errors[True].mean()
+    assert abs(errors[False].mean()) < 0.05
+
+
+def test_off_plane_cuts_the_floor_noise(errors):
+    # measured (spot, point): rms error 0.0054, 0.0057 off the plane; 0.0287, 0.0521
+    # uniform (5.3 and 9.2 times less; the light tree's 0.0081, 0.0105)
+    rms = {on: float(np.sqrt((e ** 2).mean())) for on, e in errors.items()}
+    assert rms[True] < 0.012, rms
+    assert rms[True] < 0.35 * rms[False], rms
+
+
+@pytest.mark.parametrize("kind", ["SPOT", "POINT"])
+def test_receivers_off_the_plane_keep_the_uniform_draw(renderer, monkeypatch, kind):
+    """The panel's points (normal +x) gather exactly as without the switch; the floor's
+    do not."""
+    scene = floor_and_panel(kind)
+    settings = fast_settings(resolution=SIZE, samples=256, shadow_map_size=512,
+                             indirect_occlusion=False)
+    frames = {}
+    for on in (False, True):
+        monkeypatch.setattr(off_plane, "ENABLED", on)
+        res = renderer.render(scene, settings)
+        frames[on] = (res.passes["Indirect"], res.passes["Normal"])
+    normal = frames[False][1]
+    off = (np.abs(normal[..., 2]) < 0.5) & (np.abs(normal).sum(axis=-1) > 0.5)
+    assert off.sum() > 20
+    assert np.array_equal(frames[True][0][off], frames[False][0][off])
+    floor = normal[..., 2] > 0.99
+    assert not np.array_equal(frames[True][0][floor], frames[False][0][floor])

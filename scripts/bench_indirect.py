@@ -16,7 +16,8 @@ field's on-axis disc form and the listed pixels' box window (ON_AXIS_DISC, BOX_L
 on-axis disc, box list" is today's core with only those two back; "now, one-sided disc"
 today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the denoise blind
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
-normal weights). "now, light tree" is the study switch light_tree.ENABLED on. "now, old mask
+normal weights). "now, light tree" is the study switch light_tree.ENABLED on, "now, off the
+plane" off_plane.ENABLED (the global samples off the dominant plane). "now, old mask
 and taps": the interpolation's same-surface cosine 0.9 and the denoise's taps' 0.995 / 0.95
 (before the small curved receivers' change: more pixels listed on curved objects). Variants are
 rendered round-robin, each once
@@ -35,7 +36,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rsm_engine.render import Settings  # noqa: E402
-from rsm_engine.render import indirect, light_maps, light_tree  # noqa: E402
+from rsm_engine.render import indirect, light_maps, light_tree, off_plane  # noqa: E402
 from rsm_engine.render.demo_scene import cornell_box  # noqa: E402
 from rsm_engine.render.renderer import Renderer  # noqa: E402
 from tests.devkit import bounce_scenes  # noqa: E402
@@ -49,6 +50,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "before": (dict(occlusion_method="SCREEN", small_frame_boost=False), BEFORE),
     "now (voxels)": ({}, {}),
     "now, light tree": ({}, dict(TREE_ON=1)),
+    "now, off the plane": ({}, dict(OFF_PLANE_ON=1)),
     "now, old mask and taps": ({}, dict(INTERPOLATION_COS=0.9, TAP_COS_FULL=0.995,
                                         TAP_COS_NONE=0.95)),
     "now, denoise blind to normals": ({}, dict(NORMAL_BLIND=1)),
@@ -68,6 +70,8 @@ def render(renderer, scene, size, settings, defines):
         light_maps.NORMAL_SPREAD = ()
     tree = light_tree.ENABLED
     light_tree.ENABLED = "TREE_ON" in defines or tree
+    plane = off_plane.ENABLED
+    off_plane.ENABLED = "OFF_PLANE_ON" in defines or plane
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -75,6 +79,7 @@ def render(renderer, scene, size, settings, defines):
         indirect.STUDY_DEFINES.clear()
         light_maps.NORMAL_SPREAD = spread
         light_tree.ENABLED = tree
+        off_plane.ENABLED = plane
 
 
 def bench_scene(renderer, name, size, repeat, variants=VARIANTS):

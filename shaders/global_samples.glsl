@@ -62,7 +62,11 @@ void off_plane_samples(vec2 shift) {
     float count = float(u_off_count);
     for (int i = n_local + PASS_FIRST; i < u_samples; i += PASS_STEP,
                                                         xi = r2_steps(xi, PASS_STEP - 1)) {
+#ifdef OFF_PLANE_MARCH_STRIDE  // groups OFF_PLANE_MARCH_STRIDE times as long: fewer marches
+        if ((i & (OFF_PLANE_MARCH_STRIDE - 1)) == 0) { COUNT_FOR_MARCH(); }  // a power of two
+#else
         COUNT_FOR_MARCH();
+#endif
         xi = fract(xi + R2);
         float pick = xi.x * count;
         int k = min(int(pick), u_off_count - 1);

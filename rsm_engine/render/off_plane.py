@@ -28,6 +28,9 @@ NORMAL_COS = 0.9999
 UNIFORM_COS = 0.99995  # a cell's lit members' normals within 0.6 degrees of each other
 FLAT_WRAP = 1e-4
 BIN = 16.0  # the normals' histogram: components rounded to 1 / BIN
+# The off-plane samples' march groups this many times as long as the gather's (1: as
+# long; a study knob: the samples now carry light, so more of their groups are marched).
+MARCH_STRIDE = 1  # a power of two
 LIST_WIDTH = 256  # list entries per row
 LIST_ROWS_STEP = 8  # the list's height in steps of this many rows (targets reused)
 
@@ -41,9 +44,11 @@ def dominant_normal(normal: np.ndarray, flux: np.ndarray):
     if not flat.any():
         return None, np.zeros_like(lit), lit
     unit = normal[..., :3]
-    keys, inverse, counts = np.unique(np.round(unit[flat] * BIN).astype(np.int32), axis=0,
-                                      return_inverse=True, return_counts=True)
-    members = unit[flat][inverse.reshape(-1) == np.argmax(counts)]
+    # one integer key per rounded normal (np.unique over rows took 16 ms at 128^2)
+    side = int(2 * BIN + 1)
+    q = (np.rint(unit[flat] * BIN) + BIN).astype(np.int64)
+    key = (q[:, 0] * side + q[:, 1]) * side + q[:, 2]
+    members = unit[flat][key == np.argmax(np.bincount(key))]
     plane = members.mean(axis=0)
     plane /= np.linalg.norm(plane)
     on = flat & (unit @ plane.astype(np.float32) > NORMAL_COS)
@@ -82,4 +87,7 @@ def cells(device: Device, maps: LightMaps) -> tuple:
                     u_off_count=count,
                     u_off_scale=faces * edge * edge / count if count else 0.0)
     textures = dict(u_off_mask=mask.textures[0], u_off_list=listed.textures[0])
-    return {"OFF_PLANE": 1}, uniforms, textures
+    defines = {"OFF_PLANE": 1}
+    if MARCH_STRIDE > 1:
+        defines["OFF_PLANE_MARCH_STRIDE"] = int(MARCH_STRIDE)
+    return defines, uniforms, textures

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from rsm_engine.render import Camera, Mesh
-from rsm_engine.render import light_maps
+from rsm_engine.render import light_maps, off_plane
 from rsm_engine.render.transforms import look_at, perspective
 
 from tests.core.helpers import fast_settings, plane_scene, quad, sun, top_camera
@@ -86,7 +86,10 @@ def test_thin_pole_keeps_more_of_its_bounce_on_a_coarser_map(renderer, monkeypat
     shape (rsm_reduce.frag LAYERS) 0.806 with the spread and 0.783 with the plain mean
     normal (the pole's edge clusters floated between it and the floor far behind); now
     1.13 and 1.05: the layer with most of the flux takes all of it, and at this pole's
-    edges that is more often the pole (the fidelity scenes' means: docs/fidelity.md)."""
+    edges that is more often the pole (the fidelity scenes' means: docs/fidelity.md).
+    The uniform global set's premise: the global samples off the dominant plane read the
+    bounce map itself (off_plane.ENABLED, pinned off here)."""
+    monkeypatch.setattr(off_plane, "ENABLED", False)
     scene = pole_scene()
 
     def bounce(size):

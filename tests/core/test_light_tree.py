@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from rsm_engine.render import Camera, Instance, Material, Scene, light_tree
+from rsm_engine.render import Camera, Instance, Material, Scene, light_tree, off_plane
 from rsm_engine.render.demo_scene import quad
 from rsm_engine.render.transforms import look_at, perspective
 
@@ -67,6 +67,7 @@ def floor_errors(renderer, enabled, monkeypatch, kind="SPOT"):
 @pytest.fixture(scope="module", params=["SPOT", "POINT"])
 def errors(renderer, request):
     with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(off_plane, "ENABLED", False)  # the uniform set is the tree's baseline
         return {on: floor_errors(renderer, on, mp, request.param) for on in (False, True)}
 
 

@@ -51,8 +51,8 @@ void uniform_samples(vec2 shift) {
 // The same R2 points for a receiver on the plane: point xi's first coordinate picks entry
 // floor(xi.x u_off_count) of the list of lit cells off the plane, its fraction and xi.y the
 // place within the cell, read from the bounce map (as the local samples' near stratum
-// is, with their near field: on the coarse level a small object's near field was weaker,
-// and the sum a floor receives is mostly that object's). Per texel of the bounce map the
+// is, with their near field, as the light tree's samples read it: the sum a floor receives
+// is mostly a small object's near field). Per texel of the bounce map the
 // density is p_off (the cell's r^2 fine texels, r = the levels' edges' ratio). A pass's
 // samples are still those i of the frame's with i % modulus == residue.
 void off_plane_samples(vec2 shift) {

@@ -17,7 +17,9 @@ on-axis disc, box list" is today's core with only those two back; "now, one-side
 today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the denoise blind
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
 normal weights). "now, light tree" is the study switch light_tree.ENABLED on, "now, off the
-plane" off_plane.ENABLED (the global samples off the dominant plane). "now, old mask
+plane" off_plane.ENABLED (the global samples off the dominant plane; "global level": their
+reads from the global level, off_plane.FINE off; "marches / 4": their march groups 4 times
+as long, off_plane.MARCH_STRIDE 4). "now, old mask
 and taps": the interpolation's same-surface cosine 0.9 and the denoise's taps' 0.995 / 0.95
 (before the small curved receivers' change: more pixels listed on curved objects). Variants are
 rendered round-robin, each once
@@ -51,6 +53,8 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now (voxels)": ({}, {}),
     "now, light tree": ({}, dict(TREE_ON=1)),
     "now, off the plane": ({}, dict(OFF_PLANE_ON=1)),
+    "now, off the plane, global level": ({}, dict(OFF_PLANE_ON=1, OFF_PLANE_COARSE=1)),
+    "now, off the plane, marches / 4": ({}, dict(OFF_PLANE_ON=1, OFF_PLANE_MARCH_STRIDE=4)),
     "now, old mask and taps": ({}, dict(INTERPOLATION_COS=0.9, TAP_COS_FULL=0.995,
                                         TAP_COS_NONE=0.95)),
     "now, denoise blind to normals": ({}, dict(NORMAL_BLIND=1)),

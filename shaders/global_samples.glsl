@@ -55,6 +55,21 @@ void uniform_samples(vec2 shift) {
 // is mostly a small object's near field). Per texel of the bounce map the
 // density is p_off (the cell's r^2 fine texels, r = the levels' edges' ratio). A pass's
 // samples are still those i of the frame's with i % modulus == residue.
+#ifdef OFF_PLANE_COARSE  // off_plane.FINE off: the global level, its on-axis near field
+#define OFF_NORMAL rsm_global_normal
+#define OFF_POSITION rsm_global_position
+#define OFF_FLUX rsm_global_flux
+#define OFF_EDGE u_global_map_size
+#define OFF_NEAR false
+#define OFF_SHARE ((u_global_map_size * u_global_map_size) / texels)  // per fine texel
+#else
+#define OFF_NORMAL rsm_local_normal
+#define OFF_POSITION rsm_local_position
+#define OFF_FLUX rsm_local_flux
+#define OFF_EDGE u_local_map_size
+#define OFF_NEAR true
+#define OFF_SHARE 1.0
+#endif
 void off_plane_samples(vec2 shift) {
     if (u_off_count == 0) return;  // nothing off the plane is lit: the sum is the local one
     vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
@@ -77,7 +92,7 @@ void off_plane_samples(vec2 shift) {
         int g = int(entry.z);
         vec2 s = cell * 2.0 - 1.0;
         vec3 d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
-        vec4 np = texture(rsm_local_normal, d);
+        vec4 np = texture(OFF_NORMAL, d);
         if (np.w == 0.0) continue;
         float p_local = 0.0;
         float h = dot(d, d0);
@@ -90,19 +105,20 @@ void off_plane_samples(vec2 shift) {
                 p_local = texel_width * texel_width * m * m * m
                         / (2.0 * PI * max(r, 1e-12) * r_max);
         }
-        vec4 xp = texture(rsm_local_position, d);
-        vec3 light = texel_light(xp, np, texture(rsm_local_flux, d).rgb, true);
+        vec4 xp = texture(OFF_POSITION, d);
+        vec3 light = texel_light(xp, np, texture(OFF_FLUX, d).rgb, OFF_NEAR);
 #else
-        ivec2 t = ivec2(cell * u_local_map_size);
-        vec4 np = texelFetch(rsm_local_normal, t, 0);
+        ivec2 t = ivec2(cell * OFF_EDGE);
+        vec4 np = texelFetch(OFF_NORMAL, t, 0);
         if (np.w == 0.0) continue;
         float r = length(cell - uv0);
         float p_local = (n_local > 0 && r <= r_max)
             ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
-        vec4 xp = texelFetch(rsm_local_position, t, 0);
-        vec3 light = texel_light(xp, np, texelFetch(rsm_local_flux, t, 0).rgb, true);
+        vec4 xp = texelFetch(OFF_POSITION, t, 0);
+        vec3 light = texel_light(xp, np, texelFetch(OFF_FLUX, t, 0).rgb, OFF_NEAR);
 #endif
-        add_sample(light / (float(n_local) * p_local + n_global * p_off), xp.xyz, np.xyz);
+        add_sample(OFF_SHARE * light / (float(n_local) * p_local + n_global * p_off), xp.xyz,
+                   np.xyz);
     }
 }
 #endif

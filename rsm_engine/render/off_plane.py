@@ -31,6 +31,9 @@ BIN = 16.0  # the normals' histogram: components rounded to 1 / BIN
 # The off-plane samples' march groups this many times as long as the gather's (1: as
 # long; a study knob: the samples now carry light, so more of their groups are marched).
 MARCH_STRIDE = 1  # a power of two
+# The off-plane samples read the bounce map with the local samples' near field (False:
+# the global level with the global samples' on-axis form, as the uniform draw reads it).
+FINE = True
 LIST_WIDTH = 256  # list entries per row
 LIST_ROWS_STEP = 8  # the list's height in steps of this many rows (targets reused)
 
@@ -88,6 +91,8 @@ def cells(device: Device, maps: LightMaps) -> tuple:
                     u_off_scale=faces * edge * edge / count if count else 0.0)
     textures = dict(u_off_mask=mask.textures[0], u_off_list=listed.textures[0])
     defines = {"OFF_PLANE": 1}
+    if not FINE:
+        defines["OFF_PLANE_COARSE"] = 1
     if MARCH_STRIDE > 1:
         defines["OFF_PLANE_MARCH_STRIDE"] = int(MARCH_STRIDE)
     return defines, uniforms, textures

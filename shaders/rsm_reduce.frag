@@ -78,6 +78,16 @@ bool kept(vec3 p) {
 
 float floating_height(ivec2 lo, ivec2 hi, vec3 p);
 
+#ifdef LAYER_CHANCE
+// a fixed uniform number in (0, 1) per cluster
+float cluster_hash(ivec2 p) {
+    uint h = uint(p.x) * 0x8da6b343u ^ uint(p.y) * 0xd8163841u;
+    h = (h ^ (h >> 16)) * 0x7feb352du;
+    h = (h ^ (h >> 15)) * 0x846ca68bu;
+    return (float((h ^ (h >> 16)) >> 8) + 0.5) * (1.0 / 16777216.0);
+}
+#endif
+
 void choose_layer(ivec2 lo, ivec2 hi) {
     // several layers only where the members' mean floats in front of one of them
     vec3 mean = vec3(0.0);
@@ -127,7 +137,11 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     // the layer with most of the flux; an even split (two texels each of a pole's edge and
     // the floor) goes either way by the cluster's parity
     ivec2 c = ivec2(gl_FragCoord.xy);
+#ifdef LAYER_CHANCE
+    layer_b = mine < all * cluster_hash(c);
+#else
     layer_b = mine < all * (((c.x + c.y) & 1) == 0 ? 0.499 : 0.501);
+#endif
 }
 #endif
 

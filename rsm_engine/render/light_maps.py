@@ -47,6 +47,8 @@ NORMAL_SPREAD = ("rsm_local", "rsm_mid", "rsm_global")
 # ({}: the mean of all, as before 2026-12-24; docs/design.md "Clusters of several layers");
 # a study may add SPLIT_FLOAT, the float that splits in member sizes (1; "The pole's foot")
 LAYERS = {"LAYERS": 1, "LAYER_PLANE": 2.0}
+LAYER_LEVELS = ("rsm_local", "rsm_mid", "rsm_global")  # the levels LAYERS applies to
+LAYER_CHANCE = ()  # levels whose clusters take a layer with the chance of its share of the flux
 SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
 
 
@@ -199,7 +201,8 @@ def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
             program = device.programs.get("fullscreen.vert", "rsm_reduce.frag",
                                           **({"NORMAL_SPREAD": 1, "SPREAD_AREAS": float(SPREAD_AREAS)}
                                              if name in NORMAL_SPREAD else {}),
-                                          **LAYERS)
+                                          **(LAYERS if name in LAYER_LEVELS else {}),
+                                          **({"LAYER_CHANCE": 1} if name in LAYER_CHANCE else {}))
             set_uniforms(program, u_coarse_size=edge)
             device.targets.draw_fullscreen(program, reduced, u_position=source.textures[0],
                                            u_normal=source.textures[1],

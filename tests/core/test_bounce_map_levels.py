@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from rsm_engine.render import Camera, Mesh
-from rsm_engine.render import light_maps
+from rsm_engine.render import light_maps, light_views
 from rsm_engine.render.transforms import look_at, perspective
 
 from tests.core.helpers import fast_settings, plane_scene, quad, sun, top_camera
@@ -151,3 +151,37 @@ def test_far_local_samples_from_the_mid_level_estimate_the_same_light(renderer, 
     for share in (0.5, 0.25):
         assert bounce[share].mean() == pytest.approx(bounce[1.0].mean(), rel=0.01), share
         assert np.abs(bounce[share] - bounce[1.0]).max() > 0
+
+
+def test_global_level_keeps_a_thin_poles_flux_by_chance(renderer, monkeypatch):
+    """A 6 cm pole on a 22 m floor (light texels 2.2 cm wide at 1024, as shadow shapes'):
+    at the global level (128, a cluster 17 cm wide) the pole shares every cluster with the
+    floor far behind it and has less of its flux, so the layer with most of the flux (the
+    floor) takes it all and the pole keeps none: its light on the floor around it lost
+    from the global samples' share (the rolled map's 5% in docs/design.md). With
+    light_maps.LAYER_CHANCE each such cluster takes a layer with the chance of its share
+    of the flux: the pole keeps its flux on average; the total is exact either way."""
+    elevation = math.radians(15)
+    scene = plane_scene(sun(direction=(-math.cos(elevation), 0.0, -math.sin(elevation))),
+                        size=22.0, camera=top_camera(half_width=1.0),
+                        extra=[(cylinder(0.03, 1.0), np.eye(4))])
+    monkeypatch.setattr(light_views, "MAP_ROLL", 0.1)
+
+    def on_pole(maps, level):
+        flux = maps[level + "flux"][..., :3].astype(np.float64).sum(-1)
+        p = maps[level + "position"][..., :3].astype(np.float64)
+        return flux[(np.hypot(p[..., 0], p[..., 1]) < 0.05) & (p[..., 2] > 0.05)].sum()
+
+    own = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=1024,
+                                                           bounce_map_size=1024))
+    share = {}
+    for chance in ((), ("rsm_global",)):
+        monkeypatch.setattr(light_maps, "LAYER_CHANCE", chance)
+        maps = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=1024,
+                                                                bounce_map_size=512))
+        np.testing.assert_allclose(maps["far_flux"][..., :3].astype(np.float64).sum(),
+                                   own["flux"][..., :3].astype(np.float64).sum(), rtol=1e-4)
+        share[chance] = on_pole(maps, "far_") / on_pole(own, "")
+        assert on_pole(maps, "") / on_pole(own, "") > 0.95  # the bounce map keeps it
+    assert share[()] < 0.05
+    assert 0.6 < share[("rsm_global",)] < 1.5  # 20-odd clusters, each a coin (1.20 here)

@@ -162,7 +162,10 @@ def uses_cube(light: Light) -> bool:
 # wall lies along the map's columns, so every row covers the same whole number of texels
 # (a 4 cm pole: 4 texels a row at 512 where 4.7 would be its width, 20% of its bounce
 # lost). 0.3 measured (docs/design.md): direct-only better on pole_sun and shadow_shapes,
-# the bounce worse on shadow_shapes and sun_room; left at 0.
+# the bounce worse on shadow_shapes and sun_room; left at 0. 0.1 with the global level's
+# layer by chance (light_maps.LAYER_CHANCE): shadow shapes 0.094 -> 0.087, pole sun 0.059 ->
+# 0.054, but a light leak in the sun room's direct (0.013 -> 0.019; "Where a rolled pole's
+# light goes").
 MAP_ROLL = 0.0
 
 

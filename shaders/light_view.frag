@@ -83,7 +83,11 @@ void main() {
     vec3 flux = albedo * light_intensity_at(w, sqrt(dist2)) * measure;
 #endif
 
-    float d = moment_depth(v_world);
+    // Within the map's depth range: a sliver of a face the light sees edge-on (the sun room's
+    // +y wall, its inner face parallel to the sun) may cover a texel centre far outside
+    // itself, its interpolated position extrapolated (moment depth -35 found there with the
+    // map rolled 0.1): its variance then lit the floor in the wall's shadow.
+    float d = clamp(moment_depth(v_world), -1.0, 0.0);
     float dx = dFdx(d);
     float dy = dFdy(d);
     // Slope bias of the second moment, clamped: unstable derivatives at grazing angles

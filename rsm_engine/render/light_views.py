@@ -158,15 +158,15 @@ def uses_cube(light: Light) -> bool:
         light.type == "SPOT" and light.spot_size > MAX_SPOT_MAP_ANGLE)
 
 
-# The 2D maps' roll about their axis (radians; a study switch): with 0 a vertical pole or
-# wall lies along the map's columns, so every row covers the same whole number of texels
-# (a 4 cm pole: 4 texels a row at 512 where 4.7 would be its width, 20% of its bounce
-# lost). 0.3 measured (docs/design.md): direct-only better on pole_sun and shadow_shapes,
-# the bounce worse on shadow_shapes and sun_room; left at 0. 0.1 with the global level's
-# layer by chance (light_maps.LAYER_CHANCE): shadow shapes 0.094 -> 0.087, pole sun 0.059 ->
-# 0.054, but a light leak in the sun room's direct (0.013 -> 0.019; "Where a rolled pole's
-# light goes").
-MAP_ROLL = 0.0
+# The sun map's roll about its axis (radians). Unrolled, a vertical pole or wall lies along
+# the map's columns (look_along keeps world up), so every row covers the same whole number
+# of texels and every row's edge texel centre lands on the same facet: shadow shapes' floor
+# beside its pole 1.9x Cycles', pole sun's pole short of its bounce. 0.1 gives the rows
+# other phases (docs/design.md "Where a rolled pole's light goes": with the global level's
+# layer by chance, light_maps.LAYER_CHANCE, shadow shapes 0.094 -> 0.087, pole sun 0.059
+# -> 0.054). Spot maps stay unrolled: perspective turns verticals off the columns already,
+# and rolled 0.1 soft light's mean fell to 0.969. (0.05: the sun room's direct 0.016.)
+MAP_ROLL = 0.1
 
 
 def _rolled(view: np.ndarray) -> np.ndarray:
@@ -205,6 +205,6 @@ def light_view(light: Light, bounds, size: int) -> LightView:
         return LightView(light, True, size, cube_face_views(eye), perspective(1.0, near, far),
                          eye, far, 2.0 / size, 2.0 / size)
     tan_half = math.tan(light.spot_size * 0.5)
-    view = _rolled(look_along(eye, light.direction))
+    view = look_along(eye, light.direction)
     return LightView(light, False, size, [view], perspective(tan_half, near, far), eye, far,
                      2.0 * tan_half / size, 2.0 * tan_half / size)

@@ -48,12 +48,13 @@ NORMAL_SPREAD = ("rsm_local", "rsm_mid", "rsm_global")
 # a study may add SPLIT_FLOAT, the float that splits in member sizes (1; "The pole's foot")
 LAYERS = {"LAYERS": 1, "LAYER_PLANE": 2.0}
 LAYER_LEVELS = ("rsm_local", "rsm_mid", "rsm_global")  # the levels LAYERS applies to
-# The levels whose several-layer clusters take a layer with the chance of its share of the
-# flux (a fixed hash, the same every frame), not the one with most of it: the global
-# level's majority rule gave a thin pole's whole flux to the floor behind it ("Where a
-# rolled pole's light goes", docs/design.md). Not the bounce map: its per-cluster noise
-# broke the sun room ceiling's structure ("Clusters of several layers").
-LAYER_CHANCE = ("rsm_global",)
+# Study switch, off: the levels whose several-layer clusters take a layer with the chance
+# of its share of the flux (a fixed hash, the same every frame), not the one with most of
+# it. The global level's majority rule gives a thin pole's whole flux to the floor behind
+# it ("Where a rolled pole's light goes", docs/design.md); ("rsm_global",) keeps it on
+# average, a gain with light_views.MAP_ROLL 0.1 only, and adds to the sun room ceiling's
+# structure (0.0093 -> 0.0111 unrolled, 0.0118 -> 0.0134 rolled; target 0.01).
+LAYER_CHANCE = ()
 SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
 
 

@@ -158,15 +158,16 @@ def uses_cube(light: Light) -> bool:
         light.type == "SPOT" and light.spot_size > MAX_SPOT_MAP_ANGLE)
 
 
-# The sun map's roll about its axis (radians). Unrolled, a vertical pole or wall lies along
-# the map's columns (look_along keeps world up), so every row covers the same whole number
-# of texels and every row's edge texel centre lands on the same facet: shadow shapes' floor
-# beside its pole 1.9x Cycles', pole sun's pole short of its bounce. 0.1 gives the rows
-# other phases (docs/design.md "Where a rolled pole's light goes": with the global level's
-# layer by chance, light_maps.LAYER_CHANCE, shadow shapes 0.094 -> 0.087, pole sun 0.059
-# -> 0.054). Spot maps stay unrolled: perspective turns verticals off the columns already,
-# and rolled 0.1 soft light's mean fell to 0.969. (0.05: the sun room's direct 0.016.)
-MAP_ROLL = 0.1
+# The sun map's roll about its axis (radians; a study switch, 0). Unrolled, a vertical
+# pole or wall lies along the map's columns (look_along keeps world up), so every row
+# covers the same whole number of texels and every row's edge texel centre lands on the
+# same facet: shadow shapes' floor beside its pole 1.9x Cycles'. 0.1 gives the rows other
+# phases (docs/design.md "Where a rolled pole's light goes": with the global level's layer
+# by chance, light_maps.LAYER_CHANCE, shadow shapes 0.094 -> 0.087, pole sun 0.059 ->
+# 0.054), but any roll (0.05-0.3) breaks the sun room ceiling's structure target (0.0093
+# -> 0.0116-0.0158, test_bounce_structure.py: 0.01). Spot maps are not rolled: perspective
+# turns verticals off the columns already, and rolled 0.1 soft light's mean fell to 0.969.
+MAP_ROLL = 0.0
 
 
 def _rolled(view: np.ndarray) -> np.ndarray:

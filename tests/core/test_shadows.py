@@ -147,8 +147,8 @@ def test_hard_light_and_soft_shadows_off_keep_the_blurred_edge(renderer):
 def test_shadow_depth_pass_shows_distances_from_the_light(renderer, make):
     """The ShadowDepth debug pass: the blocker's top (z = 2) is 2 m from a spot 4 m up,
     along the spot's axis; the sun's map measures planar depth, so the blocker's top is
-    2 m nearer than the floor around it (the floor a few texels in from the map's edge: the
-    sun map is rolled, light_views.MAP_ROLL, so its corners lie off the floor)."""
+    2 m nearer than the floor around it (the floor a few texels in from the map's edge: a
+    rolled sun map, light_views.MAP_ROLL, has its corners off the floor)."""
     light = make()
     settings = fast_settings(indirect_strength=0.0, debug_shadow_depth=True, blur_radius=0.0,
                              passes=("Combined",))

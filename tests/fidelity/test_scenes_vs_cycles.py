@@ -37,10 +37,8 @@ ONEBOUNCE_MAX = {"cornell_spot": 0.028, "sun_room": 0.016, "point_room": 0.013,
 INDIRECT_MAX = {"cornell_spot": 0.062, "sun_room": 0.036, "point_room": 0.039,
                 "shadow_shapes": 0.124, "soft_light": 0.074, "area_mesh": 0.116,
                 "pole_sun": 0.081, "disk_wall": 0.064, "textured_sun": 0.108}
-# sun room and shadow shapes with the sun map rolled (light_views.MAP_ROLL 0.1): measured
-# 0.0144 and 0.0090 (0.0131 and 0.0080 unrolled; pole sun 0.0088 -> 0.0072)
-DIRECT_MAX = {"cornell_spot": 0.016, "sun_room": 0.0150, "point_room": 0.0052,
-              "shadow_shapes": 0.0100, "soft_light": 0.0090, "area_mesh": 0.0115,
+DIRECT_MAX = {"cornell_spot": 0.016, "sun_room": 0.0135, "point_room": 0.0052,
+              "shadow_shapes": 0.0090, "soft_light": 0.0090, "area_mesh": 0.0115,
               "pole_sun": 0.0100, "disk_wall": 0.0082, "textured_sun": 0.0162}
 
 
@@ -82,6 +80,20 @@ def test_direct_regression_guard(addon, name):
     off = render_ours(name, indirect_strength=0.0)
     err = M.rrmse(off, R.reference(name, RES, "direct_aa"))
     assert err <= DIRECT_MAX[name], f"{name}: direct-only rRMSE {err:.4f}"
+
+
+def test_rolled_sun_map_keeps_the_sun_room_dark(addon, monkeypatch):
+    """The sun map rolled 0.1 rad (the study switch light_views.MAP_ROLL): a sliver of the
+    +y wall's inner face, edge-on to this sun, covered a texel centre far outside itself
+    (moment depth -35, its position extrapolated) and its variance lit the floor along the
+    wall's foot (direct 0.0191); light_view.frag clamps the depth to the map's range
+    (0.0144; 0.0131 unrolled)."""
+    import importlib
+    views = importlib.import_module(addon.__name__ + ".rsm_engine.render.light_views")
+    monkeypatch.setattr(views, "MAP_ROLL", 0.1)
+    off = render_ours("sun_room", indirect_strength=0.0)
+    err = M.rrmse(off, R.reference("sun_room", RES, "direct_aa"))
+    assert err <= 0.015, f"sun_room rolled: direct-only rRMSE {err:.4f}"
 
 
 @pytest.mark.parametrize("name", list(INDIRECT_MAX))

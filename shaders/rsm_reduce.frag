@@ -66,7 +66,10 @@ vec3 mean_normal(vec4 n4) {
 // lit the floor under it (a streak along a pole's shadow, the pole's own light moved off
 // its base). Which layer wins flips along a silhouette with the rows' phases. (Each layer
 // with the chance of its share of the flux would move no light on average, but its
-// per-cluster noise broke the sun room ceiling's structure target: 0.0103, docs/design.md.)
+// per-cluster noise broke the sun room ceiling's structure target: 0.0103, docs/design.md;
+// LAYER_CHANCE is that rule, a study switch per level (light_maps.LAYER_CHANCE): the global
+// level's majority rule gives a thin pole's whole flux to the floor behind it, "Where a
+// rolled pole's light goes".)
 vec3 ref_p, ref_n;
 float ref_size;
 bool layer_b = false;  // the members kept: false the brightest's layer, true the others
@@ -77,6 +80,16 @@ bool kept(vec3 p) {
 }
 
 float floating_height(ivec2 lo, ivec2 hi, vec3 p);
+
+#ifdef LAYER_CHANCE
+// a fixed uniform number in (0, 1) per cluster
+float cluster_hash(ivec2 p) {
+    uint h = uint(p.x) * 0x8da6b343u ^ uint(p.y) * 0xd8163841u;
+    h = (h ^ (h >> 16)) * 0x7feb352du;
+    h = (h ^ (h >> 15)) * 0x846ca68bu;
+    return (float((h ^ (h >> 16)) >> 8) + 0.5) * (1.0 / 16777216.0);
+}
+#endif
 
 void choose_layer(ivec2 lo, ivec2 hi) {
     // several layers only where the members' mean floats in front of one of them
@@ -127,7 +140,11 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     // the layer with most of the flux; an even split (two texels each of a pole's edge and
     // the floor) goes either way by the cluster's parity
     ivec2 c = ivec2(gl_FragCoord.xy);
+#ifdef LAYER_CHANCE
+    layer_b = mine < all * cluster_hash(c);
+#else
     layer_b = mine < all * (((c.x + c.y) & 1) == 0 ? 0.499 : 0.501);
+#endif
 }
 #endif
 

@@ -47,6 +47,14 @@ NORMAL_SPREAD = ("rsm_local", "rsm_mid", "rsm_global")
 # ({}: the mean of all, as before 2026-12-24; docs/design.md "Clusters of several layers");
 # a study may add SPLIT_FLOAT, the float that splits in member sizes (1; "The pole's foot")
 LAYERS = {"LAYERS": 1, "LAYER_PLANE": 2.0}
+LAYER_LEVELS = ("rsm_local", "rsm_mid", "rsm_global")  # the levels LAYERS applies to
+# Study switch, off: the levels whose several-layer clusters take a layer with the chance
+# of its share of the flux (a fixed hash, the same every frame), not the one with most of
+# it. The global level's majority rule gives a thin pole's whole flux to the floor behind
+# it ("Where a rolled pole's light goes", docs/design.md); ("rsm_global",) keeps it on
+# average, a gain with light_views.MAP_ROLL 0.1 only, and adds to the sun room ceiling's
+# structure (0.0093 -> 0.0111 unrolled, 0.0118 -> 0.0134 rolled; target 0.01).
+LAYER_CHANCE = ()
 SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
 
 
@@ -199,7 +207,8 @@ def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
             program = device.programs.get("fullscreen.vert", "rsm_reduce.frag",
                                           **({"NORMAL_SPREAD": 1, "SPREAD_AREAS": float(SPREAD_AREAS)}
                                              if name in NORMAL_SPREAD else {}),
-                                          **LAYERS)
+                                          **(LAYERS if name in LAYER_LEVELS else {}),
+                                          **({"LAYER_CHANCE": 1} if name in LAYER_CHANCE else {}))
             set_uniforms(program, u_coarse_size=edge)
             device.targets.draw_fullscreen(program, reduced, u_position=source.textures[0],
                                            u_normal=source.textures[1],

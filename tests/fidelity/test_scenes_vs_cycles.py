@@ -82,6 +82,20 @@ def test_direct_regression_guard(addon, name):
     assert err <= DIRECT_MAX[name], f"{name}: direct-only rRMSE {err:.4f}"
 
 
+def test_rolled_sun_map_keeps_the_sun_room_dark(addon, monkeypatch):
+    """The sun map rolled 0.1 rad (the study switch light_views.MAP_ROLL): a sliver of the
+    +y wall's inner face, edge-on to this sun, covered a texel centre far outside itself
+    (moment depth -35, its position extrapolated) and its variance lit the floor along the
+    wall's foot (direct 0.0191); light_view.frag clamps the depth to the map's range
+    (0.0144; 0.0131 unrolled)."""
+    import importlib
+    views = importlib.import_module(addon.__name__ + ".rsm_engine.render.light_views")
+    monkeypatch.setattr(views, "MAP_ROLL", 0.1)
+    off = render_ours("sun_room", indirect_strength=0.0)
+    err = M.rrmse(off, R.reference("sun_room", RES, "direct_aa"))
+    assert err <= 0.015, f"sun_room rolled: direct-only rRMSE {err:.4f}"
+
+
 @pytest.mark.parametrize("name", list(INDIRECT_MAX))
 def test_onebounce_regression_guard(addon, name):
     on = render_ours(name)

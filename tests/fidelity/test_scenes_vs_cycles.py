@@ -35,8 +35,8 @@ RES = 128
 ONEBOUNCE_MAX = {"cornell_spot": 0.028, "sun_room": 0.016, "point_room": 0.013,
                  "shadow_shapes": 0.0100, "soft_light": 0.0090}
 INDIRECT_MAX = {"cornell_spot": 0.062, "sun_room": 0.036, "point_room": 0.039,
-                "shadow_shapes": 0.124, "soft_light": 0.074, "area_mesh": 0.116,
-                "pole_sun": 0.081, "disk_wall": 0.064, "textured_sun": 0.108}
+                "shadow_shapes": 0.124, "soft_light": 0.074, "area_mesh": 0.092,
+                "pole_sun": 0.081, "disk_wall": 0.064, "textured_sun": 0.100}
 DIRECT_MAX = {"cornell_spot": 0.016, "sun_room": 0.0135, "point_room": 0.0052,
               "shadow_shapes": 0.0090, "soft_light": 0.0090, "area_mesh": 0.0115,
               "pole_sun": 0.0100, "disk_wall": 0.0082, "textured_sun": 0.0162}

@@ -17,10 +17,12 @@ on-axis disc, box list" is today's core with only those two back; "now, one-side
 today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the denoise blind
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
 normal weights), and without the contact test on screen (NO_CONTACT: indirect.SCREEN_CONTACT
-off, "now, no contact test"). "now, light tree" is the study switch light_tree.ENABLED on, "now, off the
-plane" off_plane.ENABLED (the global samples off the dominant plane; "global level": their
-reads from the global level, off_plane.FINE off; "marches / 4": their march groups 4 times
-as long, off_plane.MARCH_STRIDE 4). "now, old mask
+off, "now, no contact test"). "now, light tree" is the study switch light_tree.ENABLED on, "now, uniform
+global samples" off_plane.ENABLED off (the global samples off the dominant plane, which the
+bench's rooms do not use: their plane holds under off_plane.MIN_SHARE of the lit cells),
+"now, off the plane in rooms too" MIN_SHARE 0 ("global level": their reads from the global
+level, off_plane.FINE off; "marches / 4": their march groups 4 times as long,
+off_plane.MARCH_STRIDE 4). "now, old mask
 and taps": the interpolation's same-surface cosine 0.9 and the denoise's taps' 0.995 / 0.95
 (before the small curved receivers' change: more pixels listed on curved objects). Variants are
 rendered round-robin, each once
@@ -53,9 +55,12 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "before": (dict(occlusion_method="SCREEN", small_frame_boost=False), BEFORE),
     "now (voxels)": ({}, {}),
     "now, light tree": ({}, dict(TREE_ON=1)),
-    "now, off the plane": ({}, dict(OFF_PLANE_ON=1)),
-    "now, off the plane, global level": ({}, dict(OFF_PLANE_ON=1, OFF_PLANE_COARSE=1)),
-    "now, off the plane, marches / 4": ({}, dict(OFF_PLANE_ON=1, OFF_PLANE_MARCH_STRIDE=4)),
+    "now, uniform global samples": ({}, dict(OFF_PLANE_OFF=1)),
+    "now, off the plane in rooms too": ({}, dict(OFF_PLANE_ANY=1)),
+    "now, off the plane in rooms too, global level": ({}, dict(OFF_PLANE_ANY=1,
+                                                               OFF_PLANE_COARSE=1)),
+    "now, off the plane in rooms too, marches / 4": ({}, dict(OFF_PLANE_ANY=1,
+                                                              OFF_PLANE_MARCH_STRIDE=4)),
     "now, old mask and taps": ({}, dict(INTERPOLATION_COS=0.9, TAP_COS_FULL=0.995,
                                         TAP_COS_NONE=0.95)),
     "now, denoise blind to normals": ({}, dict(NORMAL_BLIND=1)),
@@ -78,8 +83,9 @@ def render(renderer, scene, size, settings, defines):
     light_tree.ENABLED = "TREE_ON" in defines or tree
     contact = indirect.SCREEN_CONTACT
     indirect.SCREEN_CONTACT = contact and "NO_CONTACT" not in defines
-    plane = off_plane.ENABLED
-    off_plane.ENABLED = "OFF_PLANE_ON" in defines or plane
+    plane, share = off_plane.ENABLED, off_plane.MIN_SHARE
+    off_plane.ENABLED = plane and "OFF_PLANE_OFF" not in defines
+    off_plane.MIN_SHARE = 0.0 if "OFF_PLANE_ANY" in defines else share
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -88,7 +94,7 @@ def render(renderer, scene, size, settings, defines):
         light_maps.NORMAL_SPREAD = spread
         light_tree.ENABLED = tree
         indirect.SCREEN_CONTACT = contact
-        off_plane.ENABLED = plane
+        off_plane.ENABLED, off_plane.MIN_SHARE = plane, share
 
 
 def bench_scene(renderer, name, size, repeat, variants=VARIANTS):

@@ -17,8 +17,15 @@ if TYPE_CHECKING:
     from .frame import Device
     from .light_maps import LightMaps
 
-# A study switch (docs/design.md "The global samples off the dominant plane").
-ENABLED = False
+# On by default; off only where a test or script measures the uniform draw (docs/design.md
+# "The global samples off the dominant plane").
+ENABLED = True
+# The draw is used only where the plane holds at least MIN_SHARE of the lit cells: there
+# the uniform draw wastes that share of an on-plane receiver's global samples (an open
+# ground under the light: 0.91-0.99 on the fidelity scenes, the waffle's floors), and the
+# list pays. In rooms (the bench's sun room 0.60, Cornell box 0.26, halo room 0.43) the
+# gain is small and the per-sample cost is not: they keep the uniform draw, bit for bit.
+MIN_SHARE = 0.8
 # A cell (or receiver) is on the plane where its unit normal's cosine to the plane's is
 # above NORMAL_COS (0.8 degrees) and, for a cell, all its lit bounce-map texels' normals
 # are within UNIFORM_COS of each other and without a spread (wrap below FLAT_WRAP; a flat
@@ -59,9 +66,9 @@ def dominant_normal(normal: np.ndarray, flux: np.ndarray):
 
 
 def cells(device: Device, maps: LightMaps) -> tuple:
-    """(defines, uniforms, textures) the gather adds; empty where off (and where the
-    bounce map's edge is not a whole multiple of the global level's: a cell's place then
-    spans parts of texels)."""
+    """(defines, uniforms, textures) the gather adds; empty where off, where the plane holds
+    less than MIN_SHARE of the lit cells, and where the bounce map's edge is not a whole
+    multiple of the global level's (a cell's place then spans parts of texels)."""
     cube, edge, fine = maps.view.cube, maps.global_rsm.edge, maps.local_rsm.edge
     if not ENABLED or fine % edge:
         return {}, {}, {}
@@ -75,7 +82,7 @@ def cells(device: Device, maps: LightMaps) -> tuple:
     device.targets.draw_fullscreen(program, target, u_normal=rsm.normal, u_flux=rsm.flux)
     normal, flux, where = (target.read(k, 4) for k in range(3))
     plane, on, lit = dominant_normal(normal, flux)
-    if plane is None:
+    if plane is None or on.sum() < MIN_SHARE * lit.sum():
         return {}, {}, {}
     off = lit & ~on
     count = int(off.sum())

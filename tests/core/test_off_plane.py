@@ -2,12 +2,14 @@
 only by the bounce off a small panel standing on it, the floor's own texels send its points
 nothing, so drawing the global samples from the lit cells off the floor's plane only keeps
 the exhaustive sum's mean over every texel and cuts the noise, on a spot's 2D map and a
-point light's cube map. The draw is a study switch (off_plane.ENABLED): these tests switch
-it on; the panel's own points (another normal) keep the uniform draw, bit for bit."""
+point light's cube map. These tests switch the draw (off_plane.ENABLED, on by default) off
+for the uniform baseline; the panel's own points (another normal) keep the uniform draw, bit
+for bit, and so does a room whose dominant plane holds too little of the lit cells."""
 import numpy as np
 import pytest
 
 from rsm_engine.render import off_plane
+from rsm_engine.render.demo_scene import cornell_box
 
 from tests.core.helpers import fast_settings
 from tests.core.test_light_tree import SIZE, floor_and_panel, floor_errors
@@ -56,3 +58,18 @@ def test_receivers_off_the_plane_keep_the_uniform_draw(renderer, monkeypatch, ki
     assert np.array_equal(frames[True][0][off], frames[False][0][off])
     floor = normal[..., 2] > 0.99
     assert not np.array_equal(frames[True][0][floor], frames[False][0][floor])
+
+
+def test_a_room_keeps_the_uniform_draw(renderer, monkeypatch):
+    """In the demo Cornell box the dominant plane (a side wall) holds 0.26 of the lit cells,
+    under off_plane.MIN_SHARE: its frame is the uniform draw's, bit for bit; with the bar
+    lowered under that share the wall's pixels draw off the plane and change."""
+    scene = cornell_box((96, 72))
+    settings = fast_settings(resolution=(96, 72), samples=256)
+    frames, bar = {}, off_plane.MIN_SHARE
+    for on, share in ((False, bar), (True, bar), (True, 0.2)):
+        monkeypatch.setattr(off_plane, "ENABLED", on)
+        monkeypatch.setattr(off_plane, "MIN_SHARE", share)
+        frames[on, share] = renderer.render(scene, settings).passes["Indirect"]
+    assert np.array_equal(frames[True, bar], frames[False, bar])
+    assert not np.array_equal(frames[True, 0.2], frames[False, bar])

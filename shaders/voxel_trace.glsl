@@ -27,6 +27,26 @@ int voxel_code(ivec3 v) {
     return int((word >> uint(4 * (v.z & 7))) & 15u);
 }
 
+// A run crossed for less than VOXEL_GRAZE voxels is a graze of the grid's outward rounding
+// (every set voxel reaches up to a voxel past its surface), not an occluder, unless it lies
+// within VOXEL_GRAZE_FROM voxels of either end or the segment went through a crack: a wall
+// turned 45 deg voxelizes as a diagonal chain whose voxels meet along edges, and a segment
+// across it crosses a corner of one voxel (docs/design.md, "Grazes"). Study switch
+// VOXEL_EVERY_RUN: every run blocks, as before 2026-12-24.
+#ifndef VOXEL_GRAZE
+#define VOXEL_GRAZE 0.9
+#endif
+#ifndef VOXEL_GRAZE_FROM
+#define VOXEL_GRAZE_FROM 4.0
+#endif
+
+// A crack: the voxel at the joint of the faces the run was entered by (from voxel e) and
+// left by (from voxel last into w) is set.
+bool voxel_crack(vec3 e, vec3 last, vec3 w) {
+    vec3 joint = clamp(e + w - last, vec3(0.0), vec3(u_grid_counts) - 1.0);
+    return voxel_code(ivec3(joint)) == 0;
+}
+
 // 1 when the segment a -> b (world) crosses no occluder, else 0. An occluder is a run of
 // set voxels with empty ones on both sides: the run the segment starts in (the receiver's
 // surface, or a surface beside it at a crease) and a run it ends in (the texel's surface,
@@ -53,21 +73,43 @@ float voxel_visibility(vec3 a, vec3 b, float skip) {
     float eps = 1e-4 / len;
     bool leaving = true;  // still in the set voxels around the start
     bool in_run = false;  // in a run of set voxels that began after an empty one
-    for (int i = 0; i < u_voxel_steps && t < t_end; ++i) {
-        vec3 v = clamp(floor(p0 + t * d), vec3(0.0), n - 1.0);
-        int code = voxel_code(ivec3(v));
-        if (code == 0) {
-            in_run = !leaving;
-        } else if (in_run) {
-            return 0.0;  // empty voxels on both sides of the run: an occluder
-        } else {
-            leaving = false;
+    float run_t = 0.0;  // where the run began
+    int i = 0;
+    // The march proper stops where a run ends; the graze test runs outside it (llvmpipe
+    // runs a loop's every branch for all lanes, masked), then the march goes on.
+    for (int ends = 0; ends < 64; ++ends) {
+        bool ended = false;
+        for (; i < u_voxel_steps && t < t_end; ++i) {
+            vec3 v = clamp(floor(p0 + t * d), vec3(0.0), n - 1.0);
+            int code = voxel_code(ivec3(v));
+            if (code == 0) {
+                run_t = in_run ? run_t : t;
+                in_run = !leaving;
+            } else if (in_run) {
+                ended = true;  // empty voxels on both sides of the run: an occluder ...
+                break;
+            } else {
+                leaving = false;
+            }
+            // Out of the empty cube of radius r around voxel v, or out of the voxel (never
+            // behind t: rounding, or a point just outside the grid clamped into it).
+            float r = code <= 1 ? 0.0 : float(1 << (code - 2));
+            vec3 exit = (v - r + (1.0 + 2.0 * r) * ahead - p0) * inv;
+            t = max(t, min(exit.x, min(exit.y, exit.z))) + eps;
         }
-        // Out of the empty cube of radius r around voxel v, or out of the voxel (never
-        // behind t: rounding, or a point just outside the grid clamped into it).
-        float r = code <= 1 ? 0.0 : float(1 << (code - 2));
-        vec3 exit = (v - r + (1.0 + 2.0 * r) * ahead - p0) * inv;
-        t = max(t, min(exit.x, min(exit.y, exit.z))) + eps;
+        if (!ended) return 1.0;  // a run still open at the end is the end's own
+#ifdef VOXEL_EVERY_RUN
+        return 0.0;  // study: every run blocks, as before 2026-12-24
+#else
+        // ... but for a graze (the run's voxels are consecutive: its chord is where it
+        // ended less where it began). The voxels just before the run and its last one lie
+        // eps behind those points (a step may end inside the run).
+        vec3 w = clamp(floor(p0 + t * d), vec3(0.0), n - 1.0);
+        if ((t - run_t) * len >= VOXEL_GRAZE || min(run_t, 1.0 - t) * len < VOXEL_GRAZE_FROM
+            || voxel_crack(floor(p0 + (run_t - 2.0 * eps) * d),
+                           floor(p0 + (t - 2.0 * eps) * d), w)) return 0.0;
+        in_run = false;
+#endif
     }
     return 1.0;  // a run still open at the end is the end's own
 }

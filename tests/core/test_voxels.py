@@ -175,10 +175,10 @@ void main() {
 """
 
 
-def march(renderer, grid, a, b, loop=1):
+def march(renderer, grid, a, b, loop=1, **defines):
     """voxel_trace.glsl's visibility of each segment a[i] -> b[i] (64 x 64 of them)."""
     ctx = renderer._context()
-    source = G.load_source("voxel_trace.glsl", grid.defines())[0] + PROBE
+    source = G.load_source("voxel_trace.glsl", {**grid.defines(), **defines})[0] + PROBE
     program = ctx.program(vertex_shader=G.load_source("fullscreen.vert")[0],
                           fragment_shader=source)
     made = [program]
@@ -230,7 +230,8 @@ def dense_march(grid, a, b):
 def test_march_agrees_with_a_dense_march_of_the_same_grid(renderer):
     """Segments from the wall behind the block to the floor, some past the block, some
     through it: the march skips no voxel a segment crosses and invents none (also inside a
-    loop of calls, whose iterations llvmpipe counts together)."""
+    loop of calls, whose iterations llvmpipe counts together; every run blocks here, as in
+    the dense march: VOXEL_EVERY_RUN)."""
     grid = build(renderer, blocked_wall(), 128)
     rng = np.random.default_rng(1)
     n = 64 * 64
@@ -240,10 +241,60 @@ def test_march_agrees_with_a_dense_march_of_the_same_grid(renderer):
         dense = dense_march(grid, a, b)
         assert 0.2 < dense.mean() < 0.8  # both kinds of segment are there
         for loop in (1, 20):
-            marched = march(renderer, grid, a, b, loop) > 0.5
+            marched = march(renderer, grid, a, b, loop, VOXEL_EVERY_RUN=1) > 0.5
             assert (marched != dense).mean() < 0.003, loop
     finally:
         grid.release()
+
+
+def turned_wall() -> Scene:
+    """A floor and a wall 1 cm thick turned 45 deg about z: its voxels are a diagonal chain,
+    each touching the next only along an edge (every draw sees one slice a column)."""
+    turn = np.eye(4)
+    turn[:2, :2] = np.array([[1.0, -1.0], [1.0, 1.0]]) / math.sqrt(2.0)
+    scene = thin_things(128)
+    return Scene(camera=scene.camera, meshes=[quad((-2, -2, 0), (4, 0, 0), (0, 4, 0), "Floor"),
+                                              box((3.0, 0.01, 1.8), "Turned")],
+                 instances=[Instance(0, np.eye(4), (0,)),
+                            Instance(1, object_matrix((0.0, 0.0, 1.0)) @ turn, (0,))],
+                 materials=[WHITE], lights=scene.lights)
+
+
+def test_a_wall_turned_45_degrees_blocks_what_crosses_it(renderer):
+    """Its voxels meet only along edges, so a segment across it often crosses only a
+    corner of one voxel, a chord far under VOXEL_GRAZE: the crack test blocks every one."""
+    grid = build(renderer, turned_wall(), 128)
+    rng = np.random.default_rng(2)
+    n = 64 * 64
+    s, z = rng.uniform(-1.0, 1.0, n), rng.uniform(0.4, 1.6, n)
+    on = np.stack([s, s, z], 1) / np.array([math.sqrt(2.0), math.sqrt(2.0), 1.0])
+    across = np.array([0.4, -0.4, 0.0]) + rng.uniform(-0.1, 0.1, (n, 3))
+    try:
+        assert march(renderer, grid, on - across, on + across).max() < 0.5
+    finally:
+        grid.release()
+
+
+def test_grazes_of_the_rounding_do_not_block(renderer):
+    """Segments from the wall behind the block to the floor, against exact segment-box
+    visibility: the grid's outward rounding blocks some that pass the block; the runs
+    crossed for less than VOXEL_GRAZE voxels are let through, which removes a third of
+    those false blocks at 64 voxels (0.037 -> 0.025 of the segments) and opens none that
+    the block stops."""
+    grid = build(renderer, blocked_wall(), 64)
+    rng = np.random.default_rng(3)
+    n = 64 * 64
+    a = np.stack([np.full(n, -1.95), rng.uniform(-1, 1, n), rng.uniform(0.1, 1.9, n)], 1)
+    b = np.stack([rng.uniform(0.4, 2.0, n), rng.uniform(-1, 1, n), np.full(n, 0.05)], 1)
+    exact = ~segments_hit_box(a, b, np.array([-0.3, -0.3, 0.0]), np.array([0.3, 0.3, 2.0]))
+    try:
+        ours = march(renderer, grid, a, b) > 0.5
+        every_run = march(renderer, grid, a, b, VOXEL_EVERY_RUN=1) > 0.5
+    finally:
+        grid.release()
+    false_blocks = (~ours & exact).mean()
+    assert 0.02 < false_blocks < 0.75 * (~every_run & exact).mean()
+    assert not (ours & ~exact).any() and not (every_run & ~exact).any()
 
 
 def test_a_grid_wider_than_the_textures_lies_in_rows(renderer):

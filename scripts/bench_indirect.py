@@ -16,8 +16,8 @@ field's on-axis disc form and the listed pixels' box window (ON_AXIS_DISC, BOX_L
 on-axis disc, box list" is today's core with only those two back; "now, one-sided disc"
 today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the denoise blind
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
-normal weights), the march blocking on every run (VOXEL_EVERY_RUN: "now, every run blocks",
-as before the grazes rule of 2026-12-24). "now, light tree" is the study switch
+normal weights), the march letting grazes of the grid's rounding through (the study switch VOXEL_GRAZES:
+"now, grazes pass"). "now, light tree" is the study switch
 light_tree.ENABLED on. "now, old mask and taps": the interpolation's same-surface cosine 0.9 and the denoise's taps' 0.995 / 0.95
 (before the small curved receivers' change: more pixels listed on curved objects). Variants are
 rendered round-robin, each once
@@ -56,7 +56,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
-    "now, every run blocks": ({}, dict(VOXEL_EVERY_RUN=1)),
+    "now, grazes pass": ({}, dict(VOXEL_GRAZES=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
 }

@@ -27,12 +27,13 @@ int voxel_code(ivec3 v) {
     return int((word >> uint(4 * (v.z & 7))) & 15u);
 }
 
+#ifdef VOXEL_GRAZES
 // A run crossed for less than VOXEL_GRAZE voxels is a graze of the grid's outward rounding
 // (every set voxel reaches up to a voxel past its surface), not an occluder, unless it lies
 // within VOXEL_GRAZE_FROM voxels of either end or the segment went through a crack: a wall
 // turned 45 deg voxelizes as a diagonal chain whose voxels meet along edges, and a segment
-// across it crosses a corner of one voxel (docs/design.md, "Grazes"). Study switch
-// VOXEL_EVERY_RUN: every run blocks, as before 2026-12-24.
+// across it crosses a corner of one voxel (docs/design.md, "Grazes"). A study switch,
+// VOXEL_GRAZES, off by default: measured in docs/fidelity.md "The voxels' outward rounding".
 #ifndef VOXEL_GRAZE
 #define VOXEL_GRAZE 0.9
 #endif
@@ -98,9 +99,6 @@ float voxel_visibility(vec3 a, vec3 b, float skip) {
             t = max(t, min(exit.x, min(exit.y, exit.z))) + eps;
         }
         if (!ended) return 1.0;  // a run still open at the end is the end's own
-#ifdef VOXEL_EVERY_RUN
-        return 0.0;  // study: every run blocks, as before 2026-12-24
-#else
         // ... but for a graze (the run's voxels are consecutive: its chord is where it
         // ended less where it began). The voxels just before the run and its last one lie
         // eps behind those points (a step may end inside the run).
@@ -109,7 +107,45 @@ float voxel_visibility(vec3 a, vec3 b, float skip) {
             || voxel_crack(floor(p0 + (run_t - 2.0 * eps) * d),
                            floor(p0 + (t - 2.0 * eps) * d), w)) return 0.0;
         in_run = false;
-#endif
     }
     return 1.0;  // a run still open at the end is the end's own
 }
+#else  // the default: every run is an occluder (the comment above)
+float voxel_visibility(vec3 a, vec3 b, float skip) {
+    vec3 p0 = (a - u_grid_lo) / u_voxel;
+    vec3 d = (b - a) / u_voxel;  // t in [0, 1]
+    float len = length(d);
+    if (len <= 2.0 * skip) return 1.0;
+    vec3 safe = mix(d, vec3(1e-9), lessThan(abs(d), vec3(1e-9)));
+    vec3 inv = 1.0 / safe;
+    vec3 n = vec3(u_grid_counts);
+    // Only the part inside the grid can be blocked.
+    vec3 t_lo = -p0 * inv;
+    vec3 t_hi = (n - p0) * inv;
+    vec3 t_near = min(t_lo, t_hi);
+    vec3 t_far = max(t_lo, t_hi);
+    float t = max(skip / len, max(t_near.x, max(t_near.y, t_near.z)));
+    float t_end = min(1.0 - skip / len, min(t_far.x, min(t_far.y, t_far.z)));
+    vec3 ahead = step(vec3(0.0), d);  // 1 where the exit face is the upper one
+    float eps = 1e-4 / len;
+    bool leaving = true;  // still in the set voxels around the start
+    bool in_run = false;  // in a run of set voxels that began after an empty one
+    for (int i = 0; i < u_voxel_steps && t < t_end; ++i) {
+        vec3 v = clamp(floor(p0 + t * d), vec3(0.0), n - 1.0);
+        int code = voxel_code(ivec3(v));
+        if (code == 0) {
+            in_run = !leaving;
+        } else if (in_run) {
+            return 0.0;  // empty voxels on both sides of the run: an occluder
+        } else {
+            leaving = false;
+        }
+        // Out of the empty cube of radius r around voxel v, or out of the voxel (never
+        // behind t: rounding, or a point just outside the grid clamped into it).
+        float r = code <= 1 ? 0.0 : float(1 << (code - 2));
+        vec3 exit = (v - r + (1.0 + 2.0 * r) * ahead - p0) * inv;
+        t = max(t, min(exit.x, min(exit.y, exit.z))) + eps;
+    }
+    return 1.0;  // a run still open at the end is the end's own
+}
+#endif

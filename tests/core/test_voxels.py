@@ -230,8 +230,7 @@ def dense_march(grid, a, b):
 def test_march_agrees_with_a_dense_march_of_the_same_grid(renderer):
     """Segments from the wall behind the block to the floor, some past the block, some
     through it: the march skips no voxel a segment crosses and invents none (also inside a
-    loop of calls, whose iterations llvmpipe counts together; every run blocks here, as in
-    the dense march: VOXEL_EVERY_RUN)."""
+    loop of calls, whose iterations llvmpipe counts together)."""
     grid = build(renderer, blocked_wall(), 128)
     rng = np.random.default_rng(1)
     n = 64 * 64
@@ -241,7 +240,7 @@ def test_march_agrees_with_a_dense_march_of_the_same_grid(renderer):
         dense = dense_march(grid, a, b)
         assert 0.2 < dense.mean() < 0.8  # both kinds of segment are there
         for loop in (1, 20):
-            marched = march(renderer, grid, a, b, loop, VOXEL_EVERY_RUN=1) > 0.5
+            marched = march(renderer, grid, a, b, loop) > 0.5
             assert (marched != dense).mean() < 0.003, loop
     finally:
         grid.release()
@@ -271,6 +270,7 @@ def test_a_wall_turned_45_degrees_blocks_what_crosses_it(renderer):
     across = np.array([0.4, -0.4, 0.0]) + rng.uniform(-0.1, 0.1, (n, 3))
     try:
         assert march(renderer, grid, on - across, on + across).max() < 0.5
+        assert march(renderer, grid, on - across, on + across, VOXEL_GRAZES=1).max() < 0.5
     finally:
         grid.release()
 
@@ -288,8 +288,8 @@ def test_grazes_of_the_rounding_do_not_block(renderer):
     b = np.stack([rng.uniform(0.4, 2.0, n), rng.uniform(-1, 1, n), np.full(n, 0.05)], 1)
     exact = ~segments_hit_box(a, b, np.array([-0.3, -0.3, 0.0]), np.array([0.3, 0.3, 2.0]))
     try:
-        ours = march(renderer, grid, a, b) > 0.5
-        every_run = march(renderer, grid, a, b, VOXEL_EVERY_RUN=1) > 0.5
+        ours = march(renderer, grid, a, b, VOXEL_GRAZES=1) > 0.5
+        every_run = march(renderer, grid, a, b) > 0.5
     finally:
         grid.release()
     false_blocks = (~ours & exact).mean()

@@ -17,7 +17,8 @@ on-axis disc, box list" is today's core with only those two back; "now, one-side
 today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the denoise blind
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
 normal weights), and without the contact test on screen (NO_CONTACT: indirect.SCREEN_CONTACT
-off, "now, no contact test"). "now, light tree" is the study switch light_tree.ENABLED on, "now, uniform
+off, "now, no contact test"), the march letting grazes of the grid's rounding through (the
+study switch VOXEL_GRAZES: "now, grazes pass"). "now, light tree" is the study switch light_tree.ENABLED on, "now, uniform
 global samples" off_plane.ENABLED off (the global samples off the dominant plane, which the
 bench's rooms do not use: their plane holds under off_plane.MIN_SHARE of the lit cells),
 "now, off the plane in rooms too" MIN_SHARE 0 ("global level": their reads from the global
@@ -68,6 +69,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
+    "now, grazes pass": ({}, dict(VOXEL_GRAZES=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
 }

@@ -80,10 +80,10 @@ def cells(device: Device, maps: LightMaps) -> tuple:
     set_uniforms(program, u_edge=edge, u_ratio=fine // edge)
     rsm = maps.local_rsm
     device.targets.draw_fullscreen(program, target, u_normal=rsm.normal, u_flux=rsm.flux)
-    normal, flux, where = (target.read(k, 4) for k in range(3))
-    plane, on, lit = dominant_normal(normal, flux)
+    plane, on, lit = dominant_normal(target.read(0, 4), target.read(1, 4))
     if plane is None or on.sum() < MIN_SHARE * lit.sum():
         return {}, {}, {}
+    where = target.read(2, 4)  # only where the list is built (a third of the read-back)
     off = lit & ~on
     count = int(off.sum())
     mask = device.targets.target("plane_mask", (faces * edge, edge), [(1, "f4")])

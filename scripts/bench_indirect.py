@@ -18,8 +18,8 @@ today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
 normal weights), and without the contact test on screen (NO_CONTACT: indirect.SCREEN_CONTACT
 off, "now, no contact test"), the march letting grazes of the grid's rounding through (the
-study switch VOXEL_GRAZES: "now, grazes pass"). "now, light tree" is the study switch light_tree.ENABLED on, "now, uniform
-global samples" off_plane.ENABLED off (the global samples off the dominant plane, which the
+study switch VOXEL_GRAZES: "now, grazes pass"). "now, light tree" is the study switch
+light_tree.ENABLED on, "now, uniform global samples" off_plane.ENABLED off (the global samples off the dominant plane, which the
 bench's rooms do not use: their plane holds under off_plane.MIN_SHARE of the lit cells),
 "now, off the plane in rooms too" MIN_SHARE 0 ("global level": their reads from the global
 level, off_plane.FINE off; "marches / 4": their march groups 4 times as long,

@@ -234,7 +234,8 @@ def denoise(device: Device, frame: Frame, gbuffer: GBuffer, source: Target, name
     program = device.programs.get("fullscreen.vert", "denoise.frag", **defines, **STUDY_DEFINES)
     set_uniforms(program, u_scale=scale, u_period=period(scale),
                  u_wide_period=GRID_WIDE_PERIOD if scale > 1 else 0,
-                 u_wide_share=GRID_WIDE_SHARE, u_near_outer=near_outer(source.size[1], frame.settings.small_frame_boost),
+                 u_wide_share=GRID_WIDE_SHARE,
+                 u_near_outer=near_outer(source.size[1], frame.settings.small_frame_boost),
                  **footprint(frame))
     device.targets.draw_fullscreen(
         program, out, u_source=source.textures[0], u_visibility=visibility,

@@ -17,28 +17,14 @@ void uniform_samples(vec2 shift) {
         vec3 d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
         vec4 np = texture(rsm_global_normal, d);
         if (np.w == 0.0) continue;
-        // Its local density, should the local pattern reach it: the polar density on the
-        // home face's plane times the texel's area there (texel_width^2 max|d/h|^3).
-        float p_local = 0.0;
-        float h = dot(d, d0);
-        if (n_local > 0 && h > 0.0) {
-            vec3 dh = d / h;
-            float r = length(vec2(dot(dh, ds), dot(dh, dt)) - st0);
-            vec3 a = abs(dh);
-            float m = max(a.x, max(a.y, a.z));
-            if (r <= r_max)
-                p_local = texel_width * texel_width * m * m * m
-                        / (2.0 * PI * max(r, 1e-12) * r_max);
-        }
+        float p_local = local_density(d);
         vec4 xp = texture(rsm_global_position, d);
         vec3 light = texel_light(xp, np, texture(rsm_global_flux, d).rgb, false);
 #else
         ivec2 t = ivec2(xi * u_global_map_size);
         vec4 np = texelFetch(rsm_global_normal, t, 0);
         if (np.w == 0.0) continue;
-        float r = length(xi - uv0);
-        float p_local = (n_local > 0 && r <= r_max)
-            ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
+        float p_local = local_density(xi);
         vec4 xp = texelFetch(rsm_global_position, t, 0);
         vec3 light = texel_light(xp, np, texelFetch(rsm_global_flux, t, 0).rgb, false);
 #endif
@@ -94,26 +80,14 @@ void off_plane_samples(vec2 shift) {
         vec3 d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
         vec4 np = texture(OFF_NORMAL, d);
         if (np.w == 0.0) continue;
-        float p_local = 0.0;
-        float h = dot(d, d0);
-        if (n_local > 0 && h > 0.0) {
-            vec3 dh = d / h;
-            float r = length(vec2(dot(dh, ds), dot(dh, dt)) - st0);
-            vec3 a = abs(dh);
-            float m = max(a.x, max(a.y, a.z));
-            if (r <= r_max)
-                p_local = texel_width * texel_width * m * m * m
-                        / (2.0 * PI * max(r, 1e-12) * r_max);
-        }
+        float p_local = local_density(d);
         vec4 xp = texture(OFF_POSITION, d);
         vec3 light = texel_light(xp, np, texture(OFF_FLUX, d).rgb, OFF_NEAR);
 #else
         ivec2 t = ivec2(cell * OFF_EDGE);
         vec4 np = texelFetch(OFF_NORMAL, t, 0);
         if (np.w == 0.0) continue;
-        float r = length(cell - uv0);
-        float p_local = (n_local > 0 && r <= r_max)
-            ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max) : 0.0;
+        float p_local = local_density(cell);
         vec4 xp = texelFetch(OFF_POSITION, t, 0);
         vec3 light = texel_light(xp, np, texelFetch(OFF_FLUX, t, 0).rgb, OFF_NEAR);
 #endif

@@ -46,26 +46,14 @@ void tree_samples(vec2 shift, ivec2 pixel) {
         vec3 d = s.x * face_ds(g) + s.y * face_dt(g) + face_d0(g);
         vec4 np = texture(TREE_NORMAL, d);
         if (np.w == 0.0) continue;
-        float p_local = 0.0;
-        float h = dot(d, d0);
-        if (n_local > 0 && h > 0.0) {
-            vec3 dh = d / h;
-            float rr = length(vec2(dot(dh, ds), dot(dh, dt)) - st0);
-            vec3 a = abs(dh);
-            float m = max(a.x, max(a.y, a.z));
-            if (rr <= r_max)
-                p_local = texel_width * texel_width * m * m * m
-                        / (2.0 * PI * max(rr, 1e-12) * r_max);
-        }
+        float p_local = local_density(d);
         vec4 xp = texture(TREE_POSITION, d);
         vec3 light = texel_light(xp, np, texture(TREE_FLUX, d).rgb, false);
 #else
         ivec2 t = ivec2(s * TREE_MAP_EDGE);
         vec4 np = texelFetch(TREE_NORMAL, t, 0);
         if (np.w == 0.0) continue;
-        float rr = length(s - uv0);
-        float p_local = (n_local > 0 && rr <= r_max)
-            ? 1.0 / (texels * 2.0 * PI * max(rr, 1e-12) * r_max) : 0.0;
+        float p_local = local_density(s);
         vec4 xp = texelFetch(TREE_POSITION, t, 0);
         vec3 light = texel_light(xp, np, texelFetch(TREE_FLUX, t, 0).rgb, false);
 #endif

@@ -44,3 +44,26 @@ void local_sample(float radius, vec2 direction, MAP position_map, MAP normal_map
     add_sample(share * light / (float(n_local) * p_local + n_global * GLOBAL_DENSITY(LOCAL_WHERE)), xp.xyz,
                np.xyz);
 }
+
+// The local pattern's density at a point the global samples drew (per texel of the bounce
+// map), should the pattern reach it: 0 beyond r_max or without local samples.
+#ifdef CUBE
+// The polar density on the home face's plane times the texel's area there
+// (texel_width^2 max|d/h|^3).
+float local_density(vec3 d) {
+    float h = dot(d, d0);
+    if (n_local == 0 || h <= 0.0) return 0.0;
+    vec3 dh = d / h;
+    float r = length(vec2(dot(dh, ds), dot(dh, dt)) - st0);
+    if (r > r_max) return 0.0;
+    vec3 a = abs(dh);
+    float m = max(a.x, max(a.y, a.z));
+    return texel_width * texel_width * m * m * m / (2.0 * PI * max(r, 1e-12) * r_max);
+}
+#else
+float local_density(vec2 uv) {
+    float r = length(uv - uv0);
+    return (n_local > 0 && r <= r_max) ? 1.0 / (texels * 2.0 * PI * max(r, 1e-12) * r_max)
+                                       : 0.0;
+}
+#endif

@@ -27,6 +27,43 @@ int voxel_code(ivec3 v) {
     return int((word >> uint(4 * (v.z & 7))) & 15u);
 }
 
+// A segment a -> b in voxel units, t in [0, 1], clipped to the grid (only the part inside
+// it can be blocked) and to `skip` voxels at either end.
+struct March {
+    vec3 p0, d, inv, n, ahead;  // ahead: 1 where the exit face is the upper one
+    float len, t, t_end, eps;
+};
+
+// False when the segment is too short to test.
+bool march_begin(vec3 a, vec3 b, float skip, out March m) {
+    m.p0 = (a - u_grid_lo) / u_voxel;
+    m.d = (b - a) / u_voxel;
+    m.len = length(m.d);
+    if (m.len <= 2.0 * skip) return false;
+    vec3 safe = mix(m.d, vec3(1e-9), lessThan(abs(m.d), vec3(1e-9)));
+    m.inv = 1.0 / safe;
+    m.n = vec3(u_grid_counts);
+    vec3 t_lo = -m.p0 * m.inv;
+    vec3 t_hi = (m.n - m.p0) * m.inv;
+    vec3 t_near = min(t_lo, t_hi);
+    vec3 t_far = max(t_lo, t_hi);
+    m.t = max(skip / m.len, max(t_near.x, max(t_near.y, t_near.z)));
+    m.t_end = min(1.0 - skip / m.len, min(t_far.x, min(t_far.y, t_far.z)));
+    m.ahead = step(vec3(0.0), m.d);
+    m.eps = 1e-4 / m.len;
+    return true;
+}
+
+vec3 march_voxel(March m) { return clamp(floor(m.p0 + m.t * m.d), vec3(0.0), m.n - 1.0); }
+
+// Out of the empty cube of radius r around voxel v (its code's), or out of the voxel (never
+// behind t: rounding, or a point just outside the grid clamped into it).
+void march_past(inout March m, vec3 v, int code) {
+    float r = code <= 1 ? 0.0 : float(1 << (code - 2));
+    vec3 exit = (v - r + (1.0 + 2.0 * r) * m.ahead - m.p0) * m.inv;
+    m.t = max(m.t, min(exit.x, min(exit.y, exit.z))) + m.eps;
+}
+
 #ifdef VOXEL_GRAZES
 // A run crossed for less than VOXEL_GRAZE voxels is a graze of the grid's outward rounding
 // (every set voxel reaches up to a voxel past its surface), not an occluder, unless it lies
@@ -56,22 +93,8 @@ bool voxel_crack(vec3 e, vec3 last, vec3 w) {
 // pushes both ends off their surfaces along the normals, so a segment leaves its own
 // surface's voxels quickly; `skip` voxels at either end are not tested.
 float voxel_visibility(vec3 a, vec3 b, float skip) {
-    vec3 p0 = (a - u_grid_lo) / u_voxel;
-    vec3 d = (b - a) / u_voxel;  // t in [0, 1]
-    float len = length(d);
-    if (len <= 2.0 * skip) return 1.0;
-    vec3 safe = mix(d, vec3(1e-9), lessThan(abs(d), vec3(1e-9)));
-    vec3 inv = 1.0 / safe;
-    vec3 n = vec3(u_grid_counts);
-    // Only the part inside the grid can be blocked.
-    vec3 t_lo = -p0 * inv;
-    vec3 t_hi = (n - p0) * inv;
-    vec3 t_near = min(t_lo, t_hi);
-    vec3 t_far = max(t_lo, t_hi);
-    float t = max(skip / len, max(t_near.x, max(t_near.y, t_near.z)));
-    float t_end = min(1.0 - skip / len, min(t_far.x, min(t_far.y, t_far.z)));
-    vec3 ahead = step(vec3(0.0), d);  // 1 where the exit face is the upper one
-    float eps = 1e-4 / len;
+    March m;
+    if (!march_begin(a, b, skip, m)) return 1.0;
     bool leaving = true;  // still in the set voxels around the start
     bool in_run = false;  // in a run of set voxels that began after an empty one
     float run_t = 0.0;  // where the run began
@@ -80,11 +103,11 @@ float voxel_visibility(vec3 a, vec3 b, float skip) {
     // runs a loop's every branch for all lanes, masked), then the march goes on.
     for (int ends = 0; ends < 64; ++ends) {
         bool ended = false;
-        for (; i < u_voxel_steps && t < t_end; ++i) {
-            vec3 v = clamp(floor(p0 + t * d), vec3(0.0), n - 1.0);
+        for (; i < u_voxel_steps && m.t < m.t_end; ++i) {
+            vec3 v = march_voxel(m);
             int code = voxel_code(ivec3(v));
             if (code == 0) {
-                run_t = in_run ? run_t : t;
+                run_t = in_run ? run_t : m.t;
                 in_run = !leaving;
             } else if (in_run) {
                 ended = true;  // empty voxels on both sides of the run: an occluder ...
@@ -92,46 +115,28 @@ float voxel_visibility(vec3 a, vec3 b, float skip) {
             } else {
                 leaving = false;
             }
-            // Out of the empty cube of radius r around voxel v, or out of the voxel (never
-            // behind t: rounding, or a point just outside the grid clamped into it).
-            float r = code <= 1 ? 0.0 : float(1 << (code - 2));
-            vec3 exit = (v - r + (1.0 + 2.0 * r) * ahead - p0) * inv;
-            t = max(t, min(exit.x, min(exit.y, exit.z))) + eps;
+            march_past(m, v, code);
         }
         if (!ended) return 1.0;  // a run still open at the end is the end's own
         // ... but for a graze (the run's voxels are consecutive: its chord is where it
         // ended less where it began). The voxels just before the run and its last one lie
         // eps behind those points (a step may end inside the run).
-        vec3 w = clamp(floor(p0 + t * d), vec3(0.0), n - 1.0);
-        if ((t - run_t) * len >= VOXEL_GRAZE || min(run_t, 1.0 - t) * len < VOXEL_GRAZE_FROM
-            || voxel_crack(floor(p0 + (run_t - 2.0 * eps) * d),
-                           floor(p0 + (t - 2.0 * eps) * d), w)) return 0.0;
+        vec3 w = march_voxel(m);
+        if ((m.t - run_t) * m.len >= VOXEL_GRAZE || min(run_t, 1.0 - m.t) * m.len < VOXEL_GRAZE_FROM
+            || voxel_crack(floor(m.p0 + (run_t - 2.0 * m.eps) * m.d),
+                           floor(m.p0 + (m.t - 2.0 * m.eps) * m.d), w)) return 0.0;
         in_run = false;
     }
     return 1.0;  // a run still open at the end is the end's own
 }
 #else  // the default: every run is an occluder (the comment above)
 float voxel_visibility(vec3 a, vec3 b, float skip) {
-    vec3 p0 = (a - u_grid_lo) / u_voxel;
-    vec3 d = (b - a) / u_voxel;  // t in [0, 1]
-    float len = length(d);
-    if (len <= 2.0 * skip) return 1.0;
-    vec3 safe = mix(d, vec3(1e-9), lessThan(abs(d), vec3(1e-9)));
-    vec3 inv = 1.0 / safe;
-    vec3 n = vec3(u_grid_counts);
-    // Only the part inside the grid can be blocked.
-    vec3 t_lo = -p0 * inv;
-    vec3 t_hi = (n - p0) * inv;
-    vec3 t_near = min(t_lo, t_hi);
-    vec3 t_far = max(t_lo, t_hi);
-    float t = max(skip / len, max(t_near.x, max(t_near.y, t_near.z)));
-    float t_end = min(1.0 - skip / len, min(t_far.x, min(t_far.y, t_far.z)));
-    vec3 ahead = step(vec3(0.0), d);  // 1 where the exit face is the upper one
-    float eps = 1e-4 / len;
+    March m;
+    if (!march_begin(a, b, skip, m)) return 1.0;
     bool leaving = true;  // still in the set voxels around the start
     bool in_run = false;  // in a run of set voxels that began after an empty one
-    for (int i = 0; i < u_voxel_steps && t < t_end; ++i) {
-        vec3 v = clamp(floor(p0 + t * d), vec3(0.0), n - 1.0);
+    for (int i = 0; i < u_voxel_steps && m.t < m.t_end; ++i) {
+        vec3 v = march_voxel(m);
         int code = voxel_code(ivec3(v));
         if (code == 0) {
             in_run = !leaving;
@@ -140,11 +145,7 @@ float voxel_visibility(vec3 a, vec3 b, float skip) {
         } else {
             leaving = false;
         }
-        // Out of the empty cube of radius r around voxel v, or out of the voxel (never
-        // behind t: rounding, or a point just outside the grid clamped into it).
-        float r = code <= 1 ? 0.0 : float(1 << (code - 2));
-        vec3 exit = (v - r + (1.0 + 2.0 * r) * ahead - p0) * inv;
-        t = max(t, min(exit.x, min(exit.y, exit.z))) + eps;
+        march_past(m, v, code);
     }
     return 1.0;  // a run still open at the end is the end's own
 }

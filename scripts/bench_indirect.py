@@ -25,7 +25,13 @@ bench's rooms do not use: their plane holds under off_plane.MIN_SHARE of the lit
 level, off_plane.FINE off; "marches / 4": their march groups 4 times as long,
 off_plane.MARCH_STRIDE 4). "now, old mask
 and taps": the interpolation's same-surface cosine 0.9 and the denoise's taps' 0.995 / 0.95
-(before the small curved receivers' change: more pixels listed on curved objects). Variants are
+(before the small curved receivers' change: more pixels listed on curved objects). "before"
+also skips the off-plane classing pass (off_plane.ENABLED off: it came with issue 14; until
+2026-12-24 day 3 "before" ran it, 5-10 ms a light). The marches' order (the frames bit for
+bit the same): "now, per sample, lockstep" the gather's groups as they were until day 3 (the
+group's close tested in every sample's body, MARCH_PER_SAMPLE; every group marched, with or
+without light, MARCH_LOCKSTEP), "now, group test per sample" and "now, lockstep marches" one
+of the two back, "now, screen test kept" the screen-space test left in the voxel gather (compiled in, never taken: SCREEN_TEST_KEPT), "now, as on day 2" all three back. Variants are
 rendered round-robin, each once
 to warm up (shader compiles, the voxel grid), so a change of the shared host's load hits
 all alike; the table shows each stage's fastest run in ms (the voxel grid is built in the
@@ -48,7 +54,7 @@ from rsm_engine.render.renderer import Renderer  # noqa: E402
 from tests.devkit import bounce_scenes  # noqa: E402
 
 BEFORE = dict(THREE_VALID=1, ONE_FORM_SHIFT=1, LEGACY_TRIG=1, CLAMPED_COSINE=1, ON_AXIS_DISC=1,
-              BOX_LIST=1, NORMAL_BLIND=1)
+              BOX_LIST=1, NORMAL_BLIND=1, OFF_PLANE_OFF=1)
 BOUNCE_STAGES = ("Interpolation", "Indirect", "Denoise")
 SCENES = {"cornell": cornell_box, "halo_room": lambda size: bounce_scenes.halo_room(size)[0],
           "sun_room": lambda size: bounce_scenes.sun_room(size)[0]}
@@ -70,6 +76,11 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
     "now, grazes pass": ({}, dict(VOXEL_GRAZES=1)),
+    "now, lockstep marches": ({}, dict(MARCH_LOCKSTEP=1)),
+    "now, group test per sample": ({}, dict(MARCH_PER_SAMPLE=1)),
+    "now, per sample, lockstep": ({}, dict(MARCH_PER_SAMPLE=1, MARCH_LOCKSTEP=1)),
+    "now, screen test kept": ({}, dict(SCREEN_TEST_KEPT=1)),
+    "now, as on day 2": ({}, dict(MARCH_PER_SAMPLE=1, MARCH_LOCKSTEP=1, SCREEN_TEST_KEPT=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
 }

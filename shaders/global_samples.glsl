@@ -7,9 +7,10 @@ void uniform_samples(vec2 shift) {
     vec2 xi = fract(shift + 0.5 + float(n_local) * R2);
     for (int k = 0; k < PASS_FIRST; ++k) xi = fract(xi + R2);
     float global_share = (u_global_map_size * u_global_map_size) / texels;  // per fine texel
-    for (int i = n_local + PASS_FIRST; i < u_samples; i += PASS_STEP,
-                                                        xi = r2_steps(xi, PASS_STEP - 1)) {
-        COUNT_FOR_MARCH();
+    int i = n_local + PASS_FIRST;
+    GROUP_RUNS(u_samples)
+    for (; i < RUN_STOP(u_samples); i += PASS_STEP, xi = r2_steps(xi, PASS_STEP - 1)) {
+        COUNT_IN_RUN();
         xi = fract(xi + R2);
 #ifdef CUBE
         int g = min(int(xi.x * 6.0), 5);
@@ -31,6 +32,7 @@ void uniform_samples(vec2 shift) {
         add_sample(global_share * light / (float(n_local) * p_local + n_global * p_global),
                    xp.xyz, np.xyz);
     }
+    GROUP_RUNS_END
 }
 
 #ifdef OFF_PLANE

@@ -23,55 +23,7 @@ uniform sampler2D g_normal;
 
 #include "screen_occlusion.glsl"
 
-#ifdef VOXELS
-// World-space occlusion through the voxel grid (voxels.py, voxel_trace.glsl). Marching
-// every sample costs several times the gather, so the gather's samples fall into groups of
-// u_group consecutive ones, and in each group one sample is kept with probability
-// proportional to the luminance of its contribution (a weighted reservoir of one, Chao
-// 1982). After the gather the segment to each group's kept texel is marched: the group's
-// visible light W v(kept) estimates its visible light without bias, and its whole light W
-// is known exactly. The pixel writes both, summed over its groups, and the denoise scales
-// the gathered sum by the visible share over its window (denoise.frag). Choosing by
-// contribution matters: marching every K-th sample weighted by its contribution left the
-// share dominated by a few near texels, and far noisier.
-#include "contact_trace.glsl"
-#define MAX_GROUPS 32
-uniform int u_group;         // gather samples per group
-uniform float u_voxel_push;  // voxels the segment's ends are moved along their normals
-uniform float u_voxel_skip;  // voxels at either end the march does not test
-layout(location = 1) out vec4 out_visibility;  // marched luminance: (all, visible)
-vec3 kept_end[MAX_GROUPS];    // each group's kept texel, pushed off its surface
-float group_light[MAX_GROUPS];
-int groups = 0;               // groups closed
-int group_left;               // samples still to come in the open group
-float group_sum = 0.0;
-vec3 group_end = vec3(0.0);
-uint seed;
-
-void close_group() {
-    if (groups < MAX_GROUPS) {
-        kept_end[groups] = group_end;
-        group_light[groups] = group_sum;
-        ++groups;
-    }
-    group_sum = 0.0;
-    group_left = u_group;
-}
-
-// A sample with luminance y and texel end into the open group's reservoir: kept with
-// probability y / (the group's sum so far), from the pixel's stream of numbers (an LCG).
-void keep_for_march(float y, vec3 end) {
-    group_sum += y;
-    seed = seed * 1664525u + 1013904223u;
-    bool keep = float(seed >> 8) * (1.0 / 16777216.0) * group_sum < y;
-    group_end = keep ? end : group_end;
-}
-
-// Every sample, kept or not, counts towards its group (first in each loop's body).
-#define COUNT_FOR_MARCH() if (group_left == 0) close_group(); --group_left
-#else
-#define COUNT_FOR_MARCH()
-#endif
+#include "march_groups.glsl"
 #if !defined(VOXELS) && defined(VISIBILITY_OUTPUT)
 layout(location = 1) out vec4 out_visibility;
 #endif
@@ -179,7 +131,11 @@ vec3 texel_light(vec4 xp, vec4 np, vec3 flux, bool local) {
 #endif
     float k = near_light(max(cos_p, 0.0), v, d2, max(-dot(n, v), 0.0), np.xyz, n, xp.w,
                          local);
+    // With voxel occlusion u_occlusion is false, but llvmpipe would still run the test's
+    // body for every sample, masked (SCREEN_TEST_KEPT: so, a study in bench_indirect.py).
+#if !defined(VOXELS) || defined(SCREEN_TEST_KEPT)
     if (k > 0.0 && u_occlusion) k *= screen_visibility(clip_x, depth_x, xp.xyz);
+#endif
     return flux * k;
 }
 
@@ -195,19 +151,6 @@ void add_sample(vec3 contribution, vec3 xp, vec3 np) {
 #endif
 }
 
-#ifdef VOXELS
-// The groups' light, all and visible: each group's kept segment marched.
-vec2 marched_light() {
-    close_group();
-    vec3 start = x + (u_voxel_push * u_voxel) * n;
-    vec2 light = vec2(0.0);
-    for (int g = 0; g < groups; ++g) {
-        float w = group_light[g];
-        if (w > 0.0) light += vec2(w, w * segment_visibility(x, start, kept_end[g], u_voxel_skip));
-    }
-    return light;
-}
-#endif
 
 // The sequences' steps a pass skips (none in a whole frame: PASS_STEP is 1).
 float golden_steps(float turn, int steps) {
@@ -330,20 +273,24 @@ void main() {
     vec2 direction = turn_steps(vec2(sin(2.0 * PI * shift.y), cos(2.0 * PI * shift.y)),
                                 PASS_FIRST);
     int i = PASS_FIRST;
-    for (; i < n_near; i += PASS_STEP, direction = turn_steps(direction, PASS_STEP)) {
-        COUNT_FOR_MARCH();
+    GROUP_RUNS(n_near)
+    for (; i < RUN_STOP(n_near); i += PASS_STEP, direction = turn_steps(direction, PASS_STEP)) {
+        COUNT_IN_RUN();
         local_sample(max(near * fract((float(i) + 0.5) * inv_near + shift.x), 1e-6),
                      direction, rsm_local_position, rsm_local_normal, rsm_local_flux,
                      u_local_map_size, 1.0);
     }
+    GROUP_RUNS_END
     float inv_far = 1.0 / float(max(n_local - n_near, 1));
     float mid_share = (u_mid_map_size * u_mid_map_size) / texels;  // per fine texel
-    for (; i < n_local; i += PASS_STEP, direction = turn_steps(direction, PASS_STEP)) {
-        COUNT_FOR_MARCH();
+    GROUP_RUNS(n_local)
+    for (; i < RUN_STOP(n_local); i += PASS_STEP, direction = turn_steps(direction, PASS_STEP)) {
+        COUNT_IN_RUN();
         local_sample(near + (1.0 - near) * fract((float(i - n_near) + 0.5) * inv_far + shift.x),
                      direction, rsm_mid_position, rsm_mid_normal, rsm_mid_flux,
                      u_mid_map_size, mid_share);
     }
+    GROUP_RUNS_END
 #endif
 
 #ifdef LIGHT_TREE
@@ -359,7 +306,10 @@ void main() {
 #endif
     out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi
 #ifdef VOXELS
-    out_visibility = vec4(marched_light() / PI, 0.0, 0.0);
+    out_visibility = vec4(marched_light(x, n) / PI, 0.0, 0.0);
+#ifdef MARCH_STATS
+    out_irradiance = vec4(float(stat_steps), float(stat_marches), float(stat_blocked), 1.0);
+#endif
 #elif defined(VISIBILITY_OUTPUT)
     out_visibility = vec4(0.0);
 #endif

@@ -27,12 +27,13 @@ off_plane.MARCH_STRIDE 4). "now, old mask
 and taps": the interpolation's same-surface cosine 0.9 and the denoise's taps' 0.995 / 0.95
 (before the small curved receivers' change: more pixels listed on curved objects). "before"
 also skips the off-plane classing pass (off_plane.ENABLED off: it came with issue 14; until
-2026-12-24 day 3 "before" ran it, 5-10 ms a light). The marches' order (the frames bit for
-bit the same): "now, per sample, lockstep" the gather's groups as they were until day 3 (the
-group's close tested in every sample's body, MARCH_PER_SAMPLE; every group marched, with or
-without light, MARCH_LOCKSTEP), "now, group test per sample" and "now, lockstep marches" one
-of the two back, "now, screen test kept" the screen-space test left in the voxel gather (compiled in, never taken: SCREEN_TEST_KEPT), "now, as on day 2" all three back. Variants are
-rendered round-robin, each once
+2026-12-24 day 3 "before" ran it, 5-10 ms a light). The voxel gather's bookkeeping as it
+was until day 3 (the frames bit for bit the same): "now, group test per sample" the group's
+close tested in every sample's body (MARCH_PER_SAMPLE), "now, lockstep marches" every group
+marched, with or without light (MARCH_LOCKSTEP), "now, per sample, lockstep" both, "now,
+screen test kept" the screen-space test compiled into the voxel gather, never taken
+(SCREEN_TEST_KEPT), "now, as on day 2" all three back. Variants are rendered round-robin,
+each once
 to warm up (shader compiles, the voxel grid), so a change of the shared host's load hits
 all alike; the table shows each stage's fastest run in ms (the voxel grid is built in the
 warm-up frame and kept: its build is shown separately) and the bounce's stages

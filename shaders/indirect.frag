@@ -307,9 +307,6 @@ void main() {
     out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi
 #ifdef VOXELS
     out_visibility = vec4(marched_light(x, n) / PI, 0.0, 0.0);
-#ifdef MARCH_STATS
-    out_irradiance = vec4(float(stat_steps), float(stat_marches), float(stat_blocked), 1.0);
-#endif
 #elif defined(VISIBILITY_OUTPUT)
     out_visibility = vec4(0.0);
 #endif

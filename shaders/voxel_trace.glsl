@@ -130,30 +130,17 @@ float voxel_visibility(vec3 a, vec3 b, float skip) {
     return 1.0;  // a run still open at the end is the end's own
 }
 #else  // the default: every run is an occluder (the comment above)
-#ifdef MARCH_STATS  // scripts/bench_indirect.py --stats: steps and marches per pixel
-int stat_steps = 0, stat_marches = 0, stat_blocked = 0;
-#define COUNT_STEP() ++stat_steps
-#else
-#define COUNT_STEP()
-#endif
 float voxel_visibility(vec3 a, vec3 b, float skip) {
     March m;
     if (!march_begin(a, b, skip, m)) return 1.0;
-#ifdef MARCH_STATS
-    ++stat_marches;
-#endif
     bool leaving = true;  // still in the set voxels around the start
     bool in_run = false;  // in a run of set voxels that began after an empty one
     for (int i = 0; i < u_voxel_steps && m.t < m.t_end; ++i) {
-        COUNT_STEP();
         vec3 v = march_voxel(m);
         int code = voxel_code(ivec3(v));
         if (code == 0) {
             in_run = !leaving;
         } else if (in_run) {
-#ifdef MARCH_STATS
-            ++stat_blocked;
-#endif
             return 0.0;  // empty voxels on both sides of the run: an occluder
         } else {
             leaving = false;

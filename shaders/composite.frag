@@ -5,8 +5,8 @@
 // listed edge pixel (edges.py), whose bounce is the coarse grid's interpolated at the
 // sample's own point where its 4 grid samples lie on its surface, else the neighbouring
 // centre's that lies best on its surface (the bounce is smooth and gathered coarsely).
-// Both through write_passes() below. (With SPECULAR the G-buffer's emission holds the world's light on
-// the lobes, and albedo is the diffuse closure's weight.)
+// Both through write_passes() below. (With SPECULAR the G-buffer's emission holds the
+// world's light on the lobes, and albedo is the diffuse closure's weight.)
 #include "surface_sample.glsl"
 #include "same_surface.glsl"
 

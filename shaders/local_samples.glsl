@@ -41,8 +41,9 @@ void local_sample(float radius, vec2 direction, MAP position_map, MAP normal_map
     vec3 light = texel_light(xp, np, texelFetch(flux_map, t, 0).rgb, true);
 #define LOCAL_WHERE uv
 #endif
-    add_sample(share * light / (float(n_local) * p_local + n_global * GLOBAL_DENSITY(LOCAL_WHERE)), xp.xyz,
-               np.xyz);
+    add_sample(share * light
+               / (float(n_local) * p_local + n_global * GLOBAL_DENSITY(LOCAL_WHERE)),
+               xp.xyz, np.xyz);
 }
 
 // The local pattern's density at a point the global samples drew (per texel of the bounce

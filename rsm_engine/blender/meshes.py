@@ -218,20 +218,22 @@ def vertex_normals(me, co, corner_vert) -> np.ndarray:
     face = np.repeat(np.arange(len(starts)), totals)  # the face of each corner
     start, total = starts[face], totals[face]
     place = np.arange(len(corner_vert)) - start  # the corner's place in its face
-    here = co.astype(np.float64)[corner_vert]  # each corner's position
-    after = here[start + (place + 1) % total]
-    before = here[start + (place - 1) % total]
-    face_normals = np.stack([np.bincount(face, c, len(starts))
-                             for c in np.cross(here, after).T], axis=1)  # Newell's method
-    face_normals /= np.maximum(np.linalg.norm(face_normals, axis=1, keepdims=True), 1e-30)
-    to_before, to_after = before - here, after - here
-    to_before /= np.maximum(np.linalg.norm(to_before, axis=1, keepdims=True), 1e-30)
-    to_after /= np.maximum(np.linalg.norm(to_after, axis=1, keepdims=True), 1e-30)
-    angle = np.arccos(np.clip(np.einsum("ij,ij->i", to_before, to_after), -1.0, 1.0))
-    weighted = face_normals[face] * angle[:, None]
-    normals = np.stack([np.bincount(corner_vert, c, len(co)) for c in weighted.T], axis=1)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    return (normals / np.where(length > 0, length, 1.0)).astype(np.float32)
+    # A NaN or inf vertex makes its faces' normals NaN: _repair_normals replaces them.
+    with np.errstate(invalid="ignore", over="ignore"):
+        here = co.astype(np.float64)[corner_vert]  # each corner's position
+        after = here[start + (place + 1) % total]
+        before = here[start + (place - 1) % total]
+        face_normals = np.stack([np.bincount(face, c, len(starts))
+                                 for c in np.cross(here, after).T], axis=1)  # Newell's method
+        face_normals /= np.maximum(np.linalg.norm(face_normals, axis=1, keepdims=True), 1e-30)
+        to_before, to_after = before - here, after - here
+        to_before /= np.maximum(np.linalg.norm(to_before, axis=1, keepdims=True), 1e-30)
+        to_after /= np.maximum(np.linalg.norm(to_after, axis=1, keepdims=True), 1e-30)
+        angle = np.arccos(np.clip(np.einsum("ij,ij->i", to_before, to_after), -1.0, 1.0))
+        weighted = face_normals[face] * angle[:, None]
+        normals = np.stack([np.bincount(corner_vert, c, len(co)) for c in weighted.T], axis=1)
+        length = np.linalg.norm(normals, axis=1, keepdims=True)
+        return (normals / np.where(length > 0, length, 1.0)).astype(np.float32)
 
 
 def _repair_normals(positions, normals, indices, uvs=None):

@@ -153,8 +153,9 @@ def read_back(frame: Frame, composited: Composited, resolved, resolved_light=Non
     or supersampling's box): name -> (H, W, C), rows bottom-up. With the film, Depth and
     Normal come from the pixel centres, as Cycles writes them from one sample (and the
     debug IndirectRecomputed, a mask). resolved: supersampling's box resolve (a Target),
-    the film's (film_resolve.RESOLVED's targets), or None. resolved_light: the light passes' planes resolved alike (a Target of four
-    attachments from the box, a tuple of four targets from the film), or None."""
+    the film's (film_resolve.RESOLVED's targets), or None. resolved_light: the light
+    passes' planes resolved alike (a Target of four attachments from the box, a tuple of
+    four targets from the film), or None."""
     out = composited.target
     centres = {"Combined": (out, 0), "Direct": (composited.direct, 0), "Indirect": (out, 1),
                "aux": (out, 2), "Normal": (composited.gbuffer.target, 1)}

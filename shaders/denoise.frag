@@ -128,6 +128,46 @@ float weight(int i, int j, int h) {
     return (abs(i) == h ? 0.5 : 1.0) * (abs(j) == h ? 0.5 : 1.0);
 }
 
+#ifdef FIT_PLANE
+uniform float u_list_narrow;  // indirect.list_narrow: the 3x3's weight it needs; 0: never
+// The plane fitted to the (2h+1)^2 window's taps on x's surface, taken at p: the weighted
+// sum (scaled to the taps' plain total), the marched light and that total.
+vec3 fitted_window(ivec2 p, int h, out vec2 seen, out float total) {
+    vec3 sum = vec3(0.0);
+    vec2 mo = vec2(0.0);  // sum w o
+    vec3 moo = vec3(0.0); // sum w (o.x^2, o.y^2, o.x o.y)
+    vec3 e;
+    float distance;
+    seen = vec2(0.0);
+    total = 0.0;
+    for (int j = -h; j <= h; ++j) {
+        for (int i = -h; i <= h; ++i) {
+            if (!gathered_on_surface(p + ivec2(i, j), e, distance)) continue;
+            float w = weight(i, j, h) * tap_weight;
+            sum += w * e;
+            seen += w * marched;
+            total += w;
+            mo += w * vec2(i, j);
+            moo += w * vec3(i * i, j * j, i * j);
+        }
+    }
+    if (total <= 0.0) return sum;
+    vec2 m = mo / total;
+    vec2 k = fit_slope(mo, moo, total);
+    vec3 fitted = vec3(0.0);
+    float fit_total = 0.0;
+    for (int j = -h; j <= h; ++j) {
+        for (int i = -h; i <= h; ++i) {
+            if (!gathered_on_surface(p + ivec2(i, j), e, distance)) continue;
+            float w = weight(i, j, h) * tap_weight * max(1.0 - dot(vec2(i, j) - m, k), 0.0);
+            fitted += w * e;
+            fit_total += w;
+        }
+    }
+    return fit_total > 0.0 ? fitted * (total / fit_total) : sum;
+}
+#endif
+
 uniform float u_near_outer;  // indirect.near_outer: 0.5 (no change) on grids of many rows
 // How many of a tap's two coordinates lie on the window's outer rows and columns: its
 // weight is outer^that (weight() with outer = 0.5).
@@ -189,10 +229,6 @@ void main() {
     // the taps' sums by outer_count (0, 1, 2): value, marched light, weight
     vec3 sums[3] = vec3[3](vec3(0.0), vec3(0.0), vec3(0.0));
     vec3 seens[3] = vec3[3](vec3(0.0), vec3(0.0), vec3(0.0));
-#ifdef FIT_PLANE
-    vec2 mo = vec2(0.0);  // sum w o
-    vec3 moo = vec3(0.0); // sum w (o.x^2, o.y^2, o.x o.y)
-#endif
     vec3 e;
     float distance;
     int h = u_period / 2;
@@ -204,12 +240,7 @@ void main() {
                 continue;
             }
 #ifdef FIT_PLANE
-            float w = weight(i, j, h) * tap_weight;
-            sum += w * e;
-            seen += w * marched;
-            total += w;
-            mo += w * vec2(i, j);
-            moo += w * vec3(i * i, j * j, i * j);
+            continue;
 #else
             int c = outer_count(i, j, h);
             sums[c] += tap_weight * e;
@@ -218,21 +249,11 @@ void main() {
         }
     }
 #ifdef FIT_PLANE
-    {  // the list has no wide window: its sum becomes the plane's, over the same taps
-        vec2 m = mo / total;
-        vec2 k = fit_slope(mo, moo, total);
-        vec3 fitted = vec3(0.0);
-        float fit_total = 0.0;
-        for (int j = -h; j <= h; ++j) {
-            for (int i = -h; i <= h; ++i) {
-                if (!gathered_on_surface(p + ivec2(i, j), e, distance)) continue;
-                float w = weight(i, j, h) * tap_weight * max(1.0 - dot(vec2(i, j) - m, k), 0.0);
-                fitted += w * e;
-                fit_total += w;
-            }
-        }
-        if (fit_total > 0.0) sum = fitted * (total / fit_total);
-    }
+    // the list has no wide window: its sum is the plane's over the window's taps, on a
+    // small frame over the 3x3's where they weigh at least u_list_narrow
+    total = 0.0;
+    if (u_list_narrow > 0.0) sum = fitted_window(p, 1, seen, total);
+    if (total < u_list_narrow || u_list_narrow <= 0.0) sum = fitted_window(p, h, seen, total);
 #endif
 
     int wide = u_wide_period / 2;

@@ -32,6 +32,12 @@ GRID_WIDE_SHARE = 0.05  # ... used where it lies within this share of the frame 
 # the bounce's peak by a contact only a few cells wide (denoise.frag).
 NEAR_OUTER = 0.25
 NEAR_MAX_ROWS = 80
+# On such small frames the listed pixels' plane is fitted over their 3x3 window, not the
+# 5x5, where its taps on the pixel's surface weigh at least LIST_NARROW (the centre and two
+# edge neighbours: 2): a contact's peak one or two pixels wide (a thin pole's foot) is there
+# a large piece of the picture, and the 5x5 spread it over five (docs/design.md "The
+# listed pixels' window on small frames"). 0: the 5x5 everywhere.
+LIST_NARROW = 1.9
 # The visible share's wider window on the grid (share_filter.frag): a Gaussian of radius
 # SHARE_RADIUS_SHARE of the grid's rows (sigma half that), 3 to 8 cells (docs/design.md).
 SHARE_FILTER = True  # off only where a test or script measures the share without it
@@ -236,6 +242,7 @@ def denoise(device: Device, frame: Frame, gbuffer: GBuffer, source: Target, name
                  u_wide_period=GRID_WIDE_PERIOD if scale > 1 else 0,
                  u_wide_share=GRID_WIDE_SHARE,
                  u_near_outer=near_outer(source.size[1], frame.settings.small_frame_boost),
+                 u_list_narrow=list_narrow(frame) if pixel_list is not None else 0.0,
                  **footprint(frame))
     device.targets.draw_fullscreen(
         program, out, u_source=source.textures[0], u_visibility=visibility,
@@ -249,6 +256,14 @@ def near_outer(rows: int, boosted: bool = True) -> float:
     NEAR_OUTER below NEAR_MAX_ROWS rows of a small frame's raised counts (``boosted``), else
     the half weight of everywhere else."""
     return NEAR_OUTER if boosted and rows < NEAR_MAX_ROWS else 0.5
+
+
+def list_narrow(frame: Frame) -> float:
+    """The weight the listed pixels' 3x3 window needs to replace their 5x5 (LIST_NARROW)
+    on frames whose grid is small as near_outer's; 0 (never) on others."""
+    rows = -(-frame.size[1] // frame.grid_scale)
+    small = frame.settings.small_frame_boost and rows < NEAR_MAX_ROWS
+    return LIST_NARROW if small else 0.0
 
 
 def share_radius(rows: int) -> int:

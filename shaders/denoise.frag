@@ -232,6 +232,7 @@ void main() {
     vec3 e;
     float distance;
     int h = u_period / 2;
+#ifndef FIT_PLANE
     for (int j = -h; j <= h; ++j) {
         for (int i = -h; i <= h; ++i) {
             if (!gathered_on_surface(p + ivec2(i, j), e, distance)) {
@@ -239,16 +240,12 @@ void main() {
                 near = near || !outside_frame(p + ivec2(i, j));
                 continue;
             }
-#ifdef FIT_PLANE
-            continue;
-#else
             int c = outer_count(i, j, h);
             sums[c] += tap_weight * e;
             seens[c] += vec3(tap_weight * marched, tap_weight);
-#endif
         }
     }
-#ifdef FIT_PLANE
+#else
     // the list has no wide window: its sum is the plane's over the window's taps, on a
     // small frame over the 3x3's where they weigh at least u_list_narrow
     total = 0.0;

@@ -18,7 +18,9 @@ today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
 normal weights), and without the contact test on screen (NO_CONTACT: indirect.SCREEN_CONTACT
 off, "now, no contact test"), the march letting grazes of the grid's rounding through (the
-study switch VOXEL_GRAZES: "now, grazes pass"). "now, light tree" is the study switch
+study switch VOXEL_GRAZES: "now, grazes pass"); "now, list's 3x3 on every frame" runs the
+listed pixels' 3x3 fit (indirect.LIST_NARROW, on small frames only) on every frame, an upper
+bound of its cost. "now, light tree" is the study switch
 light_tree.ENABLED on, "now, uniform global samples" off_plane.ENABLED off (the global samples off the dominant plane, which the
 bench's rooms do not use: their plane holds under off_plane.MIN_SHARE of the lit cells),
 "now, off the plane in rooms too" MIN_SHARE 0 ("global level": their reads from the global
@@ -70,6 +72,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
     "now, grazes pass": ({}, dict(VOXEL_GRAZES=1)),
+    "now, list's 3x3 on every frame": ({}, dict(LIST_NARROW_ANY=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
 }
@@ -88,6 +91,8 @@ def render(renderer, scene, size, settings, defines):
     plane, share = off_plane.ENABLED, off_plane.MIN_SHARE
     off_plane.ENABLED = plane and "OFF_PLANE_OFF" not in defines
     off_plane.MIN_SHARE = 0.0 if "OFF_PLANE_ANY" in defines else share
+    rows = indirect.LIST_NARROW_ROWS
+    indirect.LIST_NARROW_ROWS = 1 << 30 if "LIST_NARROW_ANY" in defines else rows
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -97,6 +102,7 @@ def render(renderer, scene, size, settings, defines):
         light_tree.ENABLED = tree
         indirect.SCREEN_CONTACT = contact
         off_plane.ENABLED, off_plane.MIN_SHARE = plane, share
+        indirect.LIST_NARROW_ROWS = rows
 
 
 def bench_scene(renderer, name, size, repeat, variants=VARIANTS):

@@ -38,6 +38,7 @@ NEAR_MAX_ROWS = 80
 # a large piece of the picture, and the 5x5 spread it over five (docs/design.md "The
 # listed pixels' window on small frames"). 0: the 5x5 everywhere.
 LIST_NARROW = 1.9
+LIST_NARROW_ROWS = NEAR_MAX_ROWS  # scripts/bench_indirect.py: the 3x3's cost on every frame
 # The visible share's wider window on the grid (share_filter.frag): a Gaussian of radius
 # SHARE_RADIUS_SHARE of the grid's rows (sigma half that), 3 to 8 cells (docs/design.md).
 SHARE_FILTER = True  # off only where a test or script measures the share without it
@@ -260,9 +261,9 @@ def near_outer(rows: int, boosted: bool = True) -> float:
 
 def list_narrow(frame: Frame) -> float:
     """The weight the listed pixels' 3x3 window needs to replace their 5x5 (LIST_NARROW)
-    on frames whose grid is small as near_outer's; 0 (never) on others."""
+    on frames whose grid is small as near_outer's (LIST_NARROW_ROWS); 0 (never) on others."""
     rows = -(-frame.size[1] // frame.grid_scale)
-    small = frame.settings.small_frame_boost and rows < NEAR_MAX_ROWS
+    small = frame.settings.small_frame_boost and rows < LIST_NARROW_ROWS
     return LIST_NARROW if small else 0.0
 
 

@@ -151,6 +151,9 @@ vec2 pixel_shift(ivec2 p) {
     if (!u_pixel_shift) return u_set_shift[(p.x & 3) + 4 * (p.y & 3)];
     const vec3 IGN = vec3(0.06711056, 0.00583715, 52.9829189);
     vec2 q = vec2(p);
+#ifdef PATTERN_SEED  // study scripts: the same frame with other sample patterns
+    q += vec2(37.0, 91.0) * float(PATTERN_SEED);
+#endif
 #ifdef ONE_FORM_SHIFT  // scripts/bench.py: the shift before issue 14, side by side
     return fract(IGN.z * fract(vec2(dot(q, IGN.xy), dot(q + 5.588238, IGN.xy))));
 #else

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import math
 from dataclasses import dataclass
 
 import moderngl
@@ -59,6 +60,10 @@ class Batch:
     cast_shadow: bool
     visible_camera: bool
     key: tuple = ()  # (mesh serial, digest of the instance matrices): equal while unmoved
+    # The thinnest of the instances' object-space extents in world lengths (the bounds'
+    # sides times the matrix's axis scales; a flat side, a plane's, does not count): how
+    # far the voxel draws may move its surfaces in (voxels.INWARD) without folding it.
+    thickness: float = math.inf
 
 
 def upload_mesh(ctx, mesh) -> GpuMesh | None:
@@ -169,7 +174,8 @@ class GeometryCache:
             self._frame.append(buffer)
             materials = [_material(scene, slots, slot) for slot, _, _ in gpu.ranges]
             key = (gpu.serial, hashlib.blake2b(data, digest_size=16).digest())
-            batches.append(Batch(gpu, buffer, len(matrices), materials, cast, visible, key))
+            batches.append(Batch(gpu, buffer, len(matrices), materials, cast, visible, key,
+                                 _thickness(gpu, matrices)))
         bounds = (lo, hi) if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) else None
         return batches, bounds
 
@@ -245,3 +251,10 @@ def _material(scene, slots, slot) -> Material:
 def _corners(lo, hi) -> np.ndarray:
     return np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
                      for z in (lo[2], hi[2])])
+
+
+def _thickness(gpu: GpuMesh, matrices: np.ndarray) -> float:
+    """Batch.thickness: the smallest non-zero side of the object's bounds, scaled."""
+    sides = np.abs(gpu.hi - gpu.lo)[None, :] * np.linalg.norm(matrices[:, :3, :3], axis=1)
+    sides = sides[sides > 1e-9]
+    return float(sides.min()) if sides.size else math.inf

@@ -41,7 +41,7 @@ SET_SHIFTS = set_shifts().astype(np.float32).tobytes()
 # Voxel occlusion (indirect.frag, voxel_trace.glsl): one segment marched per group of
 # samples (Frame.march_groups), its ends pushed VOXEL_PUSH voxels off their surfaces along
 # the normals and VOXEL_SKIP voxels at either end left untested (docs/design.md).
-VOXEL_PUSH = 1.0
+VOXEL_PUSH = 0.5  # the grid's reach past a surface (voxels.INWARD): 1.0 before it
 VOXEL_SKIP = 1.5
 # The segment's first CONTACT_REACH voxels from the receiver, which the march does not see,
 # tested against the G-buffer (contact_trace.glsl) at the listed pixels (or densely): a

@@ -45,6 +45,14 @@ GL_OR = 0x1507
 GL_COPY = 0x1503
 GL_COLOR = 0x1800
 SUPERSAMPLE = 2  # draw pixels per voxel edge: thin objects that cover no voxel centre land
+# The surfaces are moved this many voxels in, against their normals, before the draws
+# (voxelize.vert; at most a quarter of an object's thickness, geometry.Batch.thickness): a
+# voxel is set wherever a surface crosses it, so the grid reaches 0 to 1 voxel past every
+# surface, half a voxel on average, and closed gaps and darkened the bounce beside
+# occluders (docs/design.md "The voxels' reach"). Moved in by half a voxel the grid
+# reaches -0.5 to 0.5 voxel past it, none on average; the march's ends need only half the
+# push (indirect.VOXEL_PUSH).
+INWARD = 0.5
 MARGIN = 1.5  # voxels around the casters' box, so surfaces on it lie inside the grid
 RESOLUTIONS = (32, 512)  # the range a grid's longest side may have, in voxels
 RADII = (0, 1, 2, 4, 8, 16, 32)  # voxels each stacked level is grown by (0: the voxels)
@@ -163,7 +171,7 @@ class VoxelCache:
         box = GridBox.around(geometry.bounds, frame.voxel_resolution,
                              int(device.ctx.info["GL_MAX_TEXTURE_SIZE"]))
         casters = tuple(b.key for b in geometry.casters)
-        key = (casters, tuple(box.lo), box.voxel, box.counts)
+        key = (casters, tuple(box.lo), box.voxel, box.counts, INWARD)
         grid = self._grids.pop(key, None)
         if grid is None:
             for old in [k for k in self._grids if k[0] != casters]:  # the casters moved
@@ -304,7 +312,9 @@ def _draw_axis(build: _Build, casters, box: GridBox, axis: int):
          u_slices=depth)
     with build.logic_or():
         fbo.use()
-        build.device.geometry.draw(program, casters, lambda material: None)
+        for batch in casters:  # each moved in by INWARD voxels, a quarter of its thickness
+            _set(program, u_inward=min(INWARD * box.voxel, batch.thickness / 4))
+            build.device.geometry.draw(program, [batch], lambda material: None)
     return textures
 
 

@@ -115,8 +115,13 @@ def test_the_dielectrics_bounce_matches_cycles_indirect(addon, name):
 # in the picture faces the sky and takes its bounce from near its horizon, so it turns fast
 # with the normal; the grid's bilinear blend over normals up to 25 degrees apart and the
 # denoise's taps over 18 degrees read 1.06-1.24x Cycles' there (no denoise at all: 0.95-1.10).
-# Measured now 1.00-1.08.
-CAP_RANGE = (0.92, 1.10)
+# Measured 1.00-1.09 until the voxels' reach was centred on the surfaces (voxels.INWARD),
+# 1.04-1.12 since: the neighbours that block the caps' horizon are no longer fattened. The
+# bound was 1.10; the caps move +-0.03 with the sample pattern alone (six other patterns:
+# spheres_spot's roughness-0.7 cap 1.06-1.12 before, 1.09-1.14 now), and a 1024 bounce
+# map brings them to 1.01-1.10 (docs/fidelity.md "The voxels' reach"). 1.13 still fails
+# every interpolation that test was made for (1.14-1.30).
+CAP_RANGE = (0.92, 1.13)
 
 
 def cap_ratios(ours, ref, sc):
@@ -146,12 +151,13 @@ def test_the_dielectrics_caps_match_cycles_indirect(addon, name):
 # spheres"): its bounce comes from the spheres' lower fronts and rises fast towards them, and
 # the grid's 3x3 denoise window (half-weight rows two pixels away) took 4-6% off it; there
 # the window's outer taps now weigh a quarter on small frames' grids (indirect.near_outer).
-# Measured 0.902 / 0.892 of Cycles' (0.887 / 0.878 with the half weight). What is left: the bounce map's
-# resolution (its exhaustive sum is 0.95-0.99 of the exact one there) and the voxels'
-# occlusion (the neighbours as if ~1 voxel fatter: 0.88-0.92 visible where Cycles has
-# 0.91-0.96).
+# Measured 0.902 / 0.892 of Cycles' (0.887 / 0.878 with the half weight); 0.914 / 0.919
+# with the voxels' reach centred on the surfaces (voxels.INWARD; 0.900 / 0.898 without).
+# What is left: the bounce map's resolution (its exhaustive sum is 0.95-0.99 of the exact
+# one there) and the voxels' occlusion (right in front of the spheres 0.92 of the unoccluded
+# light stays visible, 0.90 before the centring, where an exact quadrature keeps 0.91-0.96).
 FLOOR_BAND = (-0.44, -0.25)  # world y of the floor strip in front of the row (front at -0.3)
-FLOOR_BAND_MIN = {"spheres_spot": 0.897, "spheres_area": 0.887}
+FLOOR_BAND_MIN = {"spheres_spot": 0.908, "spheres_area": 0.912}
 
 
 def floor_band(sc):

@@ -18,8 +18,9 @@ today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
 normal weights), and without the contact test on screen (NO_CONTACT: indirect.SCREEN_CONTACT
 off, "now, no contact test"), the march letting grazes of the grid's rounding through (the
-study switch VOXEL_GRAZES: "now, grazes pass"). "now, light tree" is the study switch
-light_tree.ENABLED on, "now, uniform global samples" off_plane.ENABLED off (the global samples off the dominant plane, which the
+study switch VOXEL_GRAZES: "now, grazes pass"), the voxels' reach before it was centred on
+the surfaces (voxels.INWARD 0, indirect.VOXEL_PUSH 1: "now, voxels' reach as before").
+"now, light tree" is the study switch light_tree.ENABLED on, "now, uniform global samples" off_plane.ENABLED off (the global samples off the dominant plane, which the
 bench's rooms do not use: their plane holds under off_plane.MIN_SHARE of the lit cells),
 "now, off the plane in rooms too" MIN_SHARE 0 ("global level": their reads from the global
 level, off_plane.FINE off; "marches / 4": their march groups 4 times as long,
@@ -42,7 +43,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rsm_engine.render import Settings  # noqa: E402
-from rsm_engine.render import indirect, light_maps, light_tree, off_plane  # noqa: E402
+from rsm_engine.render import indirect, light_maps, light_tree, off_plane, voxels  # noqa: E402
 from rsm_engine.render.demo_scene import cornell_box  # noqa: E402
 from rsm_engine.render.renderer import Renderer  # noqa: E402
 from tests.devkit import bounce_scenes  # noqa: E402
@@ -70,6 +71,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
     "now, grazes pass": ({}, dict(VOXEL_GRAZES=1)),
+    "now, voxels' reach as before": ({}, dict(OLD_REACH=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
 }
@@ -85,6 +87,9 @@ def render(renderer, scene, size, settings, defines):
     light_tree.ENABLED = "TREE_ON" in defines or tree
     contact = indirect.SCREEN_CONTACT
     indirect.SCREEN_CONTACT = contact and "NO_CONTACT" not in defines
+    reach = voxels.INWARD, indirect.VOXEL_PUSH
+    if "OLD_REACH" in defines:
+        voxels.INWARD, indirect.VOXEL_PUSH = 0.0, 1.0
     plane, share = off_plane.ENABLED, off_plane.MIN_SHARE
     off_plane.ENABLED = plane and "OFF_PLANE_OFF" not in defines
     off_plane.MIN_SHARE = 0.0 if "OFF_PLANE_ANY" in defines else share
@@ -97,6 +102,7 @@ def render(renderer, scene, size, settings, defines):
         light_tree.ENABLED = tree
         indirect.SCREEN_CONTACT = contact
         off_plane.ENABLED, off_plane.MIN_SHARE = plane, share
+        voxels.INWARD, indirect.VOXEL_PUSH = reach
 
 
 def bench_scene(renderer, name, size, repeat, variants=VARIANTS):

@@ -35,7 +35,9 @@ uniform sampler2D g_normal;
 // contribution matters: marching every K-th sample weighted by its contribution left the
 // share dominated by a few near texels, and far noisier.
 #include "contact_trace.glsl"
+#ifndef MAX_GROUPS  // frame.SMALL_FRAME_GROUPS where a small frame marches more
 #define MAX_GROUPS 32
+#endif
 uniform int u_group;         // gather samples per group
 uniform float u_voxel_push;  // voxels the segment's ends are moved along their normals
 uniform float u_voxel_skip;  // voxels at either end the march does not test

@@ -45,6 +45,14 @@ MAX_SAMPLE_BOOST = 4
 MIN_FRAME_MARCHES = 1_600_000
 MARCH_EVERY = 32
 MAX_MARCH_GROUPS = 32  # indirect.frag's MAX_GROUPS
+# A frame smaller than 640x360's grid (14,400 cells) may march more than MAX_MARCH_GROUPS a
+# pixel, up to SMALL_FRAME_GROUPS, as long as the whole frame marches no more than
+# SMALL_FRAME_MARCHES (what 640x360 marches at 32): at 128^2 112 a pixel instead of 32. The
+# marches' noise is a larger piece of a small picture (Suzanne's creases at 128^2,
+# docs/fidelity.md "Suzanne's footprint"); indirect.frag's arrays then hold
+# SMALL_FRAME_GROUPS (its MAX_GROUPS define), and larger frames compile the program as before.
+SMALL_FRAME_MARCHES = 460_800
+SMALL_FRAME_GROUPS = 128
 # The composite's aux target: one channel per pass (composite.frag's out_aux).
 AUX_PASSES = {"Depth": 0, "Shadow": 1, "IndirectRecomputed": 2}
 # Debug views of the first shadow-casting light's maps, each asked for by its own setting
@@ -248,7 +256,9 @@ def _sample_counts(setting, cells) -> tuple:
     samples = min(max(samples, min(MAX_SAMPLE_BOOST * samples,
                                    math.ceil(MIN_FRAME_SAMPLES / cells))), MAX_SAMPLES)
     groups = max(math.ceil(samples / MARCH_EVERY), math.ceil(MIN_FRAME_MARCHES / cells))
-    return samples, min(groups, MAX_MARCH_GROUPS, samples)
+    cap = max(MAX_MARCH_GROUPS, min(SMALL_FRAME_GROUPS, SMALL_FRAME_MARCHES // cells)
+              if cells != math.inf else 0)
+    return samples, min(groups, cap, samples)
 
 
 def _occlusion(settings) -> str:

@@ -13,6 +13,7 @@ import moderngl
 import numpy as np
 
 from . import light_maps, light_tree, off_plane, pixel_list
+from .frame import MAX_MARCH_GROUPS, SMALL_FRAME_GROUPS
 from .sampling import set_shifts
 from .targets import additive, bind_textures, set_uniforms
 from .uniforms import cube_define, footprint, light_uniforms
@@ -117,7 +118,7 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
     define = dict(cube_define(maps.view), **frame.sample_pass_define(), **tree_define,
                   **STUDY_DEFINES)
     if voxels is not None:
-        define.update(VOXELS=1, **voxels.defines())
+        define.update(VOXELS=1, **voxels.defines(), **march_define(frame))
         uniforms.update(voxels.uniforms(), **_march_uniforms(frame, voxels.box.voxel))
         textures.update(voxels.textures())
     with additive(device.ctx):
@@ -169,6 +170,15 @@ def near_samples(local_samples, maps) -> int:
     if maps.mid_rsm.edge >= maps.local_rsm.edge:
         return local_samples
     return int(round(light_maps.NEAR_SHARE * local_samples))
+
+
+def march_define(frame) -> dict:
+    """indirect.frag's MAX_GROUPS where a small frame marches more groups than its default
+    arrays hold (frame.SMALL_FRAME_GROUPS); none otherwise, so larger frames' programs are
+    the same as before."""
+    if frame.march_groups <= MAX_MARCH_GROUPS:
+        return {}
+    return {"MAX_GROUPS": SMALL_FRAME_GROUPS}
 
 
 def _march_uniforms(frame, voxel) -> dict:

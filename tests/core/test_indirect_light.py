@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from rsm_engine.render import Camera, Instance, Material, Scene
+from rsm_engine.render import Camera, Instance, Material, Scene, indirect
 from rsm_engine.render.renderer import Renderer
 from rsm_engine.render.transforms import look_at, perspective
 
@@ -221,7 +221,17 @@ def test_screen_space_occlusion_moves_towards_exact_visibility(renderer):
     behind: it cannot know what lies behind the block), and never more than it stops."""
     scene = blocked_wall()
     settings = dict(resolution=SIZE, samples=2048, shadow_map_size=256)
-    on = renderer.render(scene, fast_settings(**settings)).passes
+    # The marches' random choices move one frame's sum by a few percent (ours / exact
+    # 0.938-0.981 over MARCH_SEED 0-3, 0.939-0.981 before small frames marched more,
+    # frame.SMALL_FRAME_MARCHES): the occluded frame is their mean over 4 seeds (0.962).
+    frames = []
+    for seed in range(4):
+        indirect.STUDY_DEFINES.update(MARCH_SEED=seed)
+        try:
+            frames.append(renderer.render(scene, fast_settings(**settings)).passes)
+        finally:
+            indirect.STUDY_DEFINES.clear()
+    on = dict(frames[0], Indirect=np.mean([f["Indirect"] for f in frames], axis=0))
     off = renderer.render(scene, fast_settings(indirect_occlusion=False, **settings)).passes
     maps = renderer.capture_light_maps(scene, fast_settings(**settings))
     valid = maps["normal"].reshape(-1, 4)[:, 3] > 0

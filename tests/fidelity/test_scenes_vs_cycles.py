@@ -19,13 +19,13 @@ RES = 128
 
 # Regression guards: today's value at RES with default settings plus ~10%, against the
 # anti-aliased references (Blender's default film), which the default frame is made for
-# since issue 13. Measured on 2026-12-24 (issue 13 resolved, issue 14's contacts, denoise
-# normals, the bounce map's whole-emitter flux and the curved receivers merged): one-bounce
-# 0.0248 / 0.0142 / 0.0113 / 0.0088 / 0.0079 (cornell, sun room, point room, shadow shapes,
+# since issue 13. Measured on 2026-12-24 (day 3: issue 14's voxels' reach centred, the list's
+# 3x3 on small frames, small frames' marches merged): one-bounce
+# 0.0227 / 0.0141 / 0.0101 / 0.0086 / 0.0079 (cornell, sun room, point room, shadow shapes,
 # soft light); direct-only 0.0144 / 0.0131 / 0.0045 / 0.0080 / 0.0079, area mesh 0.0102,
 # pole sun 0.0088, disk wall 0.0073, textured sun 0.0146; indirect-only, (ours on - off)
-# against (Cycles one-bounce - direct): 0.0552 / 0.0314 / 0.0343 / 0.110 / 0.0655, area mesh
-# 0.103, pole sun 0.0725, disk wall 0.0568, textured sun 0.0959 (issue 14's own measure,
+# against (Cycles one-bounce - direct): 0.0487 / 0.0301 / 0.0299 / 0.0993 / 0.0599, area
+# mesh 0.0797, pole sun 0.0664, disk wall 0.0545, textured sun 0.0840 (issue 14's own measure,
 # against Cycles' light passes, is scripts/compare.py's: these references' difference holds
 # 0.02-0.06 of noise of their own, docs/fidelity.md). Before the film (one sample a pixel)
 # direct-only was 0.118 / 0.137 / 0.028 / 0.045 / 0.058 / 0.152 / 0.057 / 0.234 / 0.054, and
@@ -34,9 +34,9 @@ RES = 128
 # They are not goals; lowering them is the point of fidelity work.
 ONEBOUNCE_MAX = {"cornell_spot": 0.028, "sun_room": 0.016, "point_room": 0.013,
                  "shadow_shapes": 0.0100, "soft_light": 0.0090}
-INDIRECT_MAX = {"cornell_spot": 0.062, "sun_room": 0.036, "point_room": 0.039,
-                "shadow_shapes": 0.124, "soft_light": 0.074, "area_mesh": 0.092,
-                "pole_sun": 0.081, "disk_wall": 0.064, "textured_sun": 0.100}
+INDIRECT_MAX = {"cornell_spot": 0.055, "sun_room": 0.034, "point_room": 0.034,
+                "shadow_shapes": 0.110, "soft_light": 0.067, "area_mesh": 0.088,
+                "pole_sun": 0.074, "disk_wall": 0.061, "textured_sun": 0.093}
 DIRECT_MAX = {"cornell_spot": 0.016, "sun_room": 0.0135, "point_room": 0.0052,
               "shadow_shapes": 0.0090, "soft_light": 0.0090, "area_mesh": 0.0115,
               "pole_sun": 0.0100, "disk_wall": 0.0082, "textured_sun": 0.0162}

@@ -8,10 +8,9 @@ footprint"). The noise is measured as tests/core/test_visible_share.py does: the
 the mean of frames that differ only in MARCH_SEED."""
 import math
 
-import numpy as np
 import pytest
 
-from rsm_engine.render import Settings, frame, indirect
+from rsm_engine.render import frame
 from tests.devkit import bounce as B
 from tests.devkit import bounce_scenes as BS
 
@@ -34,31 +33,12 @@ def test_only_small_frames_march_more():
     assert 112 * 64 * 64 <= frame.SMALL_FRAME_MARCHES == 32 * 160 * 90
 
 
-def frames(renderer, scene, seeds=SEEDS):
-    out = []
-    for seed in range(seeds):
-        indirect.STUDY_DEFINES.update(MARCH_SEED=seed)
-        try:
-            res = renderer.render(scene, Settings(resolution=SIZE, passes=("Indirect",)))
-        finally:
-            indirect.STUDY_DEFINES.clear()
-        out.append(B.luminance(res.passes["Indirect"]))
-    return np.array(out)
-
-
-def march_noise(stack):
-    mean = stack.mean(axis=0)
-    lit = mean > 1e-3 * mean.max()
-    k = len(stack)
-    return float(np.sqrt(((stack[0] - mean)[lit] ** 2).mean() * k / (k - 1)) / mean[lit].mean())
-
-
 def test_small_frames_march_noise_is_lower(renderer, monkeypatch):
     room = BS.halo_room(SIZE)[0]
-    more = frames(renderer, room)
+    more = BS.march_seed_frames(renderer, room, SIZE, SEEDS)
     monkeypatch.setattr(frame, "SMALL_FRAME_MARCHES", 0)  # the cap of 32 before
-    before = frames(renderer, room)
-    noise, old = march_noise(more), march_noise(before)
+    before = BS.march_seed_frames(renderer, room, SIZE, SEEDS)
+    noise, old = B.march_noise(more), B.march_noise(before)
     assert noise <= 0.7 * old, (noise, old)
     assert noise <= NOISE_MAX, noise
     # More marches change the noise, not the light.

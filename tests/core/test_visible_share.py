@@ -7,10 +7,9 @@ The noise is measured as the frame minus the mean of frames that differ only in 
 marches' random choices (indirect.frag's MARCH_SEED, as scripts/study_march_noise.py), so
 the gather's own error cancels: on the core halo room (boxes on a floor under a point
 light) at 320x240."""
-import numpy as np
 import pytest
 
-from rsm_engine.render import Settings, indirect
+from rsm_engine.render import indirect
 from tests.devkit import bounce as B
 from tests.devkit import bounce_scenes as BS
 
@@ -26,31 +25,11 @@ def room():
     return BS.halo_room(SIZE)[0]
 
 
-def frames(renderer, scene, seeds=SEEDS):
-    out = []
-    for seed in range(seeds):
-        indirect.STUDY_DEFINES.update(MARCH_SEED=seed)
-        try:
-            res = renderer.render(scene, Settings(resolution=SIZE, passes=("Indirect",)))
-        finally:
-            indirect.STUDY_DEFINES.clear()
-        out.append(B.luminance(res.passes["Indirect"]))
-    return np.array(out)
-
-
-def march_noise(stack):
-    """RMS of one frame minus the seeds' mean, over the mean, where the bounce lights."""
-    mean = stack.mean(axis=0)
-    lit = mean > 1e-3 * mean.max()
-    k = len(stack)
-    return float(np.sqrt(((stack[0] - mean)[lit] ** 2).mean() * k / (k - 1)) / mean[lit].mean())
-
-
 def test_share_filter_lowers_the_march_noise_and_keeps_the_light(renderer, room, monkeypatch):
-    filtered = frames(renderer, room)
+    filtered = BS.march_seed_frames(renderer, room, SIZE, SEEDS)
     monkeypatch.setattr(indirect, "SHARE_FILTER", False)
-    window = frames(renderer, room)
-    noise, before = march_noise(filtered), march_noise(window)
+    window = BS.march_seed_frames(renderer, room, SIZE, SEEDS)
+    noise, before = B.march_noise(filtered), B.march_noise(window)
     assert noise <= 0.7 * before, (noise, before)
     assert noise <= NOISE_MAX, noise
     # Averaging the share over a wider window moves no light from one surface to another.

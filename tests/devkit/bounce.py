@@ -107,3 +107,13 @@ def halo_ratios(ind, ref_ind, bands: dict) -> dict:
     """Per band (name -> mask): the mean bounce in it, ours over Cycles'."""
     return {name: float(luminance(ind)[m].mean() / luminance(ref_ind)[m].mean())
             for name, m in bands.items()}
+
+
+def march_noise(stack) -> float:
+    """The marches' noise in a stack of frames that differ only in MARCH_SEED (luminance,
+    (seeds, H, W)): RMS of the first frame minus the seeds' mean, over the mean, where the
+    bounce lights (corrected for the mean's own share of the noise)."""
+    mean = stack.mean(axis=0)
+    lit = mean > 1e-3 * mean.max()
+    k = len(stack)
+    return float(np.sqrt(((stack[0] - mean)[lit] ** 2).mean() * k / (k - 1)) / mean[lit].mean())

@@ -147,3 +147,19 @@ def world_positions(scene, depth, size) -> np.ndarray:
     view = p / -p[..., 2:3] * depth[..., None]
     cam_to_world = np.linalg.inv(scene.camera.view_matrix)
     return view @ cam_to_world[:3, :3].T + cam_to_world[:3, 3]
+
+
+def march_seed_frames(renderer, scene, size, seeds: int) -> np.ndarray:
+    """The Indirect pass's luminance of `seeds` frames that differ only in the marches'
+    random choices (indirect.frag's MARCH_SEED): (seeds, H, W), for bounce.march_noise."""
+    from rsm_engine.render import Settings, indirect
+    from .bounce import luminance
+    out = []
+    for seed in range(seeds):
+        indirect.STUDY_DEFINES.update(MARCH_SEED=seed)
+        try:
+            res = renderer.render(scene, Settings(resolution=size, passes=("Indirect",)))
+        finally:
+            indirect.STUDY_DEFINES.clear()
+        out.append(luminance(res.passes["Indirect"]))
+    return np.array(out)

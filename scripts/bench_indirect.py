@@ -24,8 +24,8 @@ the surfaces (voxels.INWARD 0, indirect.VOXEL_PUSH 1: "now, voxels' reach as bef
 "now, list's 3x3 on every frame" runs the listed pixels' 3x3 fit (indirect.LIST_NARROW, on
 small frames only) on every frame, an upper bound of its cost. "now, light tree" is the
 study switch light_tree.ENABLED on, "now, uniform global samples" off_plane.ENABLED off (the
-global samples off the dominant plane, which the
-bench's rooms do not use: their plane holds under off_plane.MIN_SHARE of the lit cells),
+global samples off the dominant plane, which the bench's rooms do not use: their plane holds
+under off_plane.MIN_SHARE of the lit cells),
 "now, off the plane in rooms too" MIN_SHARE 0 ("global level": their reads from the global
 level, off_plane.FINE off; "marches / 4": their march groups 4 times as long,
 off_plane.MARCH_STRIDE 4). "now, old mask

@@ -1,6 +1,7 @@
 // The global level's cells as off_plane.py classifies them: per cell (a texel of the
 // global level; a cube map's faces side by side) the bounce map's r x r texels within it
-// (r = u_ratio, the levels' edges' ratio), which the off-plane samples read. Per cell:
+// (r = RATIO, the levels' edges' ratio: a define, so that the loop over them unrolls),
+// which the off-plane samples read. Per cell:
 // out_normal (the first lit member's unit normal; the least cosine of any lit member's to
 // it), out_flux (the members' summed flux (r+g+b)/3; the widest spread's wrap w - 1 of a
 // lit member), out_where (column, row, face): a cell is on a plane only where all its lit
@@ -14,7 +15,6 @@ uniform sampler2D u_normal;
 uniform sampler2D u_flux;
 #endif
 uniform int u_edge;   // cells per map (or face) edge: the global level's
-uniform int u_ratio;  // bounce map texels per cell edge
 
 layout(location = 0) out vec4 out_normal;
 layout(location = 1) out vec4 out_flux;
@@ -26,10 +26,10 @@ void main() {
     ivec2 cell = ivec2(c.x - face * u_edge, c.y);
     vec3 first = vec3(0.0);
     float least = 1.0, flux = 0.0, wrap = 0.0;
-    for (int k = 0; k < u_ratio * u_ratio; ++k) {
-        ivec2 t = cell * u_ratio + ivec2(k % u_ratio, k / u_ratio);
+    for (int k = 0; k < RATIO * RATIO; ++k) {
+        ivec2 t = cell * RATIO + ivec2(k % RATIO, k / RATIO);
 #ifdef CUBE
-        vec2 s = (vec2(t) + 0.5) / float(u_edge * u_ratio) * 2.0 - 1.0;
+        vec2 s = (vec2(t) + 0.5) / float(u_edge * RATIO) * 2.0 - 1.0;
         vec3 d = s.x * face_ds(face) + s.y * face_dt(face) + face_d0(face);
         vec4 n = texture(u_normal, d);
         vec3 f = texture(u_flux, d).rgb;

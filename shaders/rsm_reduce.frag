@@ -25,6 +25,17 @@ uniform int u_coarse_size;
 #define SPLIT_FLOAT 1.0
 #endif
 
+// The members of the cluster at lo (to hi): RATIO x RATIO of them where the source's edge
+// is RATIO times the cluster level's (light_maps.reduce_rsm defines it), so that the loops
+// over them unroll (the same members in the same order: the same sums, bit for bit).
+#ifdef RATIO
+#define SPAN_X RATIO
+#define SPAN_Y RATIO
+#else
+#define SPAN_X (hi.x - lo.x)
+#define SPAN_Y (hi.y - lo.y)
+#endif
+
 layout(location = 0) out vec4 out_position;
 layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_flux;
@@ -95,12 +106,13 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     // several layers only where the members' mean floats in front of one of them
     vec3 mean = vec3(0.0);
     float weight = 0.0, area = 0.0, texels = 0.0;
-    for (int y = lo.y; y < hi.y; ++y) {
-        for (int x = lo.x; x < hi.x; ++x) {
-            vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
+    for (int dy = 0; dy < SPAN_Y; ++dy) {
+        for (int dx = 0; dx < SPAN_X; ++dx) {
+            ivec2 t = lo + ivec2(dx, dy);
+            vec4 n4 = texelFetch(u_normal, t, 0);
             if (n4.w == 0.0) continue;
-            vec4 p4 = texelFetch(u_position, ivec2(x, y), 0);
-            vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
+            vec4 p4 = texelFetch(u_position, t, 0);
+            vec3 f = texelFetch(u_flux, t, 0).rgb;
             mean += (f.r + f.g + f.b) * p4.xyz;
             weight += f.r + f.g + f.b;
             area += p4.w;
@@ -111,14 +123,15 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     if (weight <= 0.0
         || floating_height(lo, hi, mean / weight) <= SPLIT_FLOAT * sqrt(area / texels)) return;
     float brightest = -1.0;
-    for (int y = lo.y; y < hi.y; ++y) {
-        for (int x = lo.x; x < hi.x; ++x) {
-            vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
+    for (int dy = 0; dy < SPAN_Y; ++dy) {
+        for (int dx = 0; dx < SPAN_X; ++dx) {
+            ivec2 t = lo + ivec2(dx, dy);
+            vec4 n4 = texelFetch(u_normal, t, 0);
             if (n4.w == 0.0) continue;
-            vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
+            vec3 f = texelFetch(u_flux, t, 0).rgb;
             if (f.r + f.g + f.b > brightest) {
                 brightest = f.r + f.g + f.b;
-                vec4 p4 = texelFetch(u_position, ivec2(x, y), 0);
+                vec4 p4 = texelFetch(u_position, t, 0);
                 ref_p = p4.xyz;
                 ref_n = normalize(mean_normal(n4));
                 ref_size = sqrt(p4.w);
@@ -128,13 +141,14 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     split = true;
     layer_b = false;
     float mine = 0.0, all = 0.0;
-    for (int y = lo.y; y < hi.y; ++y) {
-        for (int x = lo.x; x < hi.x; ++x) {
-            vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
+    for (int dy = 0; dy < SPAN_Y; ++dy) {
+        for (int dx = 0; dx < SPAN_X; ++dx) {
+            ivec2 t = lo + ivec2(dx, dy);
+            vec4 n4 = texelFetch(u_normal, t, 0);
             if (n4.w == 0.0) continue;
-            vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
+            vec3 f = texelFetch(u_flux, t, 0).rgb;
             all += f.r + f.g + f.b;
-            if (kept(texelFetch(u_position, ivec2(x, y), 0).xyz)) mine += f.r + f.g + f.b;
+            if (kept(texelFetch(u_position, t, 0).xyz)) mine += f.r + f.g + f.b;
         }
     }
     // the layer with most of the flux; an even split (two texels each of a pole's edge and
@@ -152,16 +166,17 @@ void choose_layer(ivec2 lo, ivec2 hi) {
 // most: max n_i . (p - p_i) (0 or less on a convex surface, about half a texel in a crease).
 float floating_height(ivec2 lo, ivec2 hi, vec3 p) {
     float height = 0.0;
-    for (int y = lo.y; y < hi.y; ++y) {
-        for (int x = lo.x; x < hi.x; ++x) {
-            vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
-            vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
+    for (int dy = 0; dy < SPAN_Y; ++dy) {
+        for (int dx = 0; dx < SPAN_X; ++dx) {
+            ivec2 t = lo + ivec2(dx, dy);
+            vec4 n4 = texelFetch(u_normal, t, 0);
+            vec3 f = texelFetch(u_flux, t, 0).rgb;
             if (n4.w == 0.0 || f.r + f.g + f.b <= 0.0) continue;
 #ifdef LAYERS
-            if (!kept(texelFetch(u_position, ivec2(x, y), 0).xyz)) continue;
+            if (!kept(texelFetch(u_position, t, 0).xyz)) continue;
 #endif
             vec3 normal = mean_normal(n4);
-            height = max(height, dot(normal, p - texelFetch(u_position, ivec2(x, y), 0).xyz));
+            height = max(height, dot(normal, p - texelFetch(u_position, t, 0).xyz));
         }
     }
     return height;
@@ -183,12 +198,13 @@ void main() {
     vec3 position_1 = vec3(0.0), normal_1 = vec3(0.0);
     float weight = 0.0;
     float texels = 0.0;  // fine texels on geometry
-    for (int y = lo.y; y < hi.y; ++y) {
-        for (int x = lo.x; x < hi.x; ++x) {
-            vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
+    for (int dy = 0; dy < SPAN_Y; ++dy) {
+        for (int dx = 0; dx < SPAN_X; ++dx) {
+            ivec2 t = lo + ivec2(dx, dy);
+            vec4 n4 = texelFetch(u_normal, t, 0);
             if (n4.w == 0.0) continue;
-            vec4 p4 = texelFetch(u_position, ivec2(x, y), 0);
-            vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
+            vec4 p4 = texelFetch(u_position, t, 0);
+            vec3 f = texelFetch(u_flux, t, 0).rgb;
             flux += f;
 #ifdef LAYERS
             if (!kept(p4.xyz)) continue;

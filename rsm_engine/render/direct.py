@@ -5,6 +5,7 @@ pixels (edges.py), through the same shade(), added into their list."""
 from __future__ import annotations
 
 import math
+from contextlib import nullcontext
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -63,15 +64,16 @@ def _shadow_textures(shadow: ShadowMap) -> dict:
 
 
 def render_direct(device: Device, frame: Frame, gbuffer: GBuffer, shadow: ShadowMap,
-                  into: Target):
+                  into: Target, first: bool = False):
     """One light added into ``into``: attachment 0 the shadowed light, and where the frame
     needs it (Frame.unshadowed) attachment 1 the unshadowed light, with the film 2 the
     luminances of both, and with Frame.glossy_output, last, the shadowed light's glossy
-    part."""
+    part. The ``first`` light writes them instead (every pixel and attachment: ``into``
+    is not cleared, frame.clear_accumulators), which saves the clear and the blend's reads."""
     program = _program(device, frame, shadow, **frame.direct_define())
     set_uniforms(program, **gbuffer.camera, **_cell(frame, 0))
     textures = {name: t for name, t in gbuffer.textures().items() if name != "g_emission"}
-    with additive(device.ctx):
+    with nullcontext() if first else additive(device.ctx):
         device.targets.draw_fullscreen(program, into, **textures, **_shadow_textures(shadow),
                                        **_tables(device, frame))
 

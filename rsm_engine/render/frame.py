@@ -375,7 +375,8 @@ def clear_accumulators(device: Device, frame: Frame) -> Accumulators:
                              [(4, "f4"), (4, "f4")] + glossy)
     else:
         direct = pool.target("direct", size, [(4, "f4")])
-    direct.fbo.clear()
+    if not frame.lights:  # else the first light's direct pass writes every pixel
+        direct.fbo.clear()
     formats = frame.gather_formats()
     full = pool.target("indirect_full", size, formats)
     full.fbo.clear()

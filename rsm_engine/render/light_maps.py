@@ -208,7 +208,8 @@ def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
                                           **({"NORMAL_SPREAD": 1, "SPREAD_AREAS": float(SPREAD_AREAS)}
                                              if name in NORMAL_SPREAD else {}),
                                           **(LAYERS if name in LAYER_LEVELS else {}),
-                                          **({"LAYER_CHANCE": 1} if name in LAYER_CHANCE else {}))
+                                          **({"LAYER_CHANCE": 1} if name in LAYER_CHANCE else {}),
+                                          **_ratio_define(source.size[0], edge))
             set_uniforms(program, u_coarse_size=edge)
             device.targets.draw_fullscreen(program, reduced, u_position=source.textures[0],
                                            u_normal=source.textures[1],
@@ -216,6 +217,12 @@ def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
             source = reduced
         levels.append(source)
     return tuple(levels)
+
+
+def _ratio_define(fine: int, coarse: int) -> dict:
+    """RATIO where each coarse texel holds exactly ratio x ratio fine ones (the loops over
+    them unroll; the same members in the same order, so the same sums), else none."""
+    return {"RATIO": fine // coarse} if fine % coarse == 0 else {}
 
 
 # -- the moments' blur ---------------------------------------------------------------------

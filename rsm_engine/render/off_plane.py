@@ -75,9 +75,9 @@ def cells(device: Device, maps: LightMaps) -> tuple:
     faces = 6 if cube else 1
     target = device.targets.target("plane_cells", (faces * edge, edge),
                                    [(4, "f4"), (4, "f4"), (4, "f4")])
-    program = device.programs.get("fullscreen.vert", "plane_cells.frag",
+    program = device.programs.get("fullscreen.vert", "plane_cells.frag", RATIO=fine // edge,
                                   **({"CUBE": 1} if cube else {}))
-    set_uniforms(program, u_edge=edge, u_ratio=fine // edge)
+    set_uniforms(program, u_edge=edge)
     rsm = maps.local_rsm
     device.targets.draw_fullscreen(program, target, u_normal=rsm.normal, u_flux=rsm.flux)
     plane, on, lit = dominant_normal(target.read(0, 4), target.read(1, 4))

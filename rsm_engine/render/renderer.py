@@ -269,7 +269,7 @@ class _FrameRun:
             view = composite.flux_view if name == "RSM" else composite.shadow_depth_view
             self.result.passes[name] = view(frame, maps)
         with self.stage(f"Direct: {label}", base + 0.45 * span):
-            direct.render_direct(device, frame, gbuffer, shadow, accumulators.direct)
+            direct.render_direct(device, frame, gbuffer, shadow, accumulators.direct, index == 0)
         if frame.indirect:
             with self.stage(f"Indirect: {label}", base + span):
                 indirect.gather(device, frame, gbuffer, maps, accumulators, interpolation,

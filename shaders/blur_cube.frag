@@ -7,7 +7,7 @@ uniform samplerCube u_source;  // linear, seamless
 uniform int u_face;
 uniform int u_axis;            // 0: along s, 1: along t
 uniform float u_face_size;     // texels per face edge
-uniform int u_taps;
+// TAPS: taps on each side (a define: the loop unrolls)
 uniform float u_sigma;
 
 in vec2 v_uv;
@@ -21,7 +21,7 @@ void main() {
     vec3 step = (u_axis == 0 ? ds : dt) * (2.0 / u_face_size);
     vec2 sum = vec2(0.0);
     float total = 0.0;
-    for (int i = -u_taps; i <= u_taps; ++i) {
+    for (int i = -TAPS; i <= TAPS; ++i) {
         float w = exp(-0.5 * float(i * i) / (u_sigma * u_sigma));
         sum += w * texture(u_source, dir + float(i) * step).xy;
         total += w;

@@ -271,11 +271,11 @@ def _blur_2d(device, moments, edge, radius, keep):
     moments.filter = (moderngl.NEAREST, moderngl.NEAREST)
     # No blur but kept: copied by a blur of one tap.
     taps, sigma = blur_kernel(radius) if radius >= 0.5 else (0, 1.0)
-    program = device.programs.get("fullscreen.vert", "blur.frag")
+    program = device.programs.get("fullscreen.vert", "blur.frag", TAPS=taps)
     temp = device.targets.target("blur_temp", (edge, edge), [(2, "f4")])
     out = device.targets.target(KEPT_PREFIX + "2d/" + keep if keep else "blur_out",
                                 (edge, edge), [(2, "f4")])
-    set_uniforms(program, u_taps=taps, u_sigma=sigma)
+    set_uniforms(program, u_sigma=sigma)
     for source, dest, step in ((moments, temp, (1.0 / edge, 0.0)),
                                (temp.textures[0], out, (0.0, 1.0 / edge))):
         set_uniforms(program, u_step=np.array(step))
@@ -288,10 +288,10 @@ def _blur_cube(device, moments: Cube, edge, radius):
     """Both axes over every face, through a second cube map: each face reads across its
     edges into its neighbours (blur_cube.frag)."""
     taps, sigma = blur_kernel(radius)
-    program = device.programs.get("fullscreen.vert", "blur_cube.frag")
+    program = device.programs.get("fullscreen.vert", "blur_cube.frag", TAPS=taps)
     temp = device.targets.cube("cube_blur_temp", edge, 2, True)
     face_target = device.targets.target("cube_blur_face", (edge, edge), [(2, "f4")])
-    set_uniforms(program, u_taps=taps, u_sigma=sigma, u_face_size=float(edge))
+    set_uniforms(program, u_sigma=sigma, u_face_size=float(edge))
     for axis, source, dest in ((0, moments, temp), (1, temp, moments)):
         for face in range(6):
             set_uniforms(program, u_face=face, u_axis=axis)

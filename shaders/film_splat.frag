@@ -9,7 +9,8 @@
 flat in ivec2 v_pixel;
 flat in ivec2 v_slot;
 uniform vec2 u_offsets[MAX_FILM_SAMPLES];  // the samples in their pixel, the centre first
-uniform int u_samples;
+// SAMPLES: the film's samples a pixel, the centre included (a define: the loops unroll
+// and the shares stay in registers)
 uniform int u_rows;  // the list's tile height: sample k of slot s is at s + (0, (k-1) rows)
 #ifdef SHARE_TABLE  // its length: each sample's share of the pixel's weight, tabulated
 uniform float u_shares[SHARE_TABLE];  // film.splat_shares
@@ -43,18 +44,18 @@ void main() {
     ivec2 sub = v_pixel % u_scale;
     ivec2 o = p - v_pixel / u_scale + u_splat_half;
     int side = 2 * u_splat_half + 1;
-    int base = (((sub.y * u_scale + sub.x) * side + o.y) * side + o.x) * u_samples;
-    for (int k = 1; k < u_samples; ++k) share[k] = u_shares[base + k];
+    int base = (((sub.y * u_scale + sub.x) * side + o.y) * side + o.x) * SAMPLES;
+    for (int k = 1; k < SAMPLES; ++k) share[k] = u_shares[base + k];
 #else  // the window at each sample, relative to p's centre, in output pixels
     vec2 centre = (vec2(v_pixel) + 0.5) / float(u_scale) - (vec2(p) + 0.5);
     float total = 0.0;
-    for (int k = 0; k < u_samples; ++k) {
+    for (int k = 0; k < SAMPLES; ++k) {
         vec2 d = centre + u_offsets[k] / float(u_scale);
         share[k] = blackman_harris(d.x) * blackman_harris(d.y);
         total += share[k];
     }
-    for (int k = 0; k < u_samples; ++k)
-        share[k] = total > 0.0 ? share[k] / total : 1.0 / float(u_samples);
+    for (int k = 0; k < SAMPLES; ++k)
+        share[k] = total > 0.0 ? share[k] / total : 1.0 / float(SAMPLES);
 #endif
     vec4 combined = vec4(0.0), direct = vec4(0.0), indirect = vec4(0.0), aux = vec4(0.0);
     vec4 c_combined = texelFetch(u_combined, v_pixel, 0);
@@ -63,7 +64,7 @@ void main() {
     vec4 c_indirect = texelFetch(u_indirect, v_pixel, 0);
     vec4 c_aux = texelFetch(u_aux, v_pixel, 0);
 #endif
-    for (int k = 1; k < u_samples; ++k) {
+    for (int k = 1; k < SAMPLES; ++k) {
         float w = weight * share[k];
         ivec2 s = v_slot + ivec2(0, (k - 1) * u_rows);
         combined += w * (texelFetch(s_combined, s, 0) - c_combined);

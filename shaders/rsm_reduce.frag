@@ -36,6 +36,21 @@ uniform int u_coarse_size;
 #define SPAN_Y (hi.y - lo.y)
 #endif
 
+// A member's texels: with RATIO read once into these (main), as every loop over the
+// members reads them again.
+#ifdef RATIO
+vec4 m_normal[RATIO * RATIO];
+vec4 m_position[RATIO * RATIO];
+vec4 m_flux[RATIO * RATIO];
+vec4 member_normal(ivec2 t, int dx, int dy) { return m_normal[dy * RATIO + dx]; }
+vec4 member_position(ivec2 t, int dx, int dy) { return m_position[dy * RATIO + dx]; }
+vec4 member_flux(ivec2 t, int dx, int dy) { return m_flux[dy * RATIO + dx]; }
+#else
+vec4 member_normal(ivec2 t, int dx, int dy) { return texelFetch(u_normal, t, 0); }
+vec4 member_position(ivec2 t, int dx, int dy) { return texelFetch(u_position, t, 0); }
+vec4 member_flux(ivec2 t, int dx, int dy) { return texelFetch(u_flux, t, 0); }
+#endif
+
 layout(location = 0) out vec4 out_position;
 layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_flux;
@@ -109,10 +124,10 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     for (int dy = 0; dy < SPAN_Y; ++dy) {
         for (int dx = 0; dx < SPAN_X; ++dx) {
             ivec2 t = lo + ivec2(dx, dy);
-            vec4 n4 = texelFetch(u_normal, t, 0);
+            vec4 n4 = member_normal(t, dx, dy);
             if (n4.w == 0.0) continue;
-            vec4 p4 = texelFetch(u_position, t, 0);
-            vec3 f = texelFetch(u_flux, t, 0).rgb;
+            vec4 p4 = member_position(t, dx, dy);
+            vec3 f = member_flux(t, dx, dy).rgb;
             mean += (f.r + f.g + f.b) * p4.xyz;
             weight += f.r + f.g + f.b;
             area += p4.w;
@@ -126,12 +141,12 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     for (int dy = 0; dy < SPAN_Y; ++dy) {
         for (int dx = 0; dx < SPAN_X; ++dx) {
             ivec2 t = lo + ivec2(dx, dy);
-            vec4 n4 = texelFetch(u_normal, t, 0);
+            vec4 n4 = member_normal(t, dx, dy);
             if (n4.w == 0.0) continue;
-            vec3 f = texelFetch(u_flux, t, 0).rgb;
+            vec3 f = member_flux(t, dx, dy).rgb;
             if (f.r + f.g + f.b > brightest) {
                 brightest = f.r + f.g + f.b;
-                vec4 p4 = texelFetch(u_position, t, 0);
+                vec4 p4 = member_position(t, dx, dy);
                 ref_p = p4.xyz;
                 ref_n = normalize(mean_normal(n4));
                 ref_size = sqrt(p4.w);
@@ -144,11 +159,11 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     for (int dy = 0; dy < SPAN_Y; ++dy) {
         for (int dx = 0; dx < SPAN_X; ++dx) {
             ivec2 t = lo + ivec2(dx, dy);
-            vec4 n4 = texelFetch(u_normal, t, 0);
+            vec4 n4 = member_normal(t, dx, dy);
             if (n4.w == 0.0) continue;
-            vec3 f = texelFetch(u_flux, t, 0).rgb;
+            vec3 f = member_flux(t, dx, dy).rgb;
             all += f.r + f.g + f.b;
-            if (kept(texelFetch(u_position, t, 0).xyz)) mine += f.r + f.g + f.b;
+            if (kept(member_position(t, dx, dy).xyz)) mine += f.r + f.g + f.b;
         }
     }
     // the layer with most of the flux; an even split (two texels each of a pole's edge and
@@ -169,14 +184,14 @@ float floating_height(ivec2 lo, ivec2 hi, vec3 p) {
     for (int dy = 0; dy < SPAN_Y; ++dy) {
         for (int dx = 0; dx < SPAN_X; ++dx) {
             ivec2 t = lo + ivec2(dx, dy);
-            vec4 n4 = texelFetch(u_normal, t, 0);
-            vec3 f = texelFetch(u_flux, t, 0).rgb;
+            vec4 n4 = member_normal(t, dx, dy);
+            vec3 f = member_flux(t, dx, dy).rgb;
             if (n4.w == 0.0 || f.r + f.g + f.b <= 0.0) continue;
 #ifdef LAYERS
-            if (!kept(texelFetch(u_position, t, 0).xyz)) continue;
+            if (!kept(member_position(t, dx, dy).xyz)) continue;
 #endif
             vec3 normal = mean_normal(n4);
-            height = max(height, dot(normal, p - texelFetch(u_position, t, 0).xyz));
+            height = max(height, dot(normal, p - member_position(t, dx, dy).xyz));
         }
     }
     return height;
@@ -187,6 +202,16 @@ void main() {
     ivec2 c = ivec2(gl_FragCoord.xy);
     ivec2 lo = ivec2(first_fine(c.x, n), first_fine(c.y, n));
     ivec2 hi = min(ivec2(first_fine(c.x + 1, n), first_fine(c.y + 1, n)), ivec2(n));
+#ifdef RATIO
+    for (int dy = 0; dy < RATIO; ++dy) {
+        for (int dx = 0; dx < RATIO; ++dx) {
+            ivec2 t = lo + ivec2(dx, dy);
+            m_normal[dy * RATIO + dx] = texelFetch(u_normal, t, 0);
+            m_position[dy * RATIO + dx] = texelFetch(u_position, t, 0);
+            m_flux[dy * RATIO + dx] = texelFetch(u_flux, t, 0);
+        }
+    }
+#endif
 #ifdef LAYERS
     choose_layer(lo, hi);
 #endif
@@ -201,10 +226,10 @@ void main() {
     for (int dy = 0; dy < SPAN_Y; ++dy) {
         for (int dx = 0; dx < SPAN_X; ++dx) {
             ivec2 t = lo + ivec2(dx, dy);
-            vec4 n4 = texelFetch(u_normal, t, 0);
+            vec4 n4 = member_normal(t, dx, dy);
             if (n4.w == 0.0) continue;
-            vec4 p4 = texelFetch(u_position, t, 0);
-            vec3 f = texelFetch(u_flux, t, 0).rgb;
+            vec4 p4 = member_position(t, dx, dy);
+            vec3 f = member_flux(t, dx, dy).rgb;
             flux += f;
 #ifdef LAYERS
             if (!kept(p4.xyz)) continue;

@@ -72,13 +72,13 @@ def _splat(device, frame, edges, resolved, centres, samples):
     shares = splat_shares(film)
     table = {"SHARE_TABLE": len(shares)} if len(shares) <= MAX_SHARE_TABLE else {}
     program = device.programs.get("film_splat.vert", "film_splat.frag", TAPS=film.taps,
-                                  **frame.outputs_define(), **table)
+                                  SAMPLES=film.samples, **frame.outputs_define(), **table)
     offsets = np.zeros((MAX_FILM_SAMPLES, 2), np.float32)
     offsets[:film.samples] = film.offsets
     set_uniforms(program, **_filter_uniforms(film), u_offsets=offsets.tobytes(),
                  u_shares=shares.tobytes() if table else None,
                  u_splat_half=film.splat_size // 2,
-                 u_samples=film.samples, u_rows=edges.rows,
+                 u_rows=edges.rows,
                  u_output_size=np.array(frame.output_size, np.float64))
     names = ("combined", "direct", "indirect", "aux")
     bind_textures(program, **{f"u_{n}": t for n, t in zip(names, centres)},

@@ -15,7 +15,6 @@ uniform samplerCube u_moments;
 uniform sampler2D u_moments;
 uniform mat4 u_light_view_proj;
 #endif
-uniform bool u_shadowed;
 uniform float u_radius2;  // light radius squared when soft falloff is on, else 0
 // Penumbrae from the light's size (percentage-closer soft shadows, Fernando 2005, with the
 // blocker search done on the moments as in Yang et al. 2010, "Variance soft shadow
@@ -158,7 +157,9 @@ float soft_visibility(MAP_COORD c, float t, vec3 x, vec3 n) {
 }
 
 float visibility(vec3 x, vec3 n) {
-    if (!u_shadowed) return 1.0;
+#ifdef SHADOWLESS  // a light that casts no shadow: a define, so its lookup is not paid
+    return 1.0;
+#else
     float t = moment_depth(x);
 #ifdef CUBE
     return soft_visibility(x - u_light_pos, t, x, n);
@@ -168,6 +169,7 @@ float visibility(vec3 x, vec3 n) {
     if (clip.w <= 0.0 || any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))))
         return 1.0;  // outside the map: outside the cone or the fitted scene bounds
     return soft_visibility(uv, t, x, n);
+#endif
 #endif
 }
 

@@ -7,7 +7,11 @@
 #define LIGHT_AREA 3
 #define PI 3.14159265358979
 
+#ifdef LIGHT_TYPE  // the light's type known when the program is made (light_view.frag)
+#define u_light_type LIGHT_TYPE
+#else
 uniform int u_light_type;
+#endif
 uniform vec3 u_light_pos;
 uniform vec3 u_light_dir;        // the direction the light shines (unit)
 uniform vec3 u_light_intensity;  // colour * power * the type's factor (see renderer)

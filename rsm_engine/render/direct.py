@@ -15,7 +15,7 @@ from .film import CELL_POINTS
 from .light_maps import blur_radius, penumbra_size
 from .light_views import emitter_define, emitter_uniforms
 from .targets import additive, set_uniforms
-from .uniforms import cube_define, light_uniforms
+from .uniforms import LIGHT_TYPE_IDS, cube_define, light_uniforms
 
 if TYPE_CHECKING:
     from .edges import EdgeList, FilmSamples
@@ -38,12 +38,13 @@ def _program(device, frame, shadow: ShadowMap, **defines):
     program = device.programs.get("fullscreen.vert", "direct.frag", **cube_define(view),
                                   **frame.emission_define(), **frame.material_define(),
                                   **emitter_define(view.light), **defines,
+                                  LIGHT_TYPE=LIGHT_TYPE_IDS[view.light.type],
+                                  **({} if view.light.cast_shadow else {"SHADOWLESS": 1}),
                                   **({"SOFT": 1} if size else {}),
                                   **({"MAPPED_NORMALS": 1} if frame.normal_mapped
                                      or frame.bumped else {}),
                                   **({"SOFT_VIEWS": views.grid} if views else {}))
     set_uniforms(program, **light_uniforms(view, settings), **emitter_uniforms(view.light),
-                 u_shadowed=view.light.cast_shadow,
                  u_light_view_proj=None if view.cube else view.view_proj(),
                  u_light_size=size,
                  u_texel=math.sqrt(view.texel_size * view.texel_height),

@@ -15,7 +15,7 @@ from .brdf_tables import brdf_textures
 from .light_views import (LightView, emitter, emitter_define, emitter_uniforms, light_size,
                           light_view, uses_cube)
 from .targets import set_uniforms
-from .uniforms import light_uniforms, set_material
+from .uniforms import LIGHT_TYPE_IDS, light_uniforms, set_material
 
 if TYPE_CHECKING:
     from .emitter_views import EmitterViews
@@ -131,7 +131,8 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     polygon = EMITTER_FLUX and emitter(light) == "POLYGON"
     program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
                                   **frame.material_define(), **frame.surface_define(),
-                                  **(emitter_define(light) if polygon else {}))
+                                  **(emitter_define(light) if polygon else {}),
+                                  LIGHT_TYPE=LIGHT_TYPE_IDS[light.type])
     if polygon:
         emitted = emitter_uniforms(light)
         set_uniforms(program, **{k: emitted[k] for k in

@@ -248,11 +248,19 @@ void main() {
 #else
     // the list has no wide window: its sum is the plane's over the window's taps, on a
     // small frame over the 3x3's where they weigh at least u_list_narrow
+    // (NARROW_FIT: u_list_narrow > 0, a define, so that other frames do not pay the 3x3)
     total = 0.0;
-    if (u_list_narrow > 0.0) sum = fitted_window(p, 1, seen, total);
-    if (total < u_list_narrow || u_list_narrow <= 0.0) sum = fitted_window(p, h, seen, total);
+#ifdef NARROW_FIT
+    sum = fitted_window(p, 1, seen, total);
+    if (total < u_list_narrow) sum = fitted_window(p, h, seen, total);
+#else
+    sum = fitted_window(p, h, seen, total);
+#endif
 #endif
 
+    // WIDE_WINDOW: u_wide_period > 0 (the grid's), a define: llvmpipe runs a branch's body
+    // for every pixel of a block, taken or not
+#ifdef WIDE_WINDOW
     int wide = u_wide_period / 2;
     vec3 wide_sum = vec3(0.0);
     vec2 wide_seen = vec2(0.0);
@@ -272,18 +280,26 @@ void main() {
             }
         }
     }
+#endif
 #ifndef FIT_PLANE
+#ifdef WIDE_WINDOW
     if (whole && wide > h) {
         sum = wide_sum;
         seen = wide_seen;
         total = wide_total;
-    } else {  // the narrow window, its outer taps' weight near another surface
+    } else
+#endif
+    {  // the narrow window, its outer taps' weight near another surface
 #ifdef NEAR_OUTER  // a study's value for every grid
         float near_weight = float(NEAR_OUTER);
-#else
+#elif defined(NEAR_TEST)  // u_near_outer is not 0.5 (a define: else the test is not paid)
         float near_weight = u_near_outer;
+#else
+        float near_weight = 0.5;  // the same outer weight near another surface or not
 #endif
+#if defined(NEAR_OUTER) || defined(NEAR_TEST)
         if (u_scale > 1 && near_weight != 0.5 && !near) near = near_other_surface(p);
+#endif
         float outer = near && u_scale > 1 ? near_weight : 0.5;
         vec3 k = vec3(1.0, outer, outer * outer);
         sum = k.x * sums[0] + k.y * sums[1] + k.z * sums[2];

@@ -13,7 +13,7 @@ uniform sampler2D g_position;
 uniform sampler2D g_normal;
 uniform int u_scale;           // G-buffer pixels per source pixel
 uniform ivec2 u_axis;          // (1, 0) or (0, 1)
-uniform int u_radius;          // in cells
+uniform int u_radius;          // in cells; RADIUS the same, a define, so the loop unrolls
 uniform float u_reach;         // the taps' distance bound, in pixels at x (world)
 
 out vec4 out_marched;
@@ -34,7 +34,7 @@ void main() {
     float reach = u_reach * pixel;
     vec2 sum = vec2(0.0);
     float falloff = -2.0 / float(u_radius * u_radius);
-    for (int k = -u_radius; k <= u_radius; ++k) {
+    for (int k = -RADIUS; k <= RADIUS; ++k) {
         ivec2 q = p + k * u_axis;
         if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
         if (texelFetch(u_source, q, 0).a <= 0.0) continue;

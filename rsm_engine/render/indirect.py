@@ -248,12 +248,16 @@ def denoise(device: Device, frame: Frame, gbuffer: GBuffer, source: Target, name
         if pixel_list is None and SHARE_FILTER:
             visibility = _filter_share(device, frame, gbuffer, source, scale)
             defines["SHARE_FILTERED"] = 1
+    wide = GRID_WIDE_PERIOD if scale > 1 else 0
+    outer = near_outer(source.size[1], frame.settings.small_frame_boost)
+    narrow = list_narrow(frame) if pixel_list is not None else 0.0
+    # The branches no pixel of this draw takes, compiled out (llvmpipe runs a branch's
+    # body for a whole block of pixels, taken or not): the same frame, bit for bit.
+    defines.update(({"WIDE_WINDOW": 1} if wide else {}), **({"NARROW_FIT": 1} if narrow else {}),
+                   **({"NEAR_TEST": 1} if scale > 1 and outer != 0.5 else {}))
     program = device.programs.get("fullscreen.vert", "denoise.frag", **defines, **STUDY_DEFINES)
-    set_uniforms(program, u_scale=scale, u_period=period(scale),
-                 u_wide_period=GRID_WIDE_PERIOD if scale > 1 else 0,
-                 u_wide_share=GRID_WIDE_SHARE,
-                 u_near_outer=near_outer(source.size[1], frame.settings.small_frame_boost),
-                 u_list_narrow=list_narrow(frame) if pixel_list is not None else 0.0,
+    set_uniforms(program, u_scale=scale, u_period=period(scale), u_wide_period=wide,
+                 u_wide_share=GRID_WIDE_SHARE, u_near_outer=outer, u_list_narrow=narrow,
                  **footprint(frame))
     device.targets.draw_fullscreen(
         program, out, u_source=source.textures[0], u_visibility=visibility,
@@ -286,8 +290,8 @@ def share_radius(rows: int) -> int:
 def _filter_share(device, frame, gbuffer, source: Target, scale):
     """The marched samples' light (all, visible) of ``source`` averaged over the share's
     wider window, along x and then y; returns the texture."""
-    program = device.programs.get("fullscreen.vert", "share_filter.frag")
     radius = share_radius(source.size[1])
+    program = device.programs.get("fullscreen.vert", "share_filter.frag", RADIUS=radius)
     set_uniforms(program, u_scale=scale, u_radius=radius,
                  u_reach=GRID_WIDE_SHARE * frame.size[1] * radius / 3.0, **footprint(frame))
     marched = source.textures[1]

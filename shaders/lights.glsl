@@ -63,10 +63,14 @@ uniform float u_spot_radius;  // a spot's Radius where it shades as a disc (else
 // light_intensity at distance dist: a spot with a Radius has its cone averaged over the
 // emitter's disc, as the direct light takes it (direct.frag), so the bounce's flux has the
 // same soft cone edge.
+// With LIGHT_TYPE (a program of one light's), only a spot with SPOT_DISC (u_spot_radius
+// > 0) compiles the disc in: llvmpipe runs the branch's body whether or not it is taken.
 vec3 light_intensity_at(vec3 w, float dist) {
+#if !defined(LIGHT_TYPE) || defined(SPOT_DISC)
     if (u_light_type == LIGHT_SPOT && u_spot_radius > 0.0)
         return u_light_intensity * spot_mask_over_disc(dot(w, u_light_dir),
                                                        u_spot_radius / max(dist, 1e-12));
+#endif
     return light_intensity(w);
 }
 

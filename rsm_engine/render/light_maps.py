@@ -132,7 +132,9 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
                                   **frame.material_define(), **frame.surface_define(),
                                   **(emitter_define(light) if polygon else {}),
-                                  LIGHT_TYPE=LIGHT_TYPE_IDS[light.type])
+                                  LIGHT_TYPE=LIGHT_TYPE_IDS[light.type],
+                                  **({"SPOT_DISC": 1} if light.type == "SPOT"
+                                     and emitter(light) != "POINT" else {}))
     if polygon:
         emitted = emitter_uniforms(light)
         set_uniforms(program, **{k: emitted[k] for k in

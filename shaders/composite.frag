@@ -115,6 +115,12 @@ void write_passes(SurfaceSample s, vec3 direct, vec3 unshadowed, vec3 irradiance
 #endif
 }
 
+#ifdef SAMPLE_OWN_GATHER
+uniform sampler2D u_sample_bounce;      // the sample's own gather (sample_gather.py)
+#ifdef SAMPLE_OWN_SHARE
+uniform sampler2D u_sample_visibility;  // and its marched samples' light (all, visible)
+#endif
+#endif
 #ifdef SAMPLE_LIST
 // The grid's bounce interpolated at the sample's own position, by the interpolation
 // mask's rule (interpolation_mask.frag) tested against the sample's own point and normal;
@@ -189,6 +195,17 @@ void main() {
     bool own = false;
 #else
     bool own = s.hit && own_irradiance(ivec2(pixel), s, irradiance);
+#endif
+#ifdef SAMPLE_OWN_GATHER  // the study switch sample_gather.py: where the sample has its own
+    vec4 ob = texelFetch(u_sample_bounce, ivec2(pixel), 0);
+    if (s.hit && ob.a > 0.0) {
+        irradiance = ob.rgb;
+#ifdef SAMPLE_OWN_SHARE  // voxel occlusion: times its marched samples' visible share
+        vec2 v = texelFetch(u_sample_visibility, ivec2(pixel), 0).xy;
+        irradiance *= v.x > 0.0 ? v.y / v.x : 1.0;
+#endif
+        own = true;
+    }
 #endif
     if (s.hit && !own) irradiance = irradiance_at(bounce_source(ivec2(pixel), s), recomputed);
 #else

@@ -98,6 +98,13 @@ layout(location = 0) out vec4 out_irradiance;
 // same shift in both, so the same sample set, and walls lit by the bounce showed vertical
 // stripes (structure 0.0135 -> 0.0074 on a point-lit wall at 320x240, docs/design.md).
 uniform bool u_pixel_shift;
+#ifdef FILM_RECEIVER  // the study switch sample_gather.py: film sample k is the receiver
+#include "normal_code.glsl"
+uniform sampler2D f_geometry;
+uniform mat3 u_camera_origins;
+uniform mat3 u_camera_rays;
+uniform vec2 u_sample_offset;
+#endif
 
 vec2 pixel_shift(ivec2 p) {
     if (!u_pixel_shift) return u_set_shift[(p.x & 3) + 4 * (p.y & 3)];
@@ -211,8 +218,19 @@ void main() {
         write_nothing();
         return;
     }
+#ifdef FILM_RECEIVER
+    vec2 fg = texelFetch(f_geometry, px, 0).xy;
+    if (fg.x == 0.0) {
+        write_nothing();
+        return;
+    }
+    vec3 w3 = vec3(1.0, vec2(px) + 0.5 + u_sample_offset);
+    x = u_camera_origins * w3 + fg.x * (u_camera_rays * w3);
+    n = unpack_normal(fg.y);
+#else
     x = texelFetch(g_position, px, 0).xyz;
     n = n4.xyz;
+#endif
     clip_x = u_camera_view_proj * vec4(x, 1.0);
     depth_x = dot(x - u_camera_pos, u_camera_forward);
     vec2 shift = pixel_shift(pattern_px);

@@ -16,6 +16,7 @@ from .edges import GLOSSY_SAMPLE_ATTACHMENT
 from .frame import AUX_PASSES, LIGHT_ATTACHMENTS, glossy_attachment
 from .light_maps import read_texture
 from .passes import PASS_BY_NAME
+from . import sample_gather
 from .targets import set_uniforms
 from .uniforms import footprint
 
@@ -71,7 +72,10 @@ def composite_samples(device: Device, frame: Frame, gbuffer: GBuffer,
                       samples: FilmSamples, edges: EdgeList) -> Target:
     """The composite at the film's extra samples of the edge pixels, laid out as their
     list (edges.EdgeList), with the attachments of the frame's composite."""
+    own = sample_gather.bounces()  # the study switch's (sample_gather.py), empty when off
     program = _program(device, frame, accumulators, interpolation, SAMPLE_LIST=1,
+                       **({"SAMPLE_OWN_GATHER": 1} if own else {}),
+                       **({"SAMPLE_OWN_SHARE": 1} if own and frame.occlusion == "VOXELS" else {}),
                        **STUDY_DEFINES)
     set_uniforms(program, **gbuffer.camera, **footprint(frame))
     out = edges.target(device, f"film_composite_{len(_outputs(frame))}", _outputs(frame))
@@ -82,8 +86,13 @@ def composite_samples(device: Device, frame: Frame, gbuffer: GBuffer,
                     **_light_textures(frame, edges.direct, GLOSSY_SAMPLE_ATTACHMENT))
     for k in range(1, frame.film.samples):
         set_uniforms(program, u_tile_row=edges.tile_row(k), u_sample_offset=frame.film.offsets[k])
+        if own:
+            textures.update(u_sample_bounce=own[k].textures[0],
+                            u_sample_visibility=own[k].textures[-1])
+        bound = dict(textures, **samples.textures(k))
         with edges.tile(out, k):
-            device.targets.draw_fullscreen(program, out, **textures, **samples.textures(k))
+            device.targets.draw_fullscreen(
+                program, out, **(sample_gather.used(program, bound) if own else bound))
     return out
 
 

@@ -9,13 +9,13 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
-import moderngl
 import numpy as np
 
-from . import light_maps, light_tree, off_plane, pixel_list
+from . import light_maps, light_tree, off_plane, pixel_list, sample_gather
+from .pixel_list import scatter
 from .frame import MAX_MARCH_GROUPS, SMALL_FRAME_GROUPS
 from .sampling import set_shifts
-from .targets import additive, bind_textures, set_uniforms
+from .targets import additive, set_uniforms
 from .uniforms import cube_define, footprint, light_uniforms
 
 if TYPE_CHECKING:
@@ -152,6 +152,7 @@ def _gather_pass(device, frame, define, uniforms, textures, accumulators, interp
         set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=True)
         device.targets.draw_fullscreen(program, pixel_list.values, **textures,
                                        u_pixel_list=pixel_list.slots.textures[0])
+        sample_gather.gather(device, frame, define, contact, uniforms, textures)
 
 
 def _gather_uniforms(frame, gbuffer, maps) -> dict:
@@ -229,6 +230,7 @@ def denoise_indirect(device: Device, frame: Frame, gbuffer: GBuffer,
     full = accumulators.full
     if interpolation.pixel_list is not None:
         full = _denoise_list(device, frame, gbuffer, interpolation.pixel_list, full)
+        sample_gather.scatter(device, frame)
     grid = denoise(device, frame, gbuffer, accumulators.grid, "indirect_grid_denoised",
                    frame.grid_scale)
     return replace(accumulators, full=full, grid=grid)
@@ -313,23 +315,8 @@ def _denoise_list(device, frame, gbuffer, pixel_list: PixelList, full: Target) -
     """The listed pixels' gathers, put back in the frame, filtered there as a dense pass
     over the list (a full-frame pass would shade every pixel for a few percent of them)
     and put back again, in a target of their own that the composite reads only there."""
-    _scatter(device, frame, pixel_list, pixel_list.values, full)
+    scatter(device, frame.size, pixel_list, pixel_list.values, full)
     denoised = denoise(device, frame, gbuffer, full, "list_denoised", 1, pixel_list)
     out = device.targets.target("indirect_full_denoised", frame.size, [(4, "f4")])
-    _scatter(device, frame, pixel_list, denoised, out)
+    scatter(device, frame.size, pixel_list, denoised, out)
     return out
-
-
-def _scatter(device, frame, pixel_list: PixelList, values: Target, into: Target):
-    """Put values laid out as the compact list back at their pixels in the frame (and the
-    marched samples' light where both have it)."""
-    both = len(values.textures) > 1 and len(into.textures) > 1
-    program = device.programs.get("scatter.vert", "scatter.frag",
-                                  **({"VISIBILITY": 1} if both else {}))
-    set_uniforms(program, u_target_size=np.array(frame.size, float))
-    bind_textures(program, u_values=values.textures[0],
-                  u_visibility=values.textures[1] if both else None)
-    into.fbo.use()
-    vao = device.geometry.frame_vertex_array(
-        program, [(pixel_list.points, "2f 2f", "in_pixel", "in_slot")])
-    vao.render(moderngl.POINTS, vertices=pixel_list.count)

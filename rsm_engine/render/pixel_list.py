@@ -6,7 +6,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import moderngl
 import numpy as np
+
+from .targets import bind_textures, set_uniforms
 
 if TYPE_CHECKING:
     from .frame import Device
@@ -67,3 +70,18 @@ def build(device: Device, marked: np.ndarray, name: str) -> PixelList | None:
     points = device.geometry.frame_buffer(
         np.stack([cols, rows, slot_x, slot_y], axis=1).astype(np.float32).tobytes())
     return PixelList(count, slots, points)
+
+
+def scatter(device: Device, size, listed, values: Target, into: Target):
+    """Put values laid out as the compact list ``listed`` back at their pixels in ``into``,
+    a target of the frame's ``size`` (and the marched samples' light where both have it)."""
+    both = len(values.textures) > 1 and len(into.textures) > 1
+    program = device.programs.get("scatter.vert", "scatter.frag",
+                                  **({"VISIBILITY": 1} if both else {}))
+    set_uniforms(program, u_target_size=np.array(size, float))
+    bind_textures(program, u_values=values.textures[0],
+                  u_visibility=values.textures[1] if both else None)
+    into.fbo.use()
+    vao = device.geometry.frame_vertex_array(
+        program, [(listed.points, "2f 2f", "in_pixel", "in_slot")])
+    vao.render(moderngl.POINTS, vertices=listed.count)

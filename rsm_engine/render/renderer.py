@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 
 import moderngl
 
-from . import composite, direct, film_resolve, gl, indirect
+from . import composite, direct, film_resolve, gl, indirect, sample_gather
 from .edges import edge_list
 from .emitter_views import PREFIX as EMITTER_PREFIX
 from .emitter_views import render_emitter_views, uses_emitter_views
@@ -188,6 +188,7 @@ class _FrameRun:
             interpolation = (indirect.interpolation_mask(device, frame, gbuffer,
                                                          accumulators.grid)
                              if frame.interpolate else None)
+            sample_gather.prepare(device, frame, gbuffer, interpolation, samples)
         debug_light = (next((light for light in frame.lights if light.cast_shadow), None)
                        if self.debug_views() else None)
         kept = _KeptShadows(device, frame.film is not None)
@@ -214,6 +215,7 @@ class _FrameRun:
             sample_passes = (composite.composite_samples(device, frame, gbuffer, accumulators,
                                                          interpolation, samples, edges)
                              if edges is not None else None)
+            sample_gather.release()
         with self.stage("Readback", 1.0):
             resolved = resolved_light = None
             if frame.film is not None:

@@ -1,11 +1,12 @@
-"""The bounce at the film's extra samples (composite.frag, SAMPLE_LIST): each takes the
+"""The bounce at the film's extra samples (composite.frag, SAMPLE_LIST): at a listed pixel a
+sample off the centre's surface gathers its own (sample_gather.py); elsewhere each takes the
 coarse grid's bounce interpolated at its own point where the grid serves it there, not a
 neighbouring pixel centre's."""
 import numpy as np
 import pytest
 
 from rsm_engine.render import Instance, Material, Settings
-from rsm_engine.render import composite
+from rsm_engine.render import composite, sample_gather
 from tests.core.helpers import fast_settings, plane_scene, quad, sun
 
 N = 64  # the top camera spans 4 m over N px
@@ -39,13 +40,18 @@ def settings() -> Settings:
                          indirect_downscale=2, small_frame_boost=False, samples=256)
 
 
-@pytest.mark.parametrize("rule, bound", [("own", 0.015), ("neighbour", None)])
+@pytest.mark.parametrize("rule, bound", [("gathered", 0.015), ("grid", 0.015),
+                                         ("neighbour", None)])
 def test_edge_samples_take_the_bounce_at_their_own_point(renderer, monkeypatch, rule, bound):
     """Over the strip's pixels the bounce is the floor's where their window sees it: the
     indirect light over the bare floor's, against the direct light's (the floor's share),
-    is within 1.5% of 1 (0.8% measured). With each sample's bounce taken from the
-    neighbouring centre on the floor, a pixel nearer the wall, it is 2.9% too bright."""
+    is within 1.5% of 1: 1.4% measured with the samples on the floor gathering their own
+    (the strip's pixels are listed), 0.8% with the grid's bounce at their points instead.
+    With each sample's bounce taken from the neighbouring centre on the floor, a pixel
+    nearer the wall, it is 2.9% too bright."""
     bare = renderer.render(strip_scene(False), settings()).passes
+    if rule != "gathered":
+        monkeypatch.setattr(sample_gather, "ENABLED", False)
     if rule == "neighbour":
         monkeypatch.setitem(composite.STUDY_DEFINES, "NEIGHBOUR_BOUNCE", 1)
     passes = renderer.render(strip_scene(True), settings()).passes

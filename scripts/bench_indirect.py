@@ -54,13 +54,14 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rsm_engine.render import Settings  # noqa: E402
-from rsm_engine.render import indirect, light_maps, light_tree, off_plane, voxels  # noqa: E402
+from rsm_engine.render import (indirect, light_maps, light_tree, off_plane,  # noqa: E402
+                              sample_gather, voxels)
 from rsm_engine.render.demo_scene import cornell_box  # noqa: E402
 from rsm_engine.render.renderer import Renderer  # noqa: E402
 from tests.devkit import bounce_scenes  # noqa: E402
 
 BEFORE = dict(THREE_VALID=1, ONE_FORM_SHIFT=1, LEGACY_TRIG=1, CLAMPED_COSINE=1, ON_AXIS_DISC=1,
-              BOX_LIST=1, NORMAL_BLIND=1, OFF_PLANE_OFF=1)
+              BOX_LIST=1, NORMAL_BLIND=1, OFF_PLANE_OFF=1, NO_SAMPLE_GATHER=1)
 BOUNCE_STAGES = ("Interpolation", "Indirect", "Denoise")
 SCENES = {"cornell": cornell_box, "halo_room": lambda size: bounce_scenes.halo_room(size)[0],
           "sun_room": lambda size: bounce_scenes.sun_room(size)[0]}
@@ -78,6 +79,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
                                         TAP_COS_NONE=0.95)),
     "now, denoise blind to normals": ({}, dict(NORMAL_BLIND=1)),
     "now, no contact test": ({}, dict(NO_CONTACT=1)),
+    "now, film samples without their own gather": ({}, dict(NO_SAMPLE_GATHER=1)),
     "now, contact test on the grid too": ({}, dict(CONTACT_GRID=1)),
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
@@ -115,6 +117,8 @@ def render(renderer, scene, size, settings, defines):
     off_plane.MIN_SHARE = 0.0 if "OFF_PLANE_ANY" in defines else share
     rows = indirect.LIST_NARROW_ROWS
     indirect.LIST_NARROW_ROWS = 1 << 30 if "LIST_NARROW_ANY" in defines else rows
+    own = sample_gather.ENABLED
+    sample_gather.ENABLED = own and "NO_SAMPLE_GATHER" not in defines
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -127,6 +131,7 @@ def render(renderer, scene, size, settings, defines):
         off_plane.ENABLED, off_plane.MIN_SHARE = plane, share
         indirect.LIST_NARROW_ROWS = rows
         voxels.INWARD, indirect.VOXEL_PUSH = reach
+        sample_gather.ENABLED = own
 
 
 def bench_scene(renderer, name, size, repeat, variants=VARIANTS):

@@ -117,6 +117,8 @@ void write_passes(SurfaceSample s, vec3 direct, vec3 unshadowed, vec3 irradiance
 
 #ifdef SAMPLE_OWN_GATHER
 uniform sampler2D u_sample_bounce;      // the sample's own gather (sample_gather.py)
+uniform sampler2D u_sample_mask;        // 8 bits a pixel: the samples that have one
+uniform int u_sample_bit;               // this sample's bit (0: it has none)
 #ifdef SAMPLE_OWN_SHARE
 uniform sampler2D u_sample_visibility;  // and its marched samples' light (all, visible)
 #endif
@@ -196,10 +198,10 @@ void main() {
 #else
     bool own = s.hit && own_irradiance(ivec2(pixel), s, irradiance);
 #endif
-#ifdef SAMPLE_OWN_GATHER  // the study switch sample_gather.py: where the sample has its own
-    vec4 ob = texelFetch(u_sample_bounce, ivec2(pixel), 0);
-    if (s.hit && ob.a > 0.0) {
-        irradiance = ob.rgb;
+#ifdef SAMPLE_OWN_GATHER  // sample_gather.py: a sample off a listed centre's surface, its own
+    int bits = s.hit ? int(texelFetch(u_sample_mask, ivec2(pixel), 0).r * 255.0 + 0.5) : 0;
+    if ((bits & u_sample_bit) != 0) {
+        irradiance = texelFetch(u_sample_bounce, ivec2(pixel), 0).rgb;
 #ifdef SAMPLE_OWN_SHARE  // voxel occlusion: times its marched samples' visible share
         vec2 v = texelFetch(u_sample_visibility, ivec2(pixel), 0).xy;
         irradiance *= v.x > 0.0 ? v.y / v.x : 1.0;

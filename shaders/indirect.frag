@@ -98,7 +98,7 @@ layout(location = 0) out vec4 out_irradiance;
 // same shift in both, so the same sample set, and walls lit by the bounce showed vertical
 // stripes (structure 0.0135 -> 0.0074 on a point-lit wall at 320x240, docs/design.md).
 uniform bool u_pixel_shift;
-#ifdef FILM_RECEIVER  // the study switch sample_gather.py: film sample k is the receiver
+#ifdef FILM_RECEIVER  // sample_gather.py: the receiver is the listed pixel's film sample
 #include "normal_code.glsl"
 uniform sampler2D f_geometry;
 uniform mat3 u_camera_origins;

@@ -86,9 +86,12 @@ def composite_samples(device: Device, frame: Frame, gbuffer: GBuffer,
                     **_light_textures(frame, edges.direct, GLOSSY_SAMPLE_ATTACHMENT))
     for k in range(1, frame.film.samples):
         set_uniforms(program, u_tile_row=edges.tile_row(k), u_sample_offset=frame.film.offsets[k])
-        if own:
-            textures.update(u_sample_bounce=own[k].textures[0],
-                            u_sample_visibility=own[k].textures[-1])
+        if own:  # sample k's bit of the mask, none for a sample without a list
+            bounce = own.get(k, next(iter(own.values())))
+            set_uniforms(program, u_sample_bit=(1 << (k - 1)) if k in own else 0)
+            textures.update(u_sample_bounce=bounce.textures[0],
+                            u_sample_visibility=bounce.textures[-1],
+                            u_sample_mask=sample_gather.mask().textures[0])
         bound = dict(textures, **samples.textures(k))
         with edges.tile(out, k):
             device.targets.draw_fullscreen(

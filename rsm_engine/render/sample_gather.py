@@ -51,9 +51,13 @@ def prepare(device, frame, gbuffer, interpolation, samples):
     mask.fbo.clear()
     lists.scatter(device, frame.size, listed, mask_list, mask)
     bits = np.asarray(mask.read(0, 1, "f1")[..., 0], np.uint8)
-    _state.update(samples=samples, lists={}, listed=listed.count)
+    _state.update(samples=samples, lists={}, listed=listed.count, mask=mask)
+    rows, cols = np.nonzero(bits)  # the few marked pixels, then each sample's among them
     for k in ks:
-        one = lists.build(device, (bits >> (k - 1)) & 1 > 0, f"sample_list_{k}")
+        marked = np.zeros(bits.shape, bool)
+        pick = (bits[rows, cols] >> (k - 1)) & 1 > 0
+        marked[rows[pick], cols[pick]] = True
+        one = lists.build(device, marked, f"sample_list_{k}")
         if one is None:
             continue
         values = device.targets.target(f"sample_values_{k}", one.size, frame.gather_formats())
@@ -78,17 +82,15 @@ def gather(device, frame, define, contact, uniforms, textures):
 
 def scatter(device, frame):
     """The samples' bounces put back at their pixels, one frame-sized target each."""
-    if "lists" not in _state:
+    if not _state.get("lists"):
         return
     bounces = {}
-    # the gathers' formats: a fragment that writes no output leaves its attachment undefined
+    # The gathers' formats (a fragment that writes no output leaves its attachment
+    # undefined); not cleared: the composite reads them only where the mask's bit is set.
     formats = frame.gather_formats()
-    for k in range(1, frame.film.samples):  # cleared where a sample has no list
+    for k, (one, values) in _state["lists"].items():
         target = device.targets.target(f"sample_bounce_{k}", frame.size, formats)
-        target.fbo.clear()
-        if k in _state["lists"]:
-            one, values = _state["lists"][k]
-            lists.scatter(device, frame.size, one, values, target)
+        lists.scatter(device, frame.size, one, values, target)
         bounces[k] = target
     _state["bounces"] = bounces
 
@@ -105,6 +107,12 @@ def release():
 
 
 def bounces() -> dict:
-    """{k: frame-sized target of sample k's own bounce}, empty where off."""
+    """{k: frame-sized target of sample k's own bounce where its mask bit is set}, empty
+    where off or where no sample has one."""
     return _state.get("bounces", {}) if ENABLED else {}
+
+
+def mask():
+    """The frame's mask (bit k - 1: sample k has its own bounce), with bounces()."""
+    return _state["mask"]
 

@@ -82,9 +82,15 @@ bool kept(vec3 p) {
 float floating_height(ivec2 lo, ivec2 hi, vec3 p);
 
 #ifdef LAYER_CHANCE
+#ifndef CHANCE_APART
+#define CHANCE_APART 0.0
+#endif
 // a fixed uniform number in (0, 1) per cluster
 float cluster_hash(ivec2 p) {
     uint h = uint(p.x) * 0x8da6b343u ^ uint(p.y) * 0xd8163841u;
+#ifdef CHANCE_SEED  // study: another fixed pattern of coins
+    h += uint(CHANCE_SEED) * 0x9e3779b9u;
+#endif
     h = (h ^ (h >> 16)) * 0x7feb352du;
     h = (h ^ (h >> 15)) * 0x846ca68bu;
     return (float((h ^ (h >> 16)) >> 8) + 0.5) * (1.0 / 16777216.0);
@@ -127,24 +133,33 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     }
     split = true;
     layer_b = false;
-    float mine = 0.0, all = 0.0;
+    float mine = 0.0, all = 0.0, apart = 0.0;
     for (int y = lo.y; y < hi.y; ++y) {
         for (int x = lo.x; x < hi.x; ++x) {
             vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
             if (n4.w == 0.0) continue;
             vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
             all += f.r + f.g + f.b;
-            if (kept(texelFetch(u_position, ivec2(x, y), 0).xyz)) mine += f.r + f.g + f.b;
+            vec3 p = texelFetch(u_position, ivec2(x, y), 0).xyz;
+            if (kept(p)) mine += f.r + f.g + f.b;
+#ifdef CHANCE_APART
+            else apart = max(apart, abs(dot(ref_n, p - ref_p)));
+#endif
         }
     }
     // the layer with most of the flux; an even split (two texels each of a pole's edge and
     // the floor) goes either way by the cluster's parity
     ivec2 c = ivec2(gl_FragCoord.xy);
+    float chance = ((c.x + c.y) & 1) == 0 ? 0.499 : 0.501;
 #ifdef LAYER_CHANCE
-    layer_b = mine < all * cluster_hash(c);
-#else
-    layer_b = mine < all * (((c.x + c.y) & 1) == 0 ? 0.499 : 0.501);
+    // By chance only where the other layer lies more than CHANCE_APART member sizes off the
+    // brightest's plane (a sphere's or pole's edge and the floor far behind it): nearer (the
+    // pole's foot and the floor just behind it, which light the floor beside the foot from a
+    // few cm) one coin moved a visible blotch of light there (docs/design.md "The 512 level's
+    // layer by chance, where its layers lie apart").
+    if (apart > CHANCE_APART * ref_size) chance = cluster_hash(c);
 #endif
+    layer_b = mine < all * chance;
 }
 #endif
 

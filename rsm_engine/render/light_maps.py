@@ -48,13 +48,18 @@ NORMAL_SPREAD = ("rsm_local", "rsm_mid", "rsm_global")
 # a study may add SPLIT_FLOAT, the float that splits in member sizes (1; "The pole's foot")
 LAYERS = {"LAYERS": 1, "LAYER_PLANE": 2.0}
 LAYER_LEVELS = ("rsm_local", "rsm_mid", "rsm_global")  # the levels LAYERS applies to
-# Study switch, off: the levels whose several-layer clusters take a layer with the chance
-# of its share of the flux (a fixed hash, the same every frame), not the one with most of
-# it. The global level's majority rule gives a thin pole's whole flux to the floor behind
-# it ("Where a rolled pole's light goes", docs/design.md); ("rsm_global",) keeps it on
-# average, a gain with light_views.MAP_ROLL 0.1 only, and adds to the sun room ceiling's
-# structure (0.0093 -> 0.0111 unrolled, 0.0118 -> 0.0134 rolled; target 0.01).
-LAYER_CHANCE = ()
+# The levels whose several-layer clusters take a layer with the chance of its share of the
+# flux (a fixed hash, the same every frame), not the one with most of it, where the other
+# layer lies more than CHANCE_APART of the brightest member's sizes off its plane (nearer:
+# the majority, as before). On the 512 level: the band under shadow shapes' orange sphere
+# 0.95x -> 0.99x Cycles', shadow shapes 0.080 -> 0.071, spheres area 0.058 -> 0.056 (docs/
+# design.md "The 512 level's layer by chance, where its layers lie apart"); by chance also
+# where they lie near, the floor beside the pole's foot took a coin's blotch (0.084). The
+# global level stays on the majority ("Where a rolled pole's light goes": ("rsm_global",)
+# adds to the sun room ceiling's structure, 0.0093 -> 0.0111 unrolled; target 0.01).
+LAYER_CHANCE = ("rsm_local",)
+CHANCE_APART = 3.0
+CHANCE_DEFINES = {}  # study defines for the chance levels' reduce (CHANCE_SEED: other coins)
 SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
 
 
@@ -208,7 +213,8 @@ def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
                                           **({"NORMAL_SPREAD": 1, "SPREAD_AREAS": float(SPREAD_AREAS)}
                                              if name in NORMAL_SPREAD else {}),
                                           **(LAYERS if name in LAYER_LEVELS else {}),
-                                          **({"LAYER_CHANCE": 1} if name in LAYER_CHANCE else {}))
+                                          **({"LAYER_CHANCE": 1, "CHANCE_APART": float(CHANCE_APART),
+                                             **CHANCE_DEFINES} if name in LAYER_CHANCE else {}))
             set_uniforms(program, u_coarse_size=edge)
             device.targets.draw_fullscreen(program, reduced, u_position=source.textures[0],
                                            u_normal=source.textures[1],

@@ -21,8 +21,11 @@ off, "now, no contact test"; indirect.CONTACT_ON_GRID on, "now, contact test on 
 too"), the march letting grazes of the grid's rounding through (the
 study switch VOXEL_GRAZES: "now, grazes pass"), the voxels' reach before it was centred on
 the surfaces (voxels.INWARD 0, indirect.VOXEL_PUSH 1: "now, voxels' reach as before");
-"now, list's 3x3 on every frame" runs the listed pixels' 3x3 fit (indirect.LIST_NARROW, on
-small frames only) on every frame, an upper bound of its cost. "now, light tree" is the
+"now, majority layer on the 512 level" takes the layer of most flux in every several-layer
+cluster of the bounce map (light_maps.LAYER_CHANCE without "rsm_local": the reduce's cost of
+the chance; "Light maps" is that stage, all lights). "now, list's 3x3 on every frame" runs
+the listed pixels' 3x3 fit (indirect.LIST_NARROW, on small frames only) on every frame, an
+upper bound of its cost. "now, light tree" is the
 study switch light_tree.ENABLED on, "now, uniform global samples" off_plane.ENABLED off (the
 global samples off the dominant plane, which the bench's rooms do not use: their plane holds
 under off_plane.MIN_SHARE of the lit cells),
@@ -90,6 +93,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, as on day 2": ({}, dict(MARCH_PER_SAMPLE=1, MARCH_LOCKSTEP=1, SCREEN_TEST_KEPT=1)),
     "now, list's 3x3 on every frame": ({}, dict(LIST_NARROW_ANY=1)),
     "now, voxels' reach as before": ({}, dict(OLD_REACH=1)),
+    "now, majority layer on the 512 level": ({}, dict(MAJORITY_LOCAL=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
 }
@@ -115,6 +119,9 @@ def render(renderer, scene, size, settings, defines):
     off_plane.MIN_SHARE = 0.0 if "OFF_PLANE_ANY" in defines else share
     rows = indirect.LIST_NARROW_ROWS
     indirect.LIST_NARROW_ROWS = 1 << 30 if "LIST_NARROW_ANY" in defines else rows
+    chance = light_maps.LAYER_CHANCE
+    if "MAJORITY_LOCAL" in defines:
+        light_maps.LAYER_CHANCE = tuple(v for v in chance if v != "rsm_local")
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -127,6 +134,7 @@ def render(renderer, scene, size, settings, defines):
         off_plane.ENABLED, off_plane.MIN_SHARE = plane, share
         indirect.LIST_NARROW_ROWS = rows
         voxels.INWARD, indirect.VOXEL_PUSH = reach
+        light_maps.LAYER_CHANCE = chance
 
 
 def bench_scene(renderer, name, size, repeat, variants=VARIANTS):
@@ -146,8 +154,8 @@ def bench_scene(renderer, name, size, repeat, variants=VARIANTS):
 
 
 def table(name, size, best, build, memory):
-    head = ["variant", *BOUNCE_STAGES, "Voxels (kept)", "bounce ms", "bounce / before",
-            "frame ms"]
+    head = ["variant", *BOUNCE_STAGES, "Voxels (kept)", "Light maps", "bounce ms",
+            "bounce / before", "frame ms"]
     lines = [f"**{name}**, {size[0]}x{size[1]}: the voxel grid built in {build * 1000:.0f} ms "
              f"in the first frame ({memory / 2**20:.1f} MB), kept in later ones", "",
              "| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
@@ -155,7 +163,9 @@ def table(name, size, best, build, memory):
     for variant, stages in best.items():
         bounce = sum(stages.get(s, 0.0) for s in BOUNCE_STAGES)
         cells = [f"{stages.get(s, 0.0) * 1000:.0f}" for s in BOUNCE_STAGES]
-        cells += [f"{stages.get('Voxels', 0.0) * 1000:.0f}", f"{bounce * 1000:.0f}",
+        maps = sum(t for s, t in stages.items() if s.startswith("Light maps"))
+        cells += [f"{stages.get('Voxels', 0.0) * 1000:.0f}", f"{maps * 1000:.0f}",
+                  f"{bounce * 1000:.0f}",
                   f"{bounce / base:.2f}", f"{sum(stages.values()) * 1000:.0f}"]
         lines.append(f"| {variant} | " + " | ".join(cells) + " |")
     return lines

@@ -67,9 +67,9 @@ vec3 mean_normal(vec4 n4) {
 // its base). Which layer wins flips along a silhouette with the rows' phases. (Each layer
 // with the chance of its share of the flux would move no light on average, but its
 // per-cluster noise broke the sun room ceiling's structure target: 0.0103, docs/design.md;
-// LAYER_CHANCE is that rule, a study switch per level (light_maps.LAYER_CHANCE): the global
-// level's majority rule gives a thin pole's whole flux to the floor behind it, "Where a
-// rolled pole's light goes".)
+// LAYER_CHANCE is that rule per level (light_maps.LAYER_CHANCE), on for the 512 level where
+// the layers lie CHANCE_APART sizes apart (below); the global level's majority rule gives a
+// thin pole's whole flux to the floor behind it, "Where a rolled pole's light goes".)
 vec3 ref_p, ref_n;
 float ref_size;
 bool layer_b = false;  // the members kept: false the brightest's layer, true the others

@@ -229,6 +229,9 @@ void main() {
 #ifdef NORMAL_SPREAD
     float L = length(mean);
     float a = L >= 1.0 - 1e-5 ? 0.0 : wrap_of(L);
+#ifdef WRAP_MAX
+    a = min(a, WRAP_MAX);
+#endif
     float scale = 1.0 / ((1.0 + a) * (1.0 + a));
     vec4 spread = vec4(mean * (scale / max(L, 1e-12)), 1.0 + a * scale);
     // Only a cluster on one surface has a spread of normals: where its mean position

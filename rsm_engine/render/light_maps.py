@@ -59,6 +59,7 @@ LAYER_LEVELS = ("rsm_local", "rsm_mid", "rsm_global")  # the levels LAYERS appli
 # adds to the sun room ceiling's structure, 0.0093 -> 0.0111 unrolled; target 0.01).
 LAYER_CHANCE = ("rsm_local",)
 CHANCE_APART = 3.0
+STUDY_DEFINES = {}  # study: {level name: {define: value}} for its reduce
 CHANCE_DEFINES = {}  # study defines for the chance levels' reduce (CHANCE_SEED: other coins)
 SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
 
@@ -214,7 +215,8 @@ def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
                                              if name in NORMAL_SPREAD else {}),
                                           **(LAYERS if name in LAYER_LEVELS else {}),
                                           **({"LAYER_CHANCE": 1, "CHANCE_APART": float(CHANCE_APART),
-                                             **CHANCE_DEFINES} if name in LAYER_CHANCE else {}))
+                                             **CHANCE_DEFINES} if name in LAYER_CHANCE else {}),
+                                          **(STUDY_DEFINES.get(name, {})))
             set_uniforms(program, u_coarse_size=edge)
             device.targets.draw_fullscreen(program, reduced, u_position=source.textures[0],
                                            u_normal=source.textures[1],

@@ -74,6 +74,7 @@ vec3 ref_p, ref_n;
 float ref_size;
 bool layer_b = false;  // the members kept: false the brightest's layer, true the others
 bool split = false;    // whether the cluster is several layers
+bool by_chance = false;  // whether its layer was taken by chance (LAYER_CHANCE)
 
 bool kept(vec3 p) {
     return !split || (abs(dot(ref_n, p - ref_p)) > LAYER_PLANE * ref_size) == layer_b;
@@ -157,7 +158,8 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     // pole's foot and the floor just behind it, which light the floor beside the foot from a
     // few cm) one coin moved a visible blotch of light there (docs/design.md "The 512 level's
     // layer by chance, where its layers lie apart").
-    if (apart > CHANCE_APART * ref_size) chance = cluster_hash(c);
+    by_chance = apart > CHANCE_APART * ref_size;
+    if (by_chance) chance = cluster_hash(c);
 #endif
     layer_b = mine < all * chance;
 }
@@ -190,7 +192,7 @@ void main() {
 #ifdef LAYERS
     choose_layer(lo, hi);
 #endif
-    vec3 flux = vec3(0.0);
+    vec3 flux = vec3(0.0), kept_flux = vec3(0.0);
     float area = 0.0;
     // Flux-weighted sums, and plain ones for a cluster that receives no light (it emits
     // nothing then, but its position and normal still describe the surface).
@@ -207,6 +209,7 @@ void main() {
             flux += f;
 #ifdef LAYERS
             if (!kept(p4.xyz)) continue;
+            kept_flux += f;
 #endif
             float w = f.r + f.g + f.b;
             area += p4.w;
@@ -245,6 +248,14 @@ void main() {
                      clamp(2.0 - floating / max(SPREAD_AREAS * member, 1e-30), 0.0, 1.0));
 #else
     out_normal = vec4(mean, 1.0);
+#endif
+#if defined(LAYERS) && defined(LAYER_CHANCE) && !defined(CHANCE_WHOLE)
+    // A layer taken by chance keeps its own colour, scaled to the whole flux's sum: on average
+    // each layer then emits its own flux from its own place, colour and all (the whole rgb
+    // flux put the grey floor's light on the orange sphere's edge: pale blotches beside it)
+    float kept_sum = kept_flux.r + kept_flux.g + kept_flux.b;
+    if (by_chance && kept_sum > 0.0)
+        flux = kept_flux * ((flux.r + flux.g + flux.b) / kept_sum);
 #endif
     out_flux = vec4(flux, 0.0);
 }

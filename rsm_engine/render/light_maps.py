@@ -51,8 +51,9 @@ LAYER_LEVELS = ("rsm_local", "rsm_mid", "rsm_global")  # the levels LAYERS appli
 # The levels whose several-layer clusters take a layer with the chance of its share of the
 # flux (a fixed hash, the same every frame), not the one with most of it, where the other
 # layer lies more than CHANCE_APART of the brightest member's sizes off its plane (nearer:
-# the majority, as before). On the 512 level: the band under shadow shapes' orange sphere
-# 0.95x -> 0.99x Cycles', shadow shapes 0.080 -> 0.071, spheres area 0.058 -> 0.056 (docs/
+# the majority, as before), keeping its own colour scaled to the whole flux's sum. On the
+# 512 level: the band under shadow shapes' orange sphere 0.95x -> 0.99x Cycles', shadow
+# shapes 0.080 -> 0.071, spheres area 0.058 -> 0.055, spheres spot 0.055 -> 0.054 (docs/
 # design.md "The 512 level's layer by chance, where its layers lie apart"); by chance also
 # where they lie near, the floor beside the pole's foot took a coin's blotch (0.084). The
 # global level stays on the majority ("Where a rolled pole's light goes": ("rsm_global",)
@@ -60,7 +61,9 @@ LAYER_LEVELS = ("rsm_local", "rsm_mid", "rsm_global")  # the levels LAYERS appli
 LAYER_CHANCE = ("rsm_local",)
 CHANCE_APART = 3.0
 STUDY_DEFINES = {}  # study: {level name: {define: value}} for its reduce
-CHANCE_DEFINES = {}  # study defines for the chance levels' reduce (CHANCE_SEED: other coins)
+# study defines for the chance levels' reduce (CHANCE_SEED: other coins; CHANCE_WHOLE: the
+# layer taken by chance gets the whole rgb flux, as at first)
+CHANCE_DEFINES = {}
 SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
 
 

@@ -67,13 +67,14 @@ vec3 mean_normal(vec4 n4) {
 // its base). Which layer wins flips along a silhouette with the rows' phases. (Each layer
 // with the chance of its share of the flux would move no light on average, but its
 // per-cluster noise broke the sun room ceiling's structure target: 0.0103, docs/design.md;
-// LAYER_CHANCE is that rule, a study switch per level (light_maps.LAYER_CHANCE): the global
-// level's majority rule gives a thin pole's whole flux to the floor behind it, "Where a
-// rolled pole's light goes".)
+// LAYER_CHANCE is that rule per level (light_maps.LAYER_CHANCE), on for the 512 level where
+// the layers lie CHANCE_APART sizes apart (below); the global level's majority rule gives a
+// thin pole's whole flux to the floor behind it, "Where a rolled pole's light goes".)
 vec3 ref_p, ref_n;
 float ref_size;
 bool layer_b = false;  // the members kept: false the brightest's layer, true the others
 bool split = false;    // whether the cluster is several layers
+bool by_chance = false;  // whether its layer was taken by chance (LAYER_CHANCE)
 
 bool kept(vec3 p) {
     return !split || (abs(dot(ref_n, p - ref_p)) > LAYER_PLANE * ref_size) == layer_b;
@@ -82,9 +83,15 @@ bool kept(vec3 p) {
 float floating_height(ivec2 lo, ivec2 hi, vec3 p);
 
 #ifdef LAYER_CHANCE
+#ifndef CHANCE_APART
+#define CHANCE_APART 0.0
+#endif
 // a fixed uniform number in (0, 1) per cluster
 float cluster_hash(ivec2 p) {
     uint h = uint(p.x) * 0x8da6b343u ^ uint(p.y) * 0xd8163841u;
+#ifdef CHANCE_SEED  // study: another fixed pattern of coins
+    h += uint(CHANCE_SEED) * 0x9e3779b9u;
+#endif
     h = (h ^ (h >> 16)) * 0x7feb352du;
     h = (h ^ (h >> 15)) * 0x846ca68bu;
     return (float((h ^ (h >> 16)) >> 8) + 0.5) * (1.0 / 16777216.0);
@@ -127,24 +134,34 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     }
     split = true;
     layer_b = false;
-    float mine = 0.0, all = 0.0;
+    float mine = 0.0, all = 0.0, apart = 0.0;
     for (int y = lo.y; y < hi.y; ++y) {
         for (int x = lo.x; x < hi.x; ++x) {
             vec4 n4 = texelFetch(u_normal, ivec2(x, y), 0);
             if (n4.w == 0.0) continue;
             vec3 f = texelFetch(u_flux, ivec2(x, y), 0).rgb;
             all += f.r + f.g + f.b;
-            if (kept(texelFetch(u_position, ivec2(x, y), 0).xyz)) mine += f.r + f.g + f.b;
+            vec3 p = texelFetch(u_position, ivec2(x, y), 0).xyz;
+            if (kept(p)) mine += f.r + f.g + f.b;
+#ifdef CHANCE_APART
+            else apart = max(apart, abs(dot(ref_n, p - ref_p)));
+#endif
         }
     }
     // the layer with most of the flux; an even split (two texels each of a pole's edge and
     // the floor) goes either way by the cluster's parity
     ivec2 c = ivec2(gl_FragCoord.xy);
+    float chance = ((c.x + c.y) & 1) == 0 ? 0.499 : 0.501;
 #ifdef LAYER_CHANCE
-    layer_b = mine < all * cluster_hash(c);
-#else
-    layer_b = mine < all * (((c.x + c.y) & 1) == 0 ? 0.499 : 0.501);
+    // By chance only where the other layer lies more than CHANCE_APART member sizes off the
+    // brightest's plane (a sphere's or pole's edge and the floor far behind it): nearer (the
+    // pole's foot and the floor just behind it, which light the floor beside the foot from a
+    // few cm) one coin moved a visible blotch of light there (docs/design.md "The 512 level's
+    // layer by chance, where its layers lie apart").
+    by_chance = apart > CHANCE_APART * ref_size;
+    if (by_chance) chance = cluster_hash(c);
 #endif
+    layer_b = mine < all * chance;
 }
 #endif
 
@@ -175,7 +192,7 @@ void main() {
 #ifdef LAYERS
     choose_layer(lo, hi);
 #endif
-    vec3 flux = vec3(0.0);
+    vec3 flux = vec3(0.0), kept_flux = vec3(0.0);
     float area = 0.0;
     // Flux-weighted sums, and plain ones for a cluster that receives no light (it emits
     // nothing then, but its position and normal still describe the surface).
@@ -192,6 +209,7 @@ void main() {
             flux += f;
 #ifdef LAYERS
             if (!kept(p4.xyz)) continue;
+            kept_flux += f;
 #endif
             float w = f.r + f.g + f.b;
             area += p4.w;
@@ -214,6 +232,9 @@ void main() {
 #ifdef NORMAL_SPREAD
     float L = length(mean);
     float a = L >= 1.0 - 1e-5 ? 0.0 : wrap_of(L);
+#ifdef WRAP_MAX
+    a = min(a, WRAP_MAX);
+#endif
     float scale = 1.0 / ((1.0 + a) * (1.0 + a));
     vec4 spread = vec4(mean * (scale / max(L, 1e-12)), 1.0 + a * scale);
     // Only a cluster on one surface has a spread of normals: where its mean position
@@ -227,6 +248,14 @@ void main() {
                      clamp(2.0 - floating / max(SPREAD_AREAS * member, 1e-30), 0.0, 1.0));
 #else
     out_normal = vec4(mean, 1.0);
+#endif
+#if defined(LAYERS) && defined(LAYER_CHANCE) && !defined(CHANCE_WHOLE)
+    // A layer taken by chance keeps its own colour, scaled to the whole flux's sum: on average
+    // each layer then emits its own flux from its own place, colour and all (the whole rgb
+    // flux put the grey floor's light on the orange sphere's edge: pale blotches beside it)
+    float kept_sum = kept_flux.r + kept_flux.g + kept_flux.b;
+    if (by_chance && kept_sum > 0.0)
+        flux = kept_flux * ((flux.r + flux.g + flux.b) / kept_sum);
 #endif
     out_flux = vec4(flux, 0.0);
 }

@@ -115,6 +115,14 @@ void write_passes(SurfaceSample s, vec3 direct, vec3 unshadowed, vec3 irradiance
 #endif
 }
 
+#ifdef SAMPLE_OWN_GATHER
+uniform sampler2D u_sample_bounce;      // the sample's own gather (sample_gather.py)
+uniform sampler2D u_sample_mask;        // 8 bits a pixel: the samples that have one
+uniform int u_sample_bit;               // this sample's bit (0: it has none)
+#ifdef SAMPLE_OWN_SHARE
+uniform sampler2D u_sample_visibility;  // and its marched samples' light (all, visible)
+#endif
+#endif
 #ifdef SAMPLE_LIST
 // The grid's bounce interpolated at the sample's own position, by the interpolation
 // mask's rule (interpolation_mask.frag) tested against the sample's own point and normal;
@@ -189,6 +197,17 @@ void main() {
     bool own = false;
 #else
     bool own = s.hit && own_irradiance(ivec2(pixel), s, irradiance);
+#endif
+#ifdef SAMPLE_OWN_GATHER  // sample_gather.py: a sample off a listed centre's surface, its own
+    int bits = s.hit ? int(texelFetch(u_sample_mask, ivec2(pixel), 0).r * 255.0 + 0.5) : 0;
+    if ((bits & u_sample_bit) != 0) {
+        irradiance = texelFetch(u_sample_bounce, ivec2(pixel), 0).rgb;
+#ifdef SAMPLE_OWN_SHARE  // voxel occlusion: times its marched samples' visible share
+        vec2 v = texelFetch(u_sample_visibility, ivec2(pixel), 0).xy;
+        irradiance *= v.x > 0.0 ? v.y / v.x : 1.0;
+#endif
+        own = true;
+    }
 #endif
     if (s.hit && !own) irradiance = irradiance_at(bounce_source(ivec2(pixel), s), recomputed);
 #else

@@ -113,8 +113,9 @@ def render(renderer, scene, size, settings, defines):
     plane, share = off_plane.ENABLED, off_plane.MIN_SHARE
     off_plane.ENABLED = plane and "OFF_PLANE_OFF" not in defines
     off_plane.MIN_SHARE = 0.0 if "OFF_PLANE_ANY" in defines else share
-    rows = indirect.LIST_NARROW_ROWS
-    indirect.LIST_NARROW_ROWS = 1 << 30 if "LIST_NARROW_ANY" in defines else rows
+    rows = indirect.LIST_NARROW_ROWS, indirect.LIST_NARROW_PIXEL_ROWS
+    if "LIST_NARROW_ANY" in defines:
+        indirect.LIST_NARROW_ROWS = indirect.LIST_NARROW_PIXEL_ROWS = 1 << 30
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -125,7 +126,7 @@ def render(renderer, scene, size, settings, defines):
         indirect.SCREEN_CONTACT = contact
         indirect.CONTACT_ON_GRID = on_grid
         off_plane.ENABLED, off_plane.MIN_SHARE = plane, share
-        indirect.LIST_NARROW_ROWS = rows
+        indirect.LIST_NARROW_ROWS, indirect.LIST_NARROW_PIXEL_ROWS = rows
         voxels.INWARD, indirect.VOXEL_PUSH = reach
 
 

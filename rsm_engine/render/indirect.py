@@ -38,8 +38,13 @@ NEAR_MAX_ROWS = 80
 # edge neighbours: 2): a contact's peak one or two pixels wide (a thin pole's foot) is there
 # a large piece of the picture, and the 5x5 spread it over five (docs/design.md "The
 # listed pixels' window on small frames"). 0: the 5x5 everywhere.
+# The window is in the frame's pixels, so it also wants a frame of under LIST_NARROW_PIXEL_ROWS
+# rows: at 256^2 (a 64-row grid too) a pixel is half the piece of the picture, the 5x5's
+# spread costs a quarter as much, and the 3x3 lost on 3 of 4 scenes over four sample
+# patterns (docs/fidelity.md "The small-frame rules at 256x256").
 LIST_NARROW = 1.9
 LIST_NARROW_ROWS = NEAR_MAX_ROWS  # scripts/bench_indirect.py: the 3x3's cost on every frame
+LIST_NARROW_PIXEL_ROWS = 192
 # The visible share's wider window on the grid (share_filter.frag): a Gaussian of radius
 # SHARE_RADIUS_SHARE of the grid's rows (sigma half that), 3 to 8 cells (docs/design.md).
 SHARE_FILTER = True  # off only where a test or script measures the share without it
@@ -271,9 +276,11 @@ def near_outer(rows: int, boosted: bool = True) -> float:
 
 def list_narrow(frame: Frame) -> float:
     """The weight the listed pixels' 3x3 window needs to replace their 5x5 (LIST_NARROW)
-    on frames whose grid is small as near_outer's (LIST_NARROW_ROWS); 0 (never) on others."""
+    on frames whose grid is small as near_outer's (LIST_NARROW_ROWS) and whose pixels are
+    large pieces of the picture (under LIST_NARROW_PIXEL_ROWS rows); 0 (never) on others."""
     rows = -(-frame.size[1] // frame.grid_scale)
-    small = frame.settings.small_frame_boost and rows < LIST_NARROW_ROWS
+    small = (frame.settings.small_frame_boost and rows < LIST_NARROW_ROWS
+             and frame.size[1] < LIST_NARROW_PIXEL_ROWS)
     return LIST_NARROW if small else 0.0
 
 

@@ -17,10 +17,11 @@ on-axis disc, box list" is today's core with only those two back; "now, one-side
 today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the denoise blind
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
 normal weights), and without the contact test on screen (NO_CONTACT: indirect.SCREEN_CONTACT
-off, "now, no contact test"; indirect.CONTACT_ON_GRID on, "now, contact test on the grid
-too"), the march letting grazes of the grid's rounding through (the
-study switch VOXEL_GRAZES: "now, grazes pass"), the voxels' reach before it was centred on
-the surfaces (voxels.INWARD 0, indirect.VOXEL_PUSH 1: "now, voxels' reach as before");
+off, "now, no contact test"; indirect.CONTACT_ON_GRID off, "now, contact test at the
+listed pixels only", as until 2026-12-24 day 4), the march letting grazes of the grid's
+rounding through (the study switch VOXEL_GRAZES: "now, grazes pass"), the voxels' reach
+before it was centred on the surfaces (voxels.INWARD 0, indirect.VOXEL_PUSH 1: "now, voxels'
+reach as before");
 "now, list's 3x3 on every frame" runs the listed pixels' 3x3 fit (indirect.LIST_NARROW, on
 small frames only) on every frame, an upper bound of its cost. "now, light tree" is the
 study switch light_tree.ENABLED on, "now, uniform global samples" off_plane.ENABLED off (the
@@ -78,7 +79,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
                                         TAP_COS_NONE=0.95)),
     "now, denoise blind to normals": ({}, dict(NORMAL_BLIND=1)),
     "now, no contact test": ({}, dict(NO_CONTACT=1)),
-    "now, contact test on the grid too": ({}, dict(CONTACT_GRID=1)),
+    "now, contact test at the listed pixels only": ({}, dict(CONTACT_LISTED_ONLY=1)),
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
@@ -106,7 +107,7 @@ def render(renderer, scene, size, settings, defines):
     contact = indirect.SCREEN_CONTACT
     indirect.SCREEN_CONTACT = contact and "NO_CONTACT" not in defines
     on_grid = indirect.CONTACT_ON_GRID
-    indirect.CONTACT_ON_GRID = on_grid or "CONTACT_GRID" in defines
+    indirect.CONTACT_ON_GRID = on_grid and "CONTACT_LISTED_ONLY" not in defines
     reach = voxels.INWARD, indirect.VOXEL_PUSH
     if "OLD_REACH" in defines:
         voxels.INWARD, indirect.VOXEL_PUSH = 0.0, 1.0

@@ -57,12 +57,15 @@ SET_SHIFTS = set_shifts().astype(np.float32).tobytes()
 VOXEL_PUSH = 0.5  # the grid's reach past a surface (voxels.INWARD): 1.0 before it
 VOXEL_SKIP = 1.5
 # The segment's first CONTACT_REACH voxels from the receiver, which the march does not see,
-# tested against the G-buffer (contact_trace.glsl) at the listed pixels (or densely): a
-# point of it more than CONTACT_BIAS voxels under a seen surface's plane and at most
-# CONTACT_THICKNESS voxels behind it along the view is blocked. SCREEN_CONTACT is off only
-# where a script measures without it.
+# tested against the G-buffer (contact_trace.glsl) at the listed pixels and on the grid
+# (or densely): a point of it more than CONTACT_BIAS voxels under a seen surface's plane and
+# at most CONTACT_THICKNESS voxels behind it along the view is blocked. SCREEN_CONTACT is
+# off only where a script measures without it. CONTACT_ON_GRID: on the grid too, where a
+# grid pixel by a crease took an unblocked bounce (Suzanne's ear seam: at 512^2 the pixels
+# it changes go 1.25x -> 1.15x Cycles', tests/fidelity/test_contact_on_grid.py); off only
+# where a script measures without it (scripts/bench_indirect.py).
 SCREEN_CONTACT = True
-CONTACT_ON_GRID = False  # also on the coarse grid (a study: +6% of the sun room's pixels)
+CONTACT_ON_GRID = True
 CONTACT_REACH = 1.5
 CONTACT_BIAS = 0.1
 CONTACT_THICKNESS = 1.0

@@ -17,10 +17,11 @@ on-axis disc, box list" is today's core with only those two back; "now, one-side
 today's near field without its gain side and plane cap, ONE_SIDED_DISC), and the denoise blind
 to normals (NORMAL_BLIND: "now, denoise blind to normals" today's core without its taps'
 normal weights), and without the contact test on screen (NO_CONTACT: indirect.SCREEN_CONTACT
-off, "now, no contact test"; indirect.CONTACT_ON_GRID on, "now, contact test on the grid
-too"), the march letting grazes of the grid's rounding through (the
-study switch VOXEL_GRAZES: "now, grazes pass"), the voxels' reach before it was centred on
-the surfaces (voxels.INWARD 0, indirect.VOXEL_PUSH 1: "now, voxels' reach as before");
+off, "now, no contact test"; indirect.CONTACT_ON_GRID off, "now, contact test at the
+listed pixels only", as until 2026-12-24 day 4), the march letting grazes of the grid's
+rounding through (the study switch VOXEL_GRAZES: "now, grazes pass"), the voxels' reach
+before it was centred on the surfaces (voxels.INWARD 0, indirect.VOXEL_PUSH 1: "now, voxels'
+reach as before");
 "now, majority layer on the 512 level" takes the layer of most flux in every several-layer
 cluster of the bounce map (light_maps.LAYER_CHANCE without "rsm_local": the reduce's cost of
 the chance; "Light maps" is that stage, all lights). "now, list's 3x3 on every frame" runs
@@ -83,7 +84,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, denoise blind to normals": ({}, dict(NORMAL_BLIND=1)),
     "now, no contact test": ({}, dict(NO_CONTACT=1)),
     "now, film samples without their own gather": ({}, dict(NO_SAMPLE_GATHER=1)),
-    "now, contact test on the grid too": ({}, dict(CONTACT_GRID=1)),
+    "now, contact test at the listed pixels only": ({}, dict(CONTACT_LISTED_ONLY=1)),
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
@@ -112,15 +113,16 @@ def render(renderer, scene, size, settings, defines):
     contact = indirect.SCREEN_CONTACT
     indirect.SCREEN_CONTACT = contact and "NO_CONTACT" not in defines
     on_grid = indirect.CONTACT_ON_GRID
-    indirect.CONTACT_ON_GRID = on_grid or "CONTACT_GRID" in defines
+    indirect.CONTACT_ON_GRID = on_grid and "CONTACT_LISTED_ONLY" not in defines
     reach = voxels.INWARD, indirect.VOXEL_PUSH
     if "OLD_REACH" in defines:
         voxels.INWARD, indirect.VOXEL_PUSH = 0.0, 1.0
     plane, share = off_plane.ENABLED, off_plane.MIN_SHARE
     off_plane.ENABLED = plane and "OFF_PLANE_OFF" not in defines
     off_plane.MIN_SHARE = 0.0 if "OFF_PLANE_ANY" in defines else share
-    rows = indirect.LIST_NARROW_ROWS
-    indirect.LIST_NARROW_ROWS = 1 << 30 if "LIST_NARROW_ANY" in defines else rows
+    rows = indirect.LIST_NARROW_ROWS, indirect.LIST_NARROW_PIXEL_ROWS
+    if "LIST_NARROW_ANY" in defines:
+        indirect.LIST_NARROW_ROWS = indirect.LIST_NARROW_PIXEL_ROWS = 1 << 30
     own = sample_gather.ENABLED
     sample_gather.ENABLED = own and "NO_SAMPLE_GATHER" not in defines
     chance = light_maps.LAYER_CHANCE
@@ -136,7 +138,7 @@ def render(renderer, scene, size, settings, defines):
         indirect.SCREEN_CONTACT = contact
         indirect.CONTACT_ON_GRID = on_grid
         off_plane.ENABLED, off_plane.MIN_SHARE = plane, share
-        indirect.LIST_NARROW_ROWS = rows
+        indirect.LIST_NARROW_ROWS, indirect.LIST_NARROW_PIXEL_ROWS = rows
         voxels.INWARD, indirect.VOXEL_PUSH = reach
         sample_gather.ENABLED = own
         light_maps.LAYER_CHANCE = chance

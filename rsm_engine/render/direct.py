@@ -5,6 +5,7 @@ pixels (edges.py), through the same shade(), added into their list."""
 from __future__ import annotations
 
 import math
+from contextlib import nullcontext
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -14,7 +15,7 @@ from .film import CELL_POINTS
 from .light_maps import blur_radius, penumbra_size
 from .light_views import emitter_define, emitter_uniforms
 from .targets import additive, set_uniforms
-from .uniforms import cube_define, light_uniforms
+from .uniforms import LIGHT_TYPE_IDS, cube_define, light_uniforms
 
 if TYPE_CHECKING:
     from .edges import EdgeList, FilmSamples
@@ -37,12 +38,13 @@ def _program(device, frame, shadow: ShadowMap, **defines):
     program = device.programs.get("fullscreen.vert", "direct.frag", **cube_define(view),
                                   **frame.emission_define(), **frame.material_define(),
                                   **emitter_define(view.light), **defines,
+                                  LIGHT_TYPE=LIGHT_TYPE_IDS[view.light.type],
+                                  **({} if view.light.cast_shadow else {"SHADOWLESS": 1}),
                                   **({"SOFT": 1} if size else {}),
                                   **({"MAPPED_NORMALS": 1} if frame.normal_mapped
                                      or frame.bumped else {}),
                                   **({"SOFT_VIEWS": views.grid} if views else {}))
     set_uniforms(program, **light_uniforms(view, settings), **emitter_uniforms(view.light),
-                 u_shadowed=view.light.cast_shadow,
                  u_light_view_proj=None if view.cube else view.view_proj(),
                  u_light_size=size,
                  u_texel=math.sqrt(view.texel_size * view.texel_height),
@@ -63,15 +65,16 @@ def _shadow_textures(shadow: ShadowMap) -> dict:
 
 
 def render_direct(device: Device, frame: Frame, gbuffer: GBuffer, shadow: ShadowMap,
-                  into: Target):
+                  into: Target, first: bool = False):
     """One light added into ``into``: attachment 0 the shadowed light, and where the frame
     needs it (Frame.unshadowed) attachment 1 the unshadowed light, with the film 2 the
     luminances of both, and with Frame.glossy_output, last, the shadowed light's glossy
-    part."""
+    part. The ``first`` light writes them instead (every pixel and attachment: ``into``
+    is not cleared, frame.clear_accumulators), which saves the clear and the blend's reads."""
     program = _program(device, frame, shadow, **frame.direct_define())
     set_uniforms(program, **gbuffer.camera, **_cell(frame, 0))
     textures = {name: t for name, t in gbuffer.textures().items() if name != "g_emission"}
-    with additive(device.ctx):
+    with nullcontext() if first else additive(device.ctx):
         device.targets.draw_fullscreen(program, into, **textures, **_shadow_textures(shadow),
                                        **_tables(device, frame))
 

@@ -15,7 +15,7 @@ from .brdf_tables import brdf_textures
 from .light_views import (LightView, emitter, emitter_define, emitter_uniforms, light_size,
                           light_view, uses_cube)
 from .targets import set_uniforms
-from .uniforms import light_uniforms, set_material
+from .uniforms import LIGHT_TYPE_IDS, light_uniforms, set_material
 
 if TYPE_CHECKING:
     from .emitter_views import EmitterViews
@@ -140,7 +140,10 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     polygon = EMITTER_FLUX and emitter(light) == "POLYGON"
     program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
                                   **frame.material_define(), **frame.surface_define(),
-                                  **(emitter_define(light) if polygon else {}))
+                                  **(emitter_define(light) if polygon else {}),
+                                  LIGHT_TYPE=LIGHT_TYPE_IDS[light.type],
+                                  **({"SPOT_DISC": 1} if light.type == "SPOT"
+                                     and emitter(light) != "POINT" else {}))
     if polygon:
         emitted = emitter_uniforms(light)
         set_uniforms(program, **{k: emitted[k] for k in
@@ -219,7 +222,8 @@ def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
                                           **(LAYERS if name in LAYER_LEVELS else {}),
                                           **({"LAYER_CHANCE": 1, "CHANCE_APART": float(CHANCE_APART),
                                              **CHANCE_DEFINES} if name in LAYER_CHANCE else {}),
-                                          **(STUDY_DEFINES.get(name, {})))
+                                          **(STUDY_DEFINES.get(name, {})),
+                                          **_ratio_define(source.size[0], edge))
             set_uniforms(program, u_coarse_size=edge)
             device.targets.draw_fullscreen(program, reduced, u_position=source.textures[0],
                                            u_normal=source.textures[1],
@@ -227,6 +231,12 @@ def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
             source = reduced
         levels.append(source)
     return tuple(levels)
+
+
+def _ratio_define(fine: int, coarse: int) -> dict:
+    """RATIO where each coarse texel holds exactly ratio x ratio fine ones (the loops over
+    them unroll; the same members in the same order, so the same sums), else none."""
+    return {"RATIO": fine // coarse} if fine % coarse == 0 else {}
 
 
 # -- the moments' blur ---------------------------------------------------------------------
@@ -275,11 +285,11 @@ def _blur_2d(device, moments, edge, radius, keep):
     moments.filter = (moderngl.NEAREST, moderngl.NEAREST)
     # No blur but kept: copied by a blur of one tap.
     taps, sigma = blur_kernel(radius) if radius >= 0.5 else (0, 1.0)
-    program = device.programs.get("fullscreen.vert", "blur.frag")
+    program = device.programs.get("fullscreen.vert", "blur.frag", TAPS=taps)
     temp = device.targets.target("blur_temp", (edge, edge), [(2, "f4")])
     out = device.targets.target(KEPT_PREFIX + "2d/" + keep if keep else "blur_out",
                                 (edge, edge), [(2, "f4")])
-    set_uniforms(program, u_taps=taps, u_sigma=sigma)
+    set_uniforms(program, u_sigma=sigma)
     for source, dest, step in ((moments, temp, (1.0 / edge, 0.0)),
                                (temp.textures[0], out, (0.0, 1.0 / edge))):
         set_uniforms(program, u_step=np.array(step))
@@ -292,10 +302,10 @@ def _blur_cube(device, moments: Cube, edge, radius):
     """Both axes over every face, through a second cube map: each face reads across its
     edges into its neighbours (blur_cube.frag)."""
     taps, sigma = blur_kernel(radius)
-    program = device.programs.get("fullscreen.vert", "blur_cube.frag")
+    program = device.programs.get("fullscreen.vert", "blur_cube.frag", TAPS=taps)
     temp = device.targets.cube("cube_blur_temp", edge, 2, True)
     face_target = device.targets.target("cube_blur_face", (edge, edge), [(2, "f4")])
-    set_uniforms(program, u_taps=taps, u_sigma=sigma, u_face_size=float(edge))
+    set_uniforms(program, u_sigma=sigma, u_face_size=float(edge))
     for axis, source, dest in ((0, moments, temp), (1, temp, moments)):
         for face in range(6):
             set_uniforms(program, u_face=face, u_axis=axis)

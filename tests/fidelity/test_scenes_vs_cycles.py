@@ -20,12 +20,14 @@ RES = 128
 # Regression guards: today's value at RES with default settings plus ~10%, against the
 # anti-aliased references (Blender's default film), which the default frame is made for
 # since issue 13. Measured on 2026-12-24 (day 3: issue 14's voxels' reach centred, the list's
-# 3x3 on small frames, small frames' marches merged): one-bounce
+# 3x3 on small frames, small frames' marches merged; indirect-only again on day 4, after the
+# film samples' own gather, the 512 level's layer by chance and the contact test on the
+# grid): one-bounce
 # 0.0227 / 0.0141 / 0.0101 / 0.0086 / 0.0079 (cornell, sun room, point room, shadow shapes,
 # soft light); direct-only 0.0144 / 0.0131 / 0.0045 / 0.0080 / 0.0079, area mesh 0.0102,
 # pole sun 0.0088, disk wall 0.0073, textured sun 0.0146; indirect-only, (ours on - off)
-# against (Cycles one-bounce - direct): 0.0487 / 0.0301 / 0.0299 / 0.0993 / 0.0599, area
-# mesh 0.0797, pole sun 0.0664, disk wall 0.0545, textured sun 0.0840 (issue 14's own measure,
+# against (Cycles one-bounce - direct): 0.0482 / 0.0291 / 0.0294 / 0.0933 / 0.0539, area
+# mesh 0.0733, pole sun 0.0637, disk wall 0.0505, textured sun 0.0826 (issue 14's own measure,
 # against Cycles' light passes, is scripts/compare.py's: these references' difference holds
 # 0.02-0.06 of noise of their own, docs/fidelity.md). Before the film (one sample a pixel)
 # direct-only was 0.118 / 0.137 / 0.028 / 0.045 / 0.058 / 0.152 / 0.057 / 0.234 / 0.054, and
@@ -34,9 +36,9 @@ RES = 128
 # They are not goals; lowering them is the point of fidelity work.
 ONEBOUNCE_MAX = {"cornell_spot": 0.028, "sun_room": 0.016, "point_room": 0.013,
                  "shadow_shapes": 0.0100, "soft_light": 0.0090}
-INDIRECT_MAX = {"cornell_spot": 0.055, "sun_room": 0.034, "point_room": 0.034,
-                "shadow_shapes": 0.110, "soft_light": 0.067, "area_mesh": 0.088,
-                "pole_sun": 0.074, "disk_wall": 0.061, "textured_sun": 0.093}
+INDIRECT_MAX = {"cornell_spot": 0.053, "sun_room": 0.032, "point_room": 0.033,
+                "shadow_shapes": 0.103, "soft_light": 0.059, "area_mesh": 0.081,
+                "pole_sun": 0.070, "disk_wall": 0.056, "textured_sun": 0.091}
 DIRECT_MAX = {"cornell_spot": 0.016, "sun_room": 0.0135, "point_room": 0.0052,
               "shadow_shapes": 0.0090, "soft_light": 0.0090, "area_mesh": 0.0115,
               "pole_sun": 0.0100, "disk_wall": 0.0082, "textured_sun": 0.0162}

@@ -136,11 +136,19 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
         define.update(VOXELS=1, **voxels.defines(), **march_define(frame))
         uniforms.update(voxels.uniforms(), **_march_uniforms(frame, voxels.box.voxel))
         textures.update(voxels.textures())
+        # The film samples' own gathers march no more groups than a large frame's pixel:
+        # a small frame's extra marches (MAX_GROUPS) there cost a third of its frame.
+        film = ({k: v for k, v in define.items() if k != "MAX_GROUPS"},
+                dict(uniforms, **_march_uniforms(frame, voxels.box.voxel, MAX_MARCH_GROUPS)))
+    else:
+        film = (define, uniforms)
     with additive(device.ctx):
-        _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation)
+        _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation,
+                     film)
 
 
-def _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation):
+def _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation,
+                 film):
     """One program of the gather drawn densely, or on the grid and the listed pixels. The
     contact test runs where creases are: at the listed pixels and (CONTACT_ON_GRID) on the
     grid, or everywhere when dense."""
@@ -161,7 +169,7 @@ def _gather_pass(device, frame, define, uniforms, textures, accumulators, interp
         set_uniforms(program, **uniforms, u_scale=1, u_pixel_shift=True)
         device.targets.draw_fullscreen(program, pixel_list.values, **textures,
                                        u_pixel_list=pixel_list.slots.textures[0])
-        sample_gather.gather(device, frame, define, contact, uniforms, textures)
+        sample_gather.gather(device, frame, film[0], contact, film[1], textures)
 
 
 def _gather_uniforms(frame, gbuffer, maps) -> dict:
@@ -198,9 +206,10 @@ def march_define(frame) -> dict:
     return {"MAX_GROUPS": SMALL_FRAME_GROUPS}
 
 
-def _march_uniforms(frame, voxel) -> dict:
-    """The occlusion's groups (indirect.frag: one segment marched per group) and march."""
-    group = -(-frame.samples // frame.march_groups)
+def _march_uniforms(frame, voxel, most: int | None = None) -> dict:
+    """The occlusion's groups (indirect.frag: one segment marched per group, at most
+    ``most`` groups where given) and march."""
+    group = -(-frame.samples // min(frame.march_groups, most or frame.march_groups))
     modulus = frame.sample_pass[1]
     visited = -(-frame.samples // modulus)  # the samples of one pass (all: modulus 1)
     groups = -(-visited // group)

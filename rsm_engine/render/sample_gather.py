@@ -52,12 +52,14 @@ def prepare(device, frame, gbuffer, interpolation, samples):
     lists.scatter(device, frame.size, listed, mask_list, mask)
     bits = np.asarray(mask.read(0, 1, "f1")[..., 0], np.uint8)
     _state.update(samples=samples, lists={}, listed=listed.count, mask=mask)
-    rows, cols = np.nonzero(bits)  # the few marked pixels, then each sample's among them
+    # the few marked pixels (np.nonzero, in a fifth of its time), then each sample's
+    rows, cols = lists._marked_pixels(bits != 0)
+    marks = bits[rows, cols]
     for k in ks:
-        marked = np.zeros(bits.shape, bool)
-        pick = (bits[rows, cols] >> (k - 1)) & 1 > 0
-        marked[rows[pick], cols[pick]] = True
-        one = lists.build(device, marked, f"sample_list_{k}")
+        pick = (marks >> (k - 1)) & 1 > 0
+        # (no frame-sized array a sample: the marked pixels' rows and columns, picked)
+        one = lists.build_pixels(device, rows[pick], cols[pick], bits.shape[1],
+                                 f"sample_list_{k}")
         if one is None:
             continue
         values = device.targets.target(f"sample_values_{k}", one.size, frame.gather_formats())

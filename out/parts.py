@@ -39,6 +39,9 @@ _g = timed("gathers (per light)", sg.gather)
 STUDY = {}
 def _g2(device, frame, define, contact, uniforms, textures):
     if STUDY.get("nocontact"): contact = {}
+    if STUDY.get("quarter"):  # study only: a quarter of the samples, local and global
+        uniforms = dict(uniforms, u_samples=max(uniforms["u_samples"] // 4, 1),
+                        u_local_samples=max(uniforms.get("u_local_samples", 4) // 4, 1))
     return _g(device, frame, define, contact, uniforms, textures)
 sg.gather = _g2
 sg.scatter = timed("scatters", sg.scatter)
@@ -70,6 +73,8 @@ for rnd in range(4):
         sg.ENABLED = on != "off"
         sg.list_shape = SHAPES.get(on, _shape)
         STUDY["nocontact"] = on == "nocontact"
+        STUDY["quarter"] = on == "quarter"
+        ind.MAX_MARCH_GROUPS = int(on[6:]) if on.startswith("groups") else 32  # study only
         acc.clear()
         t = time.perf_counter(); R.render_to_array(sc); dt = time.perf_counter() - t
         if rnd:

@@ -13,7 +13,7 @@ import numpy as np
 
 from . import light_maps, light_tree, off_plane, pixel_list, sample_gather
 from .pixel_list import scatter
-from .frame import MAX_MARCH_GROUPS, SMALL_FRAME_GROUPS
+from .frame import MAX_MARCH_GROUPS, MAX_SAMPLES, SMALL_FRAME_GROUPS
 from .sampling import set_shifts
 from .targets import additive, set_uniforms
 from .uniforms import cube_define, footprint, light_uniforms
@@ -141,7 +141,8 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
         film = ({k: v for k, v in define.items() if k != "MAX_GROUPS"},
                 dict(uniforms, **_march_uniforms(frame, voxels.box.voxel, MAX_MARCH_GROUPS)))
     else:
-        film = (define, uniforms)
+        film = (define, dict(uniforms))  # a copy: its sample counts are its own
+    film[1].update(_film_sample_counts(frame))
     with additive(device.ctx):
         _gather_pass(device, frame, define, uniforms, textures, accumulators, interpolation,
                      film)
@@ -204,6 +205,19 @@ def march_define(frame) -> dict:
     if frame.march_groups <= MAX_MARCH_GROUPS:
         return {}
     return {"MAX_GROUPS": SMALL_FRAME_GROUPS}
+
+
+def _film_sample_counts(frame) -> dict:
+    """The film samples' own gathers take half the small frames' sample boost
+    (frame._sample_counts): at least the Samples setting, at most half the frame's. The
+    boost's up-to-4x samples were most of their gathers' time at 256² (166 -> 50 ms with
+    a quarter); half of them keeps 128²'s errors within noise (out/unboost2.py), the
+    setting alone does not (textured_sun .0693 -> .0711). Frames without the boost (1080p)
+    are unchanged. The march's group size stays the frame's."""
+    setting = int(min(max(frame.settings.samples, 1), MAX_SAMPLES))
+    samples = min(frame.samples, max(setting, frame.samples // 2))
+    local = int(round(samples * min(max(frame.settings.local_fraction, 0.0), 1.0)))
+    return dict(u_samples=samples, u_local_samples=local)
 
 
 def _march_uniforms(frame, voxel, most: int | None = None) -> dict:

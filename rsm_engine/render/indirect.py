@@ -213,7 +213,7 @@ def _film_sample_counts(frame) -> dict:
     boost's up-to-4x samples were most of their gathers' time at 256² (166 -> 50 ms with
     a quarter); half of them keeps 128²'s errors within noise (out/unboost2.py), the
     setting alone does not (textured_sun .0693 -> .0711). Frames without the boost (1080p)
-    are unchanged. The march's group size stays the frame's."""
+    (about 960x540 and up) are unchanged. The march's group size stays the frame's."""
     setting = int(min(max(frame.settings.samples, 1), MAX_SAMPLES))
     samples = min(frame.samples, max(setting, frame.samples // 2))
     local = int(round(samples * min(max(frame.settings.local_fraction, 0.0), 1.0)))

@@ -225,7 +225,7 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
     frame = Frame(
         scene=scene, settings=settings, output_size=(width, height), supersampling=aa,
         size=(width * aa, height * aa), samples=samples,
-        local_samples=int(round(samples * min(max(settings.local_fraction, 0.0), 1.0))),
+        local_samples=local_count(samples, settings),
         march_groups=groups, grid_scale=grid_scale,
         shadow_map_limit=min(texture_limit, shadow_map_limit), wanted=wanted,
         all_outputs=(bool(wanted & _all_outputs_passes(film)) or light_passes
@@ -248,6 +248,11 @@ def plan_frame(scene: Scene, settings: Settings, texture_limit: int, shadow_map_
         voxel_resolution=int(min(max(settings.voxel_resolution, 32), 512)),
         sample_pass=_check_sample_pass(settings), warnings=warnings)
     return replace(frame, lights=tuple(_lights_that_add_light(frame)))
+
+
+def local_count(samples: int, settings) -> int:
+    """How many of ``samples`` use the local set (Settings.local_fraction, clamped)."""
+    return int(round(samples * min(max(settings.local_fraction, 0.0), 1.0)))
 
 
 def _sample_counts(setting, cells) -> tuple:

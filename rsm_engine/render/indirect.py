@@ -13,7 +13,7 @@ import numpy as np
 
 from . import light_maps, light_tree, off_plane, pixel_list, sample_gather
 from .pixel_list import scatter
-from .frame import MAX_MARCH_GROUPS, MAX_SAMPLES, SMALL_FRAME_GROUPS
+from .frame import MAX_MARCH_GROUPS, MAX_SAMPLES, SMALL_FRAME_GROUPS, local_count
 from .sampling import set_shifts
 from .targets import additive, set_uniforms
 from .uniforms import cube_define, footprint, light_uniforms
@@ -216,8 +216,7 @@ def _film_sample_counts(frame) -> dict:
     (about 960x540 and up) are unchanged. The march's group size stays the frame's."""
     setting = int(min(max(frame.settings.samples, 1), MAX_SAMPLES))
     samples = min(frame.samples, max(setting, frame.samples // 2))
-    local = int(round(samples * min(max(frame.settings.local_fraction, 0.0), 1.0)))
-    return dict(u_samples=samples, u_local_samples=local)
+    return dict(u_samples=samples, u_local_samples=local_count(samples, frame.settings))
 
 
 def _march_uniforms(frame, voxel, most: int | None = None) -> dict:

@@ -50,16 +50,15 @@ def build(device: Device, marked: np.ndarray, name: str) -> PixelList | None:
     return build_pixels(device, rows, cols, marked.shape[1], name)
 
 
-def build_pixels(device: Device, rows, cols, frame_w: int, name: str,
-                 width: int = LIST_WIDTH, rows_step: int = LIST_ROWS_STEP) -> PixelList | None:
-    """build() of the pixels (``rows``, ``cols``) in row-major order, in a list ``width``
-    slots wide (a multiple of 4) whose height is a multiple of ``rows_step`` (of 4)."""
+def build_pixels(device: Device, rows, cols, frame_w: int, name: str) -> PixelList | None:
+    """build() of the pixels (``rows``, ``cols``) in row-major order, of a frame ``frame_w``
+    pixels wide."""
     count = len(rows)
     if not count:
         return None
     # Rows rounded up, so frames of an animation or a viewport reuse the targets.
-    list_w = width
-    list_h = -(-count // (list_w * rows_step)) * rows_step
+    list_w = LIST_WIDTH
+    list_h = -(-count // (list_w * LIST_ROWS_STEP)) * LIST_ROWS_STEP
     # The rasteriser shades the list in 4x4 blocks of slots: each block takes 16 pixels
     # of one 4x4 tile of the frame, so its reads of the maps stay coherent.
     tiles_x = (frame_w + 3) // 4

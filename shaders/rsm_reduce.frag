@@ -21,6 +21,9 @@ uniform int u_coarse_size;
 #ifndef SPREAD_AREAS
 #define SPREAD_AREAS 1.0
 #endif
+#ifndef SPREAD_BEHIND  // light_maps.SPREAD_BEHIND
+#define SPREAD_BEHIND 1.0
+#endif
 #ifndef SPLIT_FLOAT  // study switch (light_maps.LAYERS): the float that splits, in sizes
 #define SPLIT_FLOAT 1.0
 #endif
@@ -101,7 +104,7 @@ bool kept(vec3 p) {
     return !split || (abs(dot(ref_n, p - ref_p)) > LAYER_PLANE * ref_size) == layer_b;
 }
 
-float floating_height(ivec2 lo, ivec2 hi, vec3 p);
+vec2 floating_range(ivec2 lo, ivec2 hi, vec3 p);
 
 #ifdef LAYER_CHANCE
 #ifndef CHANCE_APART
@@ -138,7 +141,7 @@ void choose_layer(ivec2 lo, ivec2 hi) {
     }
     split = false;
     if (weight <= 0.0
-        || floating_height(lo, hi, mean / weight) <= SPLIT_FLOAT * sqrt(area / texels)) return;
+        || floating_range(lo, hi, mean / weight).x <= SPLIT_FLOAT * sqrt(area / texels)) return;
     float brightest = -1.0;
     for (int dy = 0; dy < SPAN_Y; ++dy) {
         for (int dx = 0; dx < SPAN_X; ++dx) {
@@ -190,9 +193,10 @@ void choose_layer(ivec2 lo, ivec2 hi) {
 #endif
 
 // How far the cluster's mean position p lies in front of its lit members' surfaces at
-// most: max n_i . (p - p_i) (0 or less on a convex surface, about half a texel in a crease).
-float floating_height(ivec2 lo, ivec2 hi, vec3 p) {
-    float height = 0.0;
+// most, max n_i . (p - p_i) (0 or less on a convex surface, about half a texel in a crease),
+// and behind them at most, max n_i . (p_i - p) (0 or less in a crease).
+vec2 floating_range(ivec2 lo, ivec2 hi, vec3 p) {
+    float height = 0.0, depth = 0.0;
     for (int dy = 0; dy < SPAN_Y; ++dy) {
         for (int dx = 0; dx < SPAN_X; ++dx) {
             ivec2 t = lo + ivec2(dx, dy);
@@ -202,11 +206,12 @@ float floating_height(ivec2 lo, ivec2 hi, vec3 p) {
 #ifdef LAYERS
             if (!kept(member_position(t, dx, dy).xyz)) continue;
 #endif
-            vec3 normal = mean_normal(n4);
-            height = max(height, dot(normal, p - member_position(t, dx, dy).xyz));
+            float front = dot(mean_normal(n4), p - member_position(t, dx, dy).xyz);
+            height = max(height, front);
+            depth = max(depth, -front);
         }
     }
-    return height;
+    return vec2(height, depth);
 }
 
 void main() {
@@ -278,10 +283,16 @@ void main() {
     // them), the members are several surfaces and the mean between them is in the air; a
     // wrapped cosine there lit the floor under it (a streak along the pole's shadow, seen
     // at 4x). Such a cluster keeps the plain mean normal.
-    float floating = lit ? floating_height(lo, hi, out_position.xyz) : 0.0;
-    float member = sqrt(area / texels);
+    // A mean in front of one member's surface and behind another's is two surfaces apart,
+    // not a crease (in front of both) nor a curve (behind all): a pole's lowest edge texels
+    // and the floor a few cm behind them, whose mean floats 1-2 cm over the floor beside
+    // the pole's foot, and whose wrapped cosine lit that floor from there (shadow shapes'
+    // (33, 60) 0.07 against Cycles' 0.011; docs/design.md "Two surfaces apart in one
+    // cluster"). Its spread fades SPREAD_BEHIND times as soon.
+    vec2 floating = lit ? floating_range(lo, hi, out_position.xyz) : vec2(0.0);
+    float member = sqrt(area / texels) * (floating.y > 0.0 ? SPREAD_BEHIND : 1.0);
     out_normal = mix(vec4(mean, 1.0), spread,
-                     clamp(2.0 - floating / max(SPREAD_AREAS * member, 1e-30), 0.0, 1.0));
+                     clamp(2.0 - floating.x / max(SPREAD_AREAS * member, 1e-30), 0.0, 1.0));
 #else
     out_normal = vec4(mean, 1.0);
 #endif

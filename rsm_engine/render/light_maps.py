@@ -65,6 +65,10 @@ STUDY_DEFINES = {}  # study: {level name: {define: value}} for its reduce
 # layer taken by chance gets the whole rgb flux, as at first)
 CHANCE_DEFINES = {}
 SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in member texel sizes
+# ... and the share of that where the mean also lies behind a member's surface (two surfaces
+# apart: a pole's lowest edge and the floor behind it; 1: as before 2026-12-24; rsm_reduce.frag,
+# docs/design.md "Two surfaces apart in one cluster")
+SPREAD_BEHIND = 0.25
 
 
 @dataclass(frozen=True)
@@ -217,7 +221,8 @@ def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
         if edge < source.size[0]:
             reduced = device.targets.target(name, (edge, edge), LIGHT_MAP_FORMATS[:3])
             program = device.programs.get("fullscreen.vert", "rsm_reduce.frag",
-                                          **({"NORMAL_SPREAD": 1, "SPREAD_AREAS": float(SPREAD_AREAS)}
+                                          **({"NORMAL_SPREAD": 1, "SPREAD_AREAS": float(SPREAD_AREAS),
+                                              "SPREAD_BEHIND": float(SPREAD_BEHIND)}
                                              if name in NORMAL_SPREAD else {}),
                                           **(LAYERS if name in LAYER_LEVELS else {}),
                                           **({"LAYER_CHANCE": 1, "CHANCE_APART": float(CHANCE_APART),

@@ -24,7 +24,9 @@ before it was centred on the surfaces (voxels.INWARD 0, indirect.VOXEL_PUSH 1: "
 reach as before");
 "now, majority layer on the 512 level" takes the layer of most flux in every several-layer
 cluster of the bounce map (light_maps.LAYER_CHANCE without "rsm_local": the reduce's cost of
-the chance; "Light maps" is that stage, all lights). "now, list's 3x3 on every frame" runs
+the chance; "Light maps" is that stage, all lights); "now, spread where two surfaces apart"
+keeps the normals' spread of a cluster whose mean lies in front of one member and behind
+another as any other's (light_maps.SPREAD_BEHIND 1, as before 2026-12-24 day 5). "now, list's 3x3 on every frame" runs
 the listed pixels' 3x3 fit (indirect.LIST_NARROW, on small frames only) on every frame, an
 upper bound of its cost. "now, light tree" is the
 study switch light_tree.ENABLED on, "now, uniform global samples" off_plane.ENABLED off (the
@@ -97,6 +99,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, list's 3x3 on every frame": ({}, dict(LIST_NARROW_ANY=1)),
     "now, voxels' reach as before": ({}, dict(OLD_REACH=1)),
     "now, majority layer on the 512 level": ({}, dict(MAJORITY_LOCAL=1)),
+    "now, spread where two surfaces apart": ({}, dict(SPREAD_BEHIND_OFF=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
 }
@@ -128,6 +131,9 @@ def render(renderer, scene, size, settings, defines):
     chance = light_maps.LAYER_CHANCE
     if "MAJORITY_LOCAL" in defines:
         light_maps.LAYER_CHANCE = tuple(v for v in chance if v != "rsm_local")
+    behind = light_maps.SPREAD_BEHIND
+    if "SPREAD_BEHIND_OFF" in defines:
+        light_maps.SPREAD_BEHIND = 1.0
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -142,6 +148,7 @@ def render(renderer, scene, size, settings, defines):
         voxels.INWARD, indirect.VOXEL_PUSH = reach
         sample_gather.ENABLED = own
         light_maps.LAYER_CHANCE = chance
+        light_maps.SPREAD_BEHIND = behind
 
 
 def bench_scene(renderer, name, size, repeat, variants=VARIANTS):

@@ -6,17 +6,19 @@
 // is open to it. The contact test projects CONTACT_TAPS points of the first u_contact_reach
 // metres of the segment from x (never past its end) into the camera's G-buffer and counts
 // the segment blocked where one lies under the tangent plane of the surface seen there by
-// more than u_contact_bias and behind that surface along the view by at most
-// u_contact_thickness (docs/design.md "The contact test on screen"). indirect.py runs it at
-// the listed pixels (edges, creases) and in a dense gather, not on the coarse grid; a pixel
-// runs it only where crease_near finds a surface that could block (most edges are convex).
+// more than u_contact_bias (0: any depth under it) and behind that surface along the view
+// by at most u_contact_thickness (docs/design.md "The contact test on screen"). indirect.py
+// runs it at the listed pixels (edges, creases), on the grid and in a dense gather; a pixel
+// runs it only where crease_near finds a surface that rises more than u_crease_bias above
+// its tangent plane and so could block (most edges are convex).
 #include "voxel_trace.glsl"
 #ifdef SCREEN_CONTACT
 #ifndef CONTACT_TAPS
 #define CONTACT_TAPS 3
 #endif
 uniform float u_contact_reach;  // metres of the segment from x tested on screen
-uniform float u_contact_bias;   // metres behind the seen surface that count ...
+uniform float u_contact_bias;   // metres under the seen surface's plane that count ...
+uniform float u_crease_bias;    // metres above x's tangent plane that make a crease
 uniform float u_contact_thickness;  // ... up to this far (EEVEE's "thickness")
 uniform bool u_camera_ortho;
 
@@ -74,7 +76,7 @@ bool crease_near(vec3 x, vec3 n) {
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
         ivec2 q = ivec2(uv * size);
         vec3 y = texelFetch(g_position, q, 0).xyz - x;
-        if (dot(y, n) > u_contact_bias && dot(y, y) < reach2
+        if (dot(y, n) > u_crease_bias && dot(y, y) < reach2
             && texelFetch(g_normal, q, 0).w > 0.0)  // not the background
             return true;
     }

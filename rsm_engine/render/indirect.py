@@ -59,7 +59,12 @@ VOXEL_SKIP = 1.5
 # The segment's first CONTACT_REACH voxels from the receiver, which the march does not see,
 # tested against the G-buffer (contact_trace.glsl) at the listed pixels and on the grid
 # (or densely): a point of it more than CONTACT_BIAS voxels under a seen surface's plane and
-# at most CONTACT_THICKNESS voxels behind it along the view is blocked. SCREEN_CONTACT is
+# at most CONTACT_THICKNESS voxels behind it along the view is blocked; a pixel runs the
+# test only where a surface seen round it rises CREASE_BIAS voxels above its tangent plane
+# (crease_near). CONTACT_BIAS was 0.1 voxel, as the gate's, until 2026-12-24 day 5: the
+# floor's light that Suzanne's brow, eye sockets and cheeks lose to her own surface within
+# 2 voxels went through gaps under 0.1 voxel (4 mm at area_mesh) and her creases were
+# 1.055x Cycles' (1.021 at 0; docs/fidelity.md "Suzanne's brow"). SCREEN_CONTACT is
 # off only where a script measures without it. CONTACT_ON_GRID: on the grid too, where a
 # grid pixel by a crease took an unblocked bounce (Suzanne's ear seam: at 512^2 the pixels
 # it changes go 1.25x -> 1.15x Cycles', tests/fidelity/test_contact_on_grid.py); off only
@@ -67,7 +72,8 @@ VOXEL_SKIP = 1.5
 SCREEN_CONTACT = True
 CONTACT_ON_GRID = True
 CONTACT_REACH = 1.5
-CONTACT_BIAS = 0.1
+CONTACT_BIAS = 0.0
+CREASE_BIAS = 0.1
 CONTACT_THICKNESS = 1.0
 LOOP_LIMIT = 65535  # llvmpipe's iterations per shader invocation, all loops together
 # Defines added to the mask's and the gather's programs: empty but where a script measures
@@ -233,6 +239,7 @@ def _march_uniforms(frame, voxel, most: int | None = None) -> dict:
     return dict(u_group=group, u_voxel_push=VOXEL_PUSH, u_voxel_skip=VOXEL_SKIP,
                 u_voxel_steps=int(steps), u_contact_reach=float(CONTACT_REACH * voxel),
                 u_contact_bias=float(CONTACT_BIAS * voxel),
+                u_crease_bias=float(CREASE_BIAS * voxel),
                 u_contact_thickness=float(CONTACT_THICKNESS * voxel))
 
 

@@ -16,11 +16,15 @@ in vec2 v_uv;
 uniform vec3 u_emission;  // Emission Color x Strength (with an image: unused)
 #ifdef EMISSION_MAP  // images into Emission Color: some material of the scene has one
 uniform bool u_emission_textured;
-uniform sampler2D u_emission_texture;  // decoded as the base colour's (sRGB or linear)
+uniform sampler2D u_emission_texture;  // read as the base colour's (surface.glsl image_rgb)
+uniform sampler2D u_emission_level0;
+uniform sampler2D u_emission_coarse;
+uniform bool u_emission_encoded;
 uniform float u_emission_strength;
 
 vec3 material_emission(vec2 uv) {
-    vec3 texel = texture(u_emission_texture, uv, SHADED_LOD_BIAS).rgb;  // outside the branch
+    vec3 texel = image_rgb(u_emission_texture, u_emission_level0, u_emission_coarse,
+                           u_emission_encoded, uv);
     return u_emission_textured ? texel * u_emission_strength : u_emission;
 }
 #else

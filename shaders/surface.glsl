@@ -13,12 +13,32 @@ float gray(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 // (textured_sun direct-only 0.0183 -> 0.0147 against Cycles' filtered frame; -1: 0.0150,
 // -2: 0.0173, where aliasing starts). Alpha cut-outs and normal maps read at their level.
 const float SHADED_LOD_BIAS = -0.75;
+#include "srgb.glsl"
+
+// A shaded image's colour at uv. An 8-bit sRGB one (`encoded`, geometry.cycles_encoded) is
+// read as Cycles reads it, filtered as its bytes and then decoded: level 0 from `level0`
+// (its bytes, bilinear), the levels from 1 in linear light from `coarse` (level 1 and its
+// mip chain: the means of those values, image_levels.frag); between level 0 and 1 the two
+// are mixed as the GL mixes its levels. Other images are `mipped` as the GL filters it.
+// The reads stand outside the uniform branch: they take derivatives.
+vec3 image_rgb(sampler2D mipped, sampler2D level0, sampler2D coarse, bool encoded, vec2 uv) {
+    vec3 plain = texture(mipped, uv, SHADED_LOD_BIAS).rgb;
+    float lod = textureQueryLod(mipped, uv).y + SHADED_LOD_BIAS;
+    vec3 fine = srgb_decode(texture(level0, uv).rgb);
+    vec3 far = textureLod(coarse, uv, max(lod, 1.0) - 1.0).rgb;
+    return encoded ? mix(fine, far, clamp(lod, 0.0, 1.0)) : plain;
+}
+
 #ifdef TEXTURES
 uniform bool u_textured;
 uniform sampler2D u_base_texture;
+uniform sampler2D u_base_level0;
+uniform sampler2D u_base_coarse;
+uniform bool u_base_encoded;
 
 vec3 base_color(vec2 uv) {
-    return u_textured ? texture(u_base_texture, uv, SHADED_LOD_BIAS).rgb : u_albedo;
+    vec3 texel = image_rgb(u_base_texture, u_base_level0, u_base_coarse, u_base_encoded, uv);
+    return u_textured ? texel : u_albedo;
 }
 #else
 vec3 base_color(vec2 uv) {

@@ -17,6 +17,7 @@ import moderngl
 import numpy as np
 
 from .scene import Material, Scene
+from .targets import bind_textures, set_uniforms
 
 DEFAULT_MATERIAL = Material(name="Default")
 INSTANCE_FORMAT = "4f 4f 4f 4f 3f 3f 3f/i"
@@ -101,7 +102,17 @@ def upload_mesh(ctx, mesh) -> GpuMesh | None:
 _SRGB_FORMATS = {3: 0x8C41, 4: 0x8C43}  # GL_SRGB8, GL_SRGB8_ALPHA8
 
 
-def upload_image(ctx, image) -> moderngl.Texture:
+def cycles_encoded(image) -> bool:
+    """Whether an image is read as Cycles reads 8-bit sRGB: filtered as its bytes, then
+    decoded (surface.glsl image_rgb); with Closest interpolation nothing is blended."""
+    return image.srgb and image.pixels.dtype == np.uint8 and image.interpolation != "Closest"
+
+
+def upload_image(ctx, image, programs) -> tuple:
+    """(the mipmapped texture, its bytes, its levels from 1): an image the GL filters as
+    it stands, and, where it is cycles_encoded, its bytes alone (level 0, bilinear) and a
+    linear-light texture of its level 1 with its mip chain (image_levels.frag, on the
+    GPU: the same rule in numpy took 3.5 s for a 4K image)."""
     h, w, components = image.pixels.shape
     if image.pixels.dtype == np.uint8:
         fmt = {"internal_format": _SRGB_FORMATS[components]} if image.srgb else {}
@@ -113,8 +124,28 @@ def upload_image(ctx, image) -> moderngl.Texture:
         tex.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
     else:
         tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-    tex.repeat_x = tex.repeat_y = image.extension == "REPEAT"
-    return tex
+    repeat = image.extension == "REPEAT"
+    tex.repeat_x = tex.repeat_y = repeat
+    if not cycles_encoded(image):
+        return tex, None, None
+    level0 = ctx.texture((w, h), components, image.pixels.tobytes(), dtype="f1")
+    level0.filter = (moderngl.LINEAR, moderngl.LINEAR)
+    level0.repeat_x = level0.repeat_y = repeat
+    size = (max(1, w // 2), max(1, h // 2))
+    coarse = ctx.texture(size, 4, dtype="f2")
+    fbo = ctx.framebuffer(color_attachments=[coarse])
+    program = programs.get("fullscreen.vert", "image_levels.frag")
+    set_uniforms(program, u_scale=(w / size[0], h / size[1]))
+    bind_textures(program, u_bytes=level0)
+    vao = ctx.vertex_array(program, [])
+    fbo.use()  # its viewport too
+    vao.render(moderngl.TRIANGLES, vertices=3)
+    vao.release()
+    fbo.release()
+    coarse.build_mipmaps()
+    coarse.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    coarse.repeat_x = coarse.repeat_y = repeat
+    return tex, level0, coarse
 
 
 def instance_data(matrices: np.ndarray) -> np.ndarray:
@@ -129,10 +160,11 @@ def instance_data(matrices: np.ndarray) -> np.ndarray:
 
 
 class GeometryCache:
-    def __init__(self, ctx):
+    def __init__(self, ctx, programs):
         self.ctx = ctx
+        self.programs = programs  # gl.Programs: image_levels.frag for sRGB images
         self._meshes: dict = {}  # id(mesh) -> (mesh, GpuMesh | None)
-        self._images: dict = {}  # id(image) -> (ImageTexture, moderngl.Texture)
+        self._images: dict = {}  # id(image) -> (ImageTexture, upload_image's textures)
         self._frame: list = []  # per-frame buffers and vertex arrays
 
     def prepare(self, scene: Scene):
@@ -187,16 +219,21 @@ class GeometryCache:
             entry = self._images.pop(id(image), None)
             if entry is None or entry[0] is not image:
                 if entry is not None:
-                    entry[1].release()
-                entry = (image, upload_image(self.ctx, image))
+                    _release_image(entry)
+                entry = (image, *upload_image(self.ctx, image, self.programs))
             live[id(image)] = entry
-        for _, tex in self._images.values():
-            tex.release()
+        for entry in self._images.values():
+            _release_image(entry)
         self._images = live
 
     def image(self, image) -> moderngl.Texture:
         """The texture of an ImageTexture of the scene last prepared."""
         return self._images[id(image)][1]
+
+    def encoded(self, image) -> tuple:
+        """(its bytes, its levels from 1) of an image read as Cycles reads 8-bit sRGB
+        (cycles_encoded), else (None, None)."""
+        return self._images[id(image)][2:4]
 
     def draw(self, program, batches, uniforms_for_material):
         """Draw each batch's slots with per-material uniforms set by the callback."""
@@ -235,9 +272,15 @@ class GeometryCache:
             if gpu is not None:
                 gpu.release()
         self._meshes.clear()
-        for _, tex in self._images.values():
-            tex.release()
+        for entry in self._images.values():
+            _release_image(entry)
         self._images.clear()
+
+
+def _release_image(entry):
+    for tex in entry[1:]:
+        if tex is not None:
+            tex.release()
 
 
 def _material(scene, slots, slot) -> Material:

@@ -69,7 +69,7 @@ class Renderer:
         if self.ctx is None:
             self.ctx = gl.create_context()
             self.programs = gl.Programs(self.ctx)
-            self.geometry = GeometryCache(self.ctx)
+            self.geometry = GeometryCache(self.ctx, self.programs)
             self.targets = TargetPool(self.ctx)
             self.ctx.enable_direct(0x884F)  # GL_TEXTURE_CUBE_MAP_SEAMLESS
         else:

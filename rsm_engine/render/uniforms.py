@@ -83,6 +83,11 @@ def set_material(program, material, geometry, tables=None):
                           ("u_bump_texture", material.bump_texture)):
         if texture is not None:
             textures[name] = geometry.image(texture)
+    for name, texture in (("base", image), ("emission", material.emission_texture)):
+        level0, coarse = (None, None) if texture is None else geometry.encoded(texture)
+        set_uniforms(program, **{f"u_{name}_encoded": level0 is not None})
+        if level0 is not None:
+            textures.update({f"u_{name}_level0": level0, f"u_{name}_coarse": coarse})
     if textures:
         bind_textures(program, **textures)
 

@@ -9,6 +9,7 @@ from rsm_engine.render import Camera, ImageTexture, Instance, Material, Mesh, Sc
 from rsm_engine.render.demo_scene import quad
 from rsm_engine.render.transforms import look_at, orthographic
 
+from tests.core import srgb_model
 from tests.core.helpers import fast_settings, sun, top_camera
 
 RED, GREEN, BLUE, WHITE = (0.8, 0, 0), (0, 0.8, 0), (0, 0, 0.8), (0.8, 0.8, 0.8)
@@ -87,3 +88,42 @@ def test_bounce_carries_the_texture_colours(renderer):
     assert over_blue[2] > 3 * over_blue[0] and over_blue[1] == 0.0
     middle = indirect[24:40, 31:33].mean(axis=(0, 1))
     assert middle[0] == pytest.approx(middle[2], rel=0.1)
+
+
+def srgb_floor(pixels, extension="EXTEND"):
+    image = ImageTexture("Bytes", pixels, interpolation="Linear", extension=extension,
+                         srgb=True)
+    return floor_scene(image)
+
+
+def test_srgb_bytes_are_interpolated_before_they_are_decoded(renderer):
+    """Cycles interpolates an 8-bit sRGB image's bytes and decodes the result
+    (srgb_model.py). Two texels, 38 and 242, magnified over the floor: each pixel column
+    has decode(the bytes' blend) / pi * E, which halfway is 0.26 against the 0.45 of
+    decoding first."""
+    pixels = np.array([[[38] * 3, [242] * 3]], np.uint8)
+    out = renderer.render(srgb_floor(pixels), fast_settings(indirect_strength=0.0))
+    column = out.passes["Direct"][8:56, :, 0].mean(axis=0) / (SUN_E / math.pi)
+    x = -2.0 + (np.arange(64) + 0.5) / 16.0
+    f = np.clip((x + 2.0) / 4.0 * 2.0 - 0.5, 0.0, 1.0)  # EXTEND: flat beyond the centres
+    a, b = 38 / 255.0, 242 / 255.0
+    # the blend to within the byte the GL's filter rounds it to (llvmpipe)
+    np.testing.assert_allclose(srgb_model.srgb_encode(column), (1 - f) * a + f * b,
+                               atol=1.01 / 255)
+    decoded_first = (1 - f) * srgb_model.srgb_decode(a) + f * srgb_model.srgb_decode(b)
+    assert np.abs(column - decoded_first)[28:36].min() > 0.15
+
+
+def test_minified_srgb_bytes_keep_the_mean_of_cycles_point_values(renderer):
+    """Blocks of 4 texels from 0.15 to 0.9, 4 texels a pixel (the levels from 1 are read):
+    the floor's mean albedo is Cycles' point values' mean (within 1%), where decoding the
+    texels before filtering (a GL sRGB texture's own levels) gives 7.7% more."""
+    rng = np.random.default_rng(5)
+    base = np.kron(rng.integers(0, 2, (64, 64)), np.ones((4, 4)))[..., None]
+    value = 0.15 + 0.75 * base + rng.uniform(-0.05, 0.05, (256, 256, 3))
+    pixels = np.round(np.clip(value, 0, 1) * 255).astype(np.uint8)
+    out = renderer.render(srgb_floor(pixels, "REPEAT"), fast_settings(indirect_strength=0.0))
+    albedo = out.passes["Direct"][..., :3].mean() / (SUN_E / math.pi)
+    cycles = srgb_model.cell_means(pixels).mean()
+    assert albedo == pytest.approx(cycles, rel=0.01)
+    assert srgb_model.srgb_decode(pixels / 255.0).mean() > 1.06 * cycles

@@ -6,8 +6,8 @@ uniform vec3 u_albedo;
 
 // Blender's Color -> Float (Cycles' linear_rgb_to_gray; scene.GRAY_WEIGHTS)
 float gray(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
-// Images whose values are shaded (base colour, roughness, metallic, emission) are read a
-// little sharper than their footprint's mip level: the film filters the pixel centres with
+// Roughness and metallic images are read a little sharper than their footprint's mip level
+// (base colour and emission images: image_rgb below): the film filters the pixel centres with
 // Blackman-Harris weights integrated over each pixel, so a centre read already averaged
 // over the pixel was blurred twice against Cycles' point samples under the same window
 // (textured_sun direct-only 0.0183 -> 0.0147 against Cycles' filtered frame; -1: 0.0150,
@@ -15,18 +15,46 @@ float gray(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 const float SHADED_LOD_BIAS = -0.75;
 #include "srgb.glsl"
 
-// A shaded image's colour at uv. An 8-bit sRGB one (`encoded`, geometry.cycles_encoded) is
-// read as Cycles reads it, filtered as its bytes and then decoded: level 0 from `level0`
-// (its bytes, bilinear), the levels from 1 in linear light from `coarse` (level 1 and its
-// mip chain: the means of those values, image_levels.frag); between level 0 and 1 the two
-// are mixed as the GL mixes its levels. Other images are `mipped` as the GL filters it.
-// The reads stand outside the uniform branch: they take derivatives.
-vec3 image_rgb(sampler2D mipped, sampler2D level0, sampler2D coarse, bool encoded, vec2 uv) {
-    vec3 plain = texture(mipped, uv, SHADED_LOD_BIAS).rgb;
-    float lod = textureQueryLod(mipped, uv).y + SHADED_LOD_BIAS;
-    vec3 fine = srgb_decode(texture(level0, uv).rgb);
+// Base colour and emission images are read anisotropically (as EXT_texture_filter_
+// anisotropic does): IMAGE_TAPS taps at most along the footprint's longer axis, each at the
+// level of its share of that axis, sharper by IMAGE_LOD_BIAS. Cycles' window averages point
+// samples over the pixel's own footprint; one isotropic read, at the longer axis' level,
+// blurred Suzanne's grazing texture across the shorter one too (textured_sun, 128², albedo
+// rRMSE against Cycles' Diffuse Color, Suzanne / cube: 0.046 / 0.060 -> 0.045 / 0.052;
+// indirect 0.0701 -> 0.0663 over four sample patterns, direct 0.0146 -> 0.0138; 2 taps
+// 0.0671; 8 as 4; bias -0.75 0.0669, -1.75 0.0661: docs/fidelity.md "Textures as Cycles
+// reads them").
+const int IMAGE_TAPS = 4;
+const float IMAGE_LOD_BIAS = -1.25;
+
+// An 8-bit sRGB image (geometry.cycles_encoded) as Cycles reads it, filtered as its bytes
+// and then decoded, at level lod: level 0 from `level0` (its bytes, bilinear), the levels
+// from 1 in linear light from `coarse` (level 1 and its mip chain: the means of those
+// values, image_levels.frag), the two mixed between level 0 and 1 as the GL mixes levels.
+vec3 encoded_rgb(sampler2D level0, sampler2D coarse, vec2 uv, float lod) {
+    vec3 fine = srgb_decode(textureLod(level0, uv, 0.0).rgb);
     vec3 far = textureLod(coarse, uv, max(lod, 1.0) - 1.0).rgb;
-    return encoded ? mix(fine, far, clamp(lod, 0.0, 1.0)) : plain;
+    return mix(fine, far, clamp(lod, 0.0, 1.0));
+}
+
+// A shaded image's colour at uv: an encoded one through encoded_rgb, others from `mipped`
+// as the GL filters its levels; both anisotropically (above). The derivatives are taken
+// before any branch.
+vec3 image_rgb(sampler2D mipped, sampler2D level0, sampler2D coarse, bool encoded, vec2 uv) {
+    vec2 dx = dFdx(uv), dy = dFdy(uv);
+    vec2 size = vec2(textureSize(mipped, 0));
+    float lx = length(dx * size), ly = length(dy * size);
+    vec2 axis = lx > ly ? dx : dy;
+    float longer = max(lx, ly), shorter = min(lx, ly);
+    float taps = clamp(ceil(longer / max(shorter, 1e-8)), 1.0, float(IMAGE_TAPS));
+    float lod = log2(max(longer / taps, 1e-8)) + IMAGE_LOD_BIAS;
+    vec3 sum = vec3(0.0);
+    for (int i = 0; i < IMAGE_TAPS; ++i) {
+        if (float(i) >= taps) break;
+        vec2 p = uv + axis * ((float(i) + 0.5) / taps - 0.5);
+        sum += encoded ? encoded_rgb(level0, coarse, p, lod) : textureLod(mipped, p, lod).rgb;
+    }
+    return sum / taps;
 }
 
 #ifdef TEXTURES

@@ -7,7 +7,7 @@ import pytest
 
 from rsm_engine.render import Camera, ImageTexture, Instance, Material, Mesh, Scene
 from rsm_engine.render.demo_scene import quad
-from rsm_engine.render.transforms import look_at, orthographic
+from rsm_engine.render.transforms import look_at, orthographic, perspective
 
 from tests.core import srgb_model
 from tests.core.helpers import fast_settings, sun, top_camera
@@ -115,15 +115,35 @@ def test_srgb_bytes_are_interpolated_before_they_are_decoded(renderer):
 
 
 def test_minified_srgb_bytes_keep_the_mean_of_cycles_point_values(renderer):
-    """Blocks of 4 texels from 0.15 to 0.9, 4 texels a pixel (the levels from 1 are read):
+    """Blocks of 4 texels from 0.15 to 0.9, 5 texels a pixel (the levels from 1 are read):
     the floor's mean albedo is Cycles' point values' mean (within 1%), where decoding the
     texels before filtering (a GL sRGB texture's own levels) gives 7.7% more."""
     rng = np.random.default_rng(5)
-    base = np.kron(rng.integers(0, 2, (64, 64)), np.ones((4, 4)))[..., None]
-    value = 0.15 + 0.75 * base + rng.uniform(-0.05, 0.05, (256, 256, 3))
+    base = np.kron(rng.integers(0, 2, (80, 80)), np.ones((4, 4)))[..., None]
+    value = 0.15 + 0.75 * base + rng.uniform(-0.05, 0.05, (320, 320, 3))
     pixels = np.round(np.clip(value, 0, 1) * 255).astype(np.uint8)
     out = renderer.render(srgb_floor(pixels, "REPEAT"), fast_settings(indirect_strength=0.0))
     albedo = out.passes["Direct"][..., :3].mean() / (SUN_E / math.pi)
     cycles = srgb_model.cell_means(pixels).mean()
     assert albedo == pytest.approx(cycles, rel=0.01)
     assert srgb_model.srgb_decode(pixels / 255.0).mean() > 1.06 * cycles
+
+
+def test_a_grazing_texture_is_read_along_its_footprint(renderer):
+    """sRGB stripes 32 texels wide across u (bytes 124 / 231: 0.2 / 0.8), 1024 texels over
+    the 4 m floor seen from 0.5 m up, so that on its far rows a pixel's footprint is several
+    times longer along the stripes than across: read along the footprint those rows keep
+    the stripes' own albedo (5th / 95th percentiles 0.203 / 0.796); one read at the longer
+    axis' level blurred them across (0.266 / 0.732)."""
+    u = np.arange(1024) // 32 % 2
+    pixels = np.repeat(np.where(u, 231, 124)[None, :, None], 1024, axis=0).repeat(3, axis=2)
+    image = ImageTexture("Stripes", pixels.astype(np.uint8), interpolation="Linear", srgb=True)
+    camera = Camera(look_at((0, -2.5, 0.5), (0, 0, 0), (0, 0, 1)),
+                    perspective(0.5, 0.1, 100), 0.1, 100.0)
+    out = renderer.render(floor_scene(image, camera), fast_settings(indirect_strength=0.0))
+    albedo = out.passes["Direct"][..., 0] / (SUN_E / math.pi)
+    far = albedo[32:40]
+    far = far[far > 0.0]  # the floor's far rows (beyond it, nothing)
+    lo, hi = np.percentile(far, [5, 95])
+    dark, light = srgb_model.srgb_decode(np.array([124, 231]) / 255.0)
+    assert lo == pytest.approx(dark, abs=0.03) and hi == pytest.approx(light, abs=0.03)

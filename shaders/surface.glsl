@@ -24,7 +24,11 @@ const float SHADED_LOD_BIAS = -0.75;
 // indirect 0.0701 -> 0.0663 over four sample patterns, direct 0.0146 -> 0.0138; 2 taps
 // 0.0671; 8 as 4; bias -0.75 0.0669, -1.75 0.0661: docs/fidelity.md "Textures as Cycles
 // reads them").
+#ifdef FILM_SAMPLE  // the film's extra samples, each a ninth of the pixel: one read (cost)
+const int IMAGE_TAPS = 1;
+#else
 const int IMAGE_TAPS = 4;
+#endif
 const float IMAGE_LOD_BIAS = -1.25;
 
 // An 8-bit sRGB image (geometry.cycles_encoded) as Cycles reads it, filtered as its bytes
@@ -32,8 +36,9 @@ const float IMAGE_LOD_BIAS = -1.25;
 // from 1 in linear light from `coarse` (level 1 and its mip chain: the means of those
 // values, image_levels.frag), the two mixed between level 0 and 1 as the GL mixes levels.
 vec3 encoded_rgb(sampler2D level0, sampler2D coarse, vec2 uv, float lod) {
-    vec3 fine = srgb_decode(textureLod(level0, uv, 0.0).rgb);
-    vec3 far = textureLod(coarse, uv, max(lod, 1.0) - 1.0).rgb;
+    vec3 fine = vec3(0.0), far = vec3(0.0);
+    if (lod < 1.0) fine = srgb_decode(textureLod(level0, uv, 0.0).rgb);
+    if (lod > 0.0) far = textureLod(coarse, uv, max(lod, 1.0) - 1.0).rgb;
     return mix(fine, far, clamp(lod, 0.0, 1.0));
 }
 

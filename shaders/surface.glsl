@@ -22,14 +22,19 @@ const float SHADED_LOD_BIAS = -0.75;
 // blurred Suzanne's grazing texture across the shorter one too (textured_sun, 128², albedo
 // rRMSE against Cycles' Diffuse Color, Suzanne / cube: 0.046 / 0.060 -> 0.045 / 0.052;
 // indirect 0.0701 -> 0.0663 over four sample patterns, direct 0.0146 -> 0.0138; 2 taps
-// 0.0671; 8 as 4; bias -0.75 0.0669, -1.75 0.0661: docs/fidelity.md "Textures as Cycles
-// reads them").
-#ifdef FILM_SAMPLE  // the film's extra samples, each a ninth of the pixel: one read (cost)
+// 0.0671; 8 as 4; bias -0.75 0.0669, -1.75 0.0661: docs/fidelity.md "Image textures as
+// Cycles reads them").
+// The film's extra samples (FILM_SAMPLE), nine to an edge pixel (most of Suzanne's), stand
+// for Cycles' point samples under the window: one tap each, near level 0 (bias -3.25; -1.25
+// with one tap 0.0654, -2.25 0.0632, -20 as -3.25; four taps cost +2.6 s of film samples at
+// 1080p on the loaded host, and gave 0.0663).
+#ifdef FILM_SAMPLE
 const int IMAGE_TAPS = 1;
+const float IMAGE_LOD_BIAS = -3.25;
 #else
 const int IMAGE_TAPS = 4;
-#endif
 const float IMAGE_LOD_BIAS = -1.25;
+#endif
 
 // An 8-bit sRGB image (geometry.cycles_encoded) as Cycles reads it, filtered as its bytes
 // and then decoded, at level lod: level 0 from `level0` (its bytes, bilinear), the levels

@@ -74,13 +74,14 @@ def test_leaf_card_shadow_matches_cycles(addon):
 
 
 @pytest.mark.parametrize("shader", ["PRINCIPLED", "EMISSION"])
-@pytest.mark.parametrize("interpolation,limit", [("Linear", 0.03), ("Closest", 0.005)])
+@pytest.mark.parametrize("interpolation,limit", [("Linear", 0.006), ("Closest", 0.005)])
 def test_emission_image_matches_cycles(addon, shader, interpolation, limit):
     """A plane whose Emission Color (a Principled BSDF's, over its light from a spot; or an
-    Emission shader's) is a smooth sRGB image x 2.5, magnified 2x: the frame within 0.03
-    rRMSE of Cycles, point-sampled (measured 0.008-0.010: Cycles interpolates the 8-bit sRGB
-    values and decodes after, the GPU decodes each texel first, ~1% brighter between
-    texels), and within 0.005 with Closest texels (measured 0.0013: the emission itself)."""
+    Emission shader's) is a smooth sRGB image x 2.5, magnified 2x: the frame within 0.006
+    rRMSE of Cycles, point-sampled (measured 0.0028 / 0.0032: the bytes interpolated, then
+    decoded, as Cycles reads them; 0.0084 / 0.0096 when the GPU decoded each texel first,
+    ~1% brighter between texels), and within 0.005 with Closest texels (measured 0.0012 /
+    0.0013: the emission itself)."""
     sc, _ = S.emission_plane(shader, interpolation=interpolation)
     cycles, ours = both(sc, samples=16, blur_radius=0.0, film_samples=1)
     error = rrmse(ours, cycles)

@@ -69,6 +69,11 @@ SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in membe
 # apart: a pole's lowest edge and the floor behind it; 1: as before 2026-12-24; rsm_reduce.frag,
 # docs/design.md "Two surfaces apart in one cluster")
 SPREAD_BEHIND = 0.25
+# Study switch (1, off): a sun or spot map's bounce texels drawn at this many times the
+# shadow map's edge, then reduced as usual (the moments stay at the shadow map's edge): the
+# light's texel centres then sample a thin object's facets at more phases (docs/design.md
+# "The pole's edge texels: which facet a texel centre lands on").
+RSM_SUPERSAMPLE = 1
 
 
 @dataclass(frozen=True)
@@ -160,7 +165,7 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     target = device.targets.target("light_map", (edge, edge), LIGHT_MAP_FORMATS, depth=True)
     device.ctx.depth_func = "<"
 
-    def draw_face(face):
+    def draw_face(face, target=target):
         """The casters seen through one face (or the one 2D map) into ``target``."""
         target.fbo.use()
         target.fbo.clear(depth=1.0)
@@ -178,7 +183,15 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     edges = rsm_edges(view, frame.settings)
     if not view.cube:
         draw_face(0)
-        levels = reduce_rsm(device, target, edges)
+        fine = target
+        if RSM_SUPERSAMPLE > 1:
+            k = RSM_SUPERSAMPLE
+            fine = device.targets.target("light_map_fine", (edge * k, edge * k),
+                                         LIGHT_MAP_FORMATS, depth=True)
+            set_uniforms(program, u_texel_size=view.texel_size / k,
+                         u_texel_height=view.texel_height / k)
+            draw_face(0, fine)
+        levels = reduce_rsm(device, fine, edges)
         return LightMaps(view, *(_rsm_of(m, e) for m, e in zip(levels, edges)),
                          target.textures[3], None)
     return _cube_maps(device, view, target, draw_face, edges, keep)

@@ -168,6 +168,10 @@ def uses_cube(light: Light) -> bool:
 # -> 0.0116-0.0158, test_bounce_structure.py: 0.01). Spot maps are not rolled: perspective
 # turns verticals off the columns already, and rolled 0.1 soft light's mean fell to 0.969.
 MAP_ROLL = 0.0
+# The sun map's shift across its axis, in texels (s, t; a study switch, (0, 0)): the phase
+# at which the map's texel centres sample a thin object's facets (docs/design.md "The
+# pole's edge texels: which facet a texel centre lands on").
+MAP_SHIFT = (0.0, 0.0)
 
 
 def _rolled(view: np.ndarray) -> np.ndarray:
@@ -192,6 +196,8 @@ def light_view(light: Light, bounds, size: int) -> LightView:
         margin = 0.01 * scene_size
         l, b, zmin = local.min(axis=0) - margin
         r, t, zmax = local.max(axis=0) + margin
+        shift_s, shift_t = MAP_SHIFT[0] * (r - l) / size, MAP_SHIFT[1] * (t - b) / size
+        l, r, b, t = l + shift_s, r + shift_s, b + shift_t, t + shift_t
         # Put the eye behind everything so depths start at 0 on the near plane.
         eye = center - direction * zmax
         view = _rolled(look_along(eye, direction))

@@ -212,38 +212,50 @@ def our_engine(b: Bench):
 
 def film_cost(b: Bench):
     """The default anti-aliased frame against one sample a pixel (film_samples 1, the
-    frame before the film) and against the default with its samples' bounce taken from the
-    neighbouring centre (composite.frag's NEIGHBOUR_BOUNCE, the rule before 2026-12-24),
-    round-robin at the largest size, with their stages."""
+    frame before the film), against the default with every film sample off its centre's
+    surface gathering its own bounce (sample_gather.NEIGHBOUR_ROWS out of reach: the rule
+    until 2026-12-24 day 5, whose samples a neighbouring centre serves gather too) and
+    against its samples' bounce taken from the neighbouring centre without their own
+    gathers (composite.frag's NEIGHBOUR_BOUNCE, sample_gather off: the rule before
+    2026-12-24 day 4), round-robin at the largest size, with their stages."""
     import importlib
     from rsm_engine.render.scene import Settings
     composite = importlib.import_module(b.pkg + ".rsm_engine.render.composite")
+    gather = importlib.import_module(b.pkg + ".rsm_engine.render.sample_gather")
     a, mid, size = b.a, b.mid, b.a.sizes[-1]
     n = Settings().film_samples
-    variants = {"1": (1, {}), f"{n}": (n, {}), f"{n}, neighbour's bounce": (
-        n, dict(NEIGHBOUR_BOUNCE=1))}
+    every, before = f"{n}, every off-surface sample its own gather", f"{n}, neighbour's bounce"
+    variants = {"1": (1, {}, {}), f"{n}": (n, {}, {}),
+                every: (n, {}, dict(NEIGHBOUR_ROWS=1 << 30)),
+                before: (n, dict(NEIGHBOUR_BOUNCE=1), dict(ENABLED=False))}
     runs = {name: [] for name in variants}
     for _ in range(a.film_rounds):
-        for name, (samples, defines) in variants.items():
+        for name, (samples, defines, switches) in variants.items():
+            saved = {k: getattr(gather, k) for k in switches}
             composite.STUDY_DEFINES.clear()
             composite.STUDY_DEFINES.update(defines)
+            for k, v in switches.items():
+                setattr(gather, k, v)
             try:
                 runs[name].append(ours(b.sc, b.probe, size, mid, 4, 1, warm=not runs[name],
                                        film_samples=samples))
             finally:
                 composite.STUDY_DEFINES.clear()
+                for k, v in saved.items():
+                    setattr(gather, k, v)
     best = {name: min(got, key=lambda r: r["total"]) for name, got in runs.items()}
-    one, film, before = best["1"], best[f"{n}"], best[f"{n}, neighbour's bounce"]
+    one, film = best["1"], best[f"{n}"]
     stages = [s for s in STAGES if any(s in r["timings"] for r in best.values())]
-    rows = [[name, ms(r["total"]), ms(r["core"])] + [ms(r["timings"].get(s)) for s in stages]
-            for name, r in best.items()]
+    rows = [[name, ms(r["total"]), ms(r["core"]), f"{r['total'] / one['total']:.2f}x"]
+            + [ms(r["timings"].get(s)) for s in stages] for name, r in best.items()]
     b.film_ratio = film["total"] / one["total"]
     b.rep.add(f"## The film's cost ({sz(size)}, {mid} samples, best of {a.film_rounds}, "
               "round-robin)\n\nfilm samples 1: one sample at each pixel centre, unfiltered "
               f"(the frame before the film); {n}: the default. F12 "
-              f"{b.film_ratio:.2f}x, core {film['core'] / one['core']:.2f}x; with the "
-              f"neighbour's bounce {before['total'] / one['total']:.2f}x.\n\n"
-              + table(["film samples", "F12 ms", "Core ms"] + stages, rows))
+              f"{b.film_ratio:.2f}x, core {film['core'] / one['core']:.2f}x; with every "
+              f"off-surface sample's own gather {best[every]['total'] / one['total']:.2f}x; "
+              f"with the neighbour's bounce {best[before]['total'] / one['total']:.2f}x.\n\n"
+              + table(["film samples", "F12 ms", "Core ms", "F12 / 1"] + stages, rows))
 
 
 def scaling(b: Bench):

@@ -22,6 +22,14 @@ from .uniforms import footprint
 ENABLED = True
 OPTIONS: dict = {}  # study: "all": every film sample of a listed pixel, on the centre's
 # surface too (area_mesh 0.0589, but spheres_area 0.0608 and 2-6x the bounce at 1080p)
+# On frames of at least NEIGHBOUR_ROWS rows (the passes' own, before supersampling) a sample
+# off the centre's surface gathers no bounce of its own where the neighbouring centre the
+# composite would take for it lies on its surface (sample_mask.frag NEIGHBOUR_HOLDS): there
+# a pixel is a small piece of the picture and that centre's bounce, a pixel away, serves.
+# 1080p Cornell: 21,720 receivers -> 638; area_mesh indirect rRMSE 256^2 .0625 -> .0632,
+# 512^2 .0770 -> .0769, but 128^2 .0614 -> .0649, so smaller frames keep every receiver
+# (docs/fidelity.md "The film samples' receivers on larger frames"). 0: on every frame.
+NEIGHBOUR_ROWS = 192
 MAX_SAMPLES = 8  # film samples a pixel's mask holds (8 bits); more are not gathered
 _state: dict = {}  # this frame's film samples, per-sample lists {k: (PixelList, values)}
 # and, after the denoise, bounces {k: frame-sized target}
@@ -37,7 +45,8 @@ def prepare(device, frame, gbuffer, interpolation, samples):
     ks = list(range(1, min(frame.film.samples, MAX_SAMPLES + 1)))
     mask_list = device.targets.target("sample_mask_list", listed.slots.size, [(4, "f4")])
     program = device.programs.get("fullscreen.vert", "sample_mask.frag", SAMPLES=len(ks),
-                                  **({"ALL_SAMPLES": 1} if OPTIONS.get("all") else {}))
+                                  **({"ALL_SAMPLES": 1} if OPTIONS.get("all") else {}),
+                                  **({"NEIGHBOUR_HOLDS": 1} if neighbour_holds(frame) else {}))
     set_uniforms(program, **gbuffer.camera, **footprint(frame),
                  u_offsets=frame.film.offsets[ks].astype(np.float32).tobytes())
     units = list(range(4, 4 + len(ks)))
@@ -65,6 +74,12 @@ def prepare(device, frame, gbuffer, interpolation, samples):
         values = device.targets.target(f"sample_values_{k}", one.size, frame.gather_formats())
         values.fbo.clear()
         _state["lists"][k] = (one, values)
+
+
+def neighbour_holds(frame) -> bool:
+    """Whether this frame's samples leave those a neighbouring centre serves to it
+    (NEIGHBOUR_ROWS)."""
+    return frame.output_size[1] >= NEIGHBOUR_ROWS
 
 
 def gather(device, frame, define, contact, uniforms, textures):

@@ -44,9 +44,11 @@ screen test kept" the screen-space test compiled into the voxel gather, never ta
 (SCREEN_TEST_KEPT), "now, as on day 2" all three back. Variants are rendered round-robin,
 each once
 to warm up (shader compiles, the voxel grid), so a change of the shared host's load hits
-all alike; the table shows each stage's fastest run in ms (the voxel grid is built in the
-warm-up frame and kept: its build is shown separately) and the bounce's stages
-(Interpolation + Indirect + Denoise) against before's.
+all alike; a timed frame that made some target anew (after a variant of other target sizes
+or formats: "before" and the variant after it) is rendered again and that one counts; the
+table shows each stage's fastest run in ms (the voxel grid is built in the warm-up frame
+and kept: its build is shown separately) and the bounce's stages (Interpolation + Indirect
++ Denoise) against before's.
 """
 from __future__ import annotations
 
@@ -144,6 +146,20 @@ def render(renderer, scene, size, settings, defines):
         light_maps.LAYER_CHANCE = chance
 
 
+def settled(renderer, scene, size, settings, defines):
+    """A frame's timings from a frame that made none of the renderer's targets anew: one
+    after a variant whose targets differ in size or format ("before": the screen-space
+    occlusion's one-attachment accumulators, its list of another length) makes them again
+    and writes them first, which read 30-50 ms high in the next variant's Interpolation and
+    Denoise at 1080p (the "now" row, always after "before"), so it is rendered again."""
+    for _ in range(3):
+        held = {name: id(target) for name, target in renderer._targets.items()}
+        timings = render(renderer, scene, size, settings, defines).timings
+        if all(held.get(name) == id(target) for name, target in renderer._targets.items()):
+            break
+    return timings
+
+
 def bench_scene(renderer, name, size, repeat, variants=VARIANTS):
     """Fastest time per stage and variant, and the voxel grid's build (in the warm-up
     frame: a new scene's casters)."""
@@ -151,7 +167,10 @@ def bench_scene(renderer, name, size, repeat, variants=VARIANTS):
     best, build = {v: {} for v in variants}, 0.0
     for rep in range(repeat + 1):
         for variant, (settings, defines) in variants.items():
-            timings = render(renderer, scene, size, settings, defines).timings
+            if rep == 0:
+                timings = render(renderer, scene, size, settings, defines).timings
+            else:
+                timings = settled(renderer, scene, size, settings, defines)
             if rep == 0:
                 build = max(build, timings.get("Voxels", 0.0))
                 continue

@@ -18,29 +18,41 @@ layout(location = 0) out vec4 out_mask;
 // that composite.frag's bounce_source picks for it (the same score) is a neighbour's that
 // lies on the sample's surface (the test above, from the sample): its bounce is then that
 // centre's, a pixel away, where a pixel is a small piece of the picture.
-bool neighbour_holds(ivec2 pixel, vec3 xs, vec3 ns, float depth) {
+// The 3x3 centres around the pixel (positions, normals; w 0: the background), read once a
+// pixel, at its first sample off the centre's surface.
+vec4 near_position[9];
+vec4 near_normal[9];
+
+void read_neighbours(ivec2 pixel) {
     ivec2 last = textureSize(g_normal, 0) - 1;
+    for (int k = 0; k < 9; ++k) {
+        ivec2 q = clamp(pixel + ivec2(k % 3 - 1, k / 3 - 1), ivec2(0), last);
+        near_position[k] = texelFetch(g_position, q, 0);
+        near_normal[k] = texelFetch(g_normal, q, 0);
+    }
+}
+
+bool neighbour_holds(ivec2 pixel, vec3 xs, vec3 ns, float depth) {
     float scale = 1.0 / pixel_size(depth);
-    ivec2 best = pixel;
+    int best = 4;  // the pixel itself
     float best_score = 1e30;
-    for (int j = -1; j <= 1; ++j) {
-        for (int i = -1; i <= 1; ++i) {
-            ivec2 q = clamp(pixel + ivec2(i, j), ivec2(0), last);
-            vec4 nq = texelFetch(g_normal, q, 0);
-            if (nq.w == 0.0) continue;
-            vec3 delta = xs - texelFetch(g_position, q, 0).xyz;
-            float score = abs(dot(delta, nq.xyz)) * scale + 4.0 * (1.0 - dot(ns, nq.xyz))
-                + 0.1 * length(delta) * scale;
-            if (score < best_score) {
-                best_score = score;
-                best = q;
-            }
+    ivec2 last = textureSize(g_normal, 0) - 1;
+    for (int k = 0; k < 9; ++k) {
+        if (near_normal[k].w == 0.0) continue;
+        vec3 delta = xs - near_position[k].xyz;
+        vec3 nq = near_normal[k].xyz;
+        float score = abs(dot(delta, nq)) * scale + 4.0 * (1.0 - dot(ns, nq))
+            + 0.1 * length(delta) * scale;
+        if (score < best_score) {
+            best_score = score;
+            best = k;
         }
     }
-    if (best == pixel) return false;
-    vec4 nb = texelFetch(g_normal, best, 0);
-    vec3 delta = xs - texelFetch(g_position, best, 0).xyz;
-    return dot(nb.xyz, ns) > SAME_SURFACE_COS && abs(dot(delta, ns)) < 0.5 * pixel_size(depth);
+    // (clamped at the frame's border, a neighbour may be the pixel itself)
+    if (clamp(pixel + ivec2(best % 3 - 1, best / 3 - 1), ivec2(0), last) == pixel) return false;
+    vec3 delta = xs - near_position[best].xyz;
+    return dot(near_normal[best].xyz, ns) > SAME_SURFACE_COS
+        && abs(dot(delta, ns)) < 0.5 * pixel_size(depth);
 }
 #endif
 
@@ -52,6 +64,9 @@ void main() {
     vec4 c4 = texelFetch(g_position, px, 0);
     vec4 n4 = texelFetch(g_normal, px, 0);
     int bits = 0;
+#ifdef NEIGHBOUR_HOLDS
+    bool near_read = false;
+#endif
     for (int i = 0; i < SAMPLES; ++i) {
         vec2 g = texelFetch(u_geometry[i], px, 0).xy;
         if (g.x == 0.0) continue;  // the background takes no bounce
@@ -60,7 +75,11 @@ void main() {
         bool on = n4.w != 0.0 && dot(unpack_normal(g.y), n4.xyz) > SAME_SURFACE_COS
             && abs(dot(xs - c4.xyz, n4.xyz)) < 0.5 * pixel_size(c4.w);
 #ifdef NEIGHBOUR_HOLDS
-        if (!on) on = neighbour_holds(px, xs, unpack_normal(g.y), g.x);
+        if (!on) {
+            if (!near_read) read_neighbours(px);
+            near_read = true;
+            on = neighbour_holds(px, xs, unpack_normal(g.y), g.x);
+        }
 #endif
 #ifdef ALL_SAMPLES
         on = false;

@@ -203,8 +203,8 @@ void main() {
     if ((bits & u_sample_bit) != 0) {
         irradiance = texelFetch(u_sample_bounce, ivec2(pixel), 0).rgb;
 #ifdef SAMPLE_OWN_SHARE  // voxel occlusion: times its marched samples' visible share
-        vec2 v = texelFetch(u_sample_visibility, ivec2(pixel), 0).xy;
-        irradiance *= v.x > 0.0 ? v.y / v.x : 1.0;
+        vec4 v = texelFetch(u_sample_visibility, ivec2(pixel), 0);
+        irradiance *= v.x > 0.0 ? v.yzw / v.x : vec3(1.0);
 #endif
         own = true;
     }

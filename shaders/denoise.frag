@@ -73,7 +73,7 @@ vec3 x;
 vec3 n;
 float tolerance;
 
-vec2 marched;  // the tap's marched samples' light: all, visible
+vec4 marched;  // the tap's marched samples' light: all, visible per channel (march_groups)
 float tap_weight;  // the tap's normal's weight (TAP_COS_*)
 
 #ifndef TAP_COS_FULL  // scripts/bench_indirect.py sets the old 0.995 / 0.95
@@ -85,7 +85,7 @@ float tap_weight;  // the tap's normal's weight (TAP_COS_*)
 bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
     value = vec3(0.0);
     distance = 0.0;
-    marched = vec2(0.0);
+    marched = vec4(0.0);
     if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) return false;
     vec4 e = texelFetch(u_source, q, 0);
     if (e.a <= 0.0) return false;
@@ -101,7 +101,7 @@ bool gathered_on_surface(ivec2 q, out vec3 value, out float distance) {
     value = e.rgb;
     distance = length(delta);
 #ifdef VISIBILITY
-    marched = texelFetch(u_visibility, q, 0).xy;
+    marched = texelFetch(u_visibility, q, 0);
 #endif
     return true;
 }
@@ -132,13 +132,13 @@ float weight(int i, int j, int h) {
 uniform float u_list_narrow;  // indirect.list_narrow: the 3x3's weight it needs; 0: never
 // The plane fitted to the (2h+1)^2 window's taps on x's surface, taken at p: the weighted
 // sum (scaled to the taps' plain total), the marched light and that total.
-vec3 fitted_window(ivec2 p, int h, out vec2 seen, out float total) {
+vec3 fitted_window(ivec2 p, int h, out vec4 seen, out float total) {
     vec3 sum = vec3(0.0);
     vec2 mo = vec2(0.0);  // sum w o
     vec3 moo = vec3(0.0); // sum w (o.x^2, o.y^2, o.x o.y)
     vec3 e;
     float distance;
-    seen = vec2(0.0);
+    seen = vec4(0.0);
     total = 0.0;
     for (int j = -h; j <= h; ++j) {
         for (int i = -h; i <= h; ++i) {
@@ -222,13 +222,14 @@ void main() {
     tolerance = 0.5 * float(u_scale) * pixel;
 
     vec3 sum = vec3(0.0);
-    vec2 seen = vec2(0.0);
+    vec4 seen = vec4(0.0);
     float total = 0.0;
     bool whole = true;  // every tap on x's surface
     bool near = false;  // a tap on another surface (not past the frame's border)
     // the taps' sums by outer_count (0, 1, 2): value, marched light, weight
     vec3 sums[3] = vec3[3](vec3(0.0), vec3(0.0), vec3(0.0));
-    vec3 seens[3] = vec3[3](vec3(0.0), vec3(0.0), vec3(0.0));
+    vec4 seens[3] = vec4[3](vec4(0.0), vec4(0.0), vec4(0.0));
+    vec3 weights = vec3(0.0);
     vec3 e;
     float distance;
     int h = u_period / 2;
@@ -242,7 +243,8 @@ void main() {
             }
             int c = outer_count(i, j, h);
             sums[c] += tap_weight * e;
-            seens[c] += vec3(tap_weight * marched, tap_weight);
+            seens[c] += tap_weight * marched;
+            weights[c] += tap_weight;
         }
     }
 #else
@@ -263,7 +265,7 @@ void main() {
 #ifdef WIDE_WINDOW
     int wide = u_wide_period / 2;
     vec3 wide_sum = vec3(0.0);
-    vec2 wide_seen = vec2(0.0);
+    vec4 wide_seen = vec4(0.0);
     float wide_total = 0.0;
     if (whole && wide > h) {
         float reach = u_wide_share * float(gsize.y) * pixel;
@@ -303,14 +305,13 @@ void main() {
         float outer = near && u_scale > 1 ? near_weight : 0.5;
         vec3 k = vec3(1.0, outer, outer * outer);
         sum = k.x * sums[0] + k.y * sums[1] + k.z * sums[2];
-        vec3 s3 = k.x * seens[0] + k.y * seens[1] + k.z * seens[2];
-        seen = s3.xy;
-        total = s3.z;
+        seen = k.x * seens[0] + k.y * seens[1] + k.z * seens[2];
+        total = dot(k, weights);
     }
 #endif
 #ifdef SHARE_FILTERED
-    seen = texelFetch(u_visibility, p, 0).xy;  // share_filter.frag's wider window
+    seen = texelFetch(u_visibility, p, 0);  // share_filter.frag's wider window
 #endif
-    float visible = seen.x > 0.0 ? seen.y / seen.x : 1.0;
+    vec3 visible = seen.x > 0.0 ? seen.yzw / seen.x : vec3(1.0);
     out_irradiance = vec4(visible * sum / total, centre.a);
 }

@@ -156,7 +156,7 @@ vec3 sum = vec3(0.0);
 void add_sample(vec3 contribution, vec3 xp, vec3 np) {
     sum += contribution;
 #ifdef VOXELS
-    keep_for_march(dot(contribution, vec3(0.2126, 0.7152, 0.0722)),
+    keep_for_march(dot(contribution, vec3(0.2126, 0.7152, 0.0722)), contribution,
                    xp + (u_voxel_push * u_voxel) * np);
 #endif
 }
@@ -327,7 +327,7 @@ void main() {
 #endif
     out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi
 #ifdef VOXELS
-    out_visibility = vec4(marched_light(x, n) / PI, 0.0, 0.0);
+    out_visibility = marched_light(x, n, sum) / PI;
 #elif defined(VISIBILITY_OUTPUT)
     out_visibility = vec4(0.0);
 #endif

@@ -18,13 +18,18 @@
 uniform int u_group;         // gather samples per group
 uniform float u_voxel_push;  // voxels the segment's ends are moved along their normals
 uniform float u_voxel_skip;  // voxels at either end the march does not test
-layout(location = 1) out vec4 out_visibility;  // marched luminance: (all, visible)
+// The marched light: (all, visible per channel), luminance A and, per channel, A times the
+// channel's visible share (marched_light): a scalar share put the cube's blocked red light
+// from Suzanne on the floor behind it and took the cube's own green off it (textured_sun).
+layout(location = 1) out vec4 out_visibility;
 vec3 kept_end[MAX_GROUPS];    // each group's kept texel, pushed off its surface
 float group_light[MAX_GROUPS];
+vec3 group_colour[MAX_GROUPS];  // the kept sample's colour over its luminance
 int groups = 0;               // groups closed
 int group_left;               // samples still to come in the open group
 float group_sum = 0.0;
 vec3 group_end = vec3(0.0);
+vec4 group_kept = vec4(0.0);  // the kept sample's colour and luminance
 uint seed;
 
 // Only groups with light are kept (a group without has nothing to march): the pixels of
@@ -39,6 +44,7 @@ void close_group() {
 #endif
         kept_end[groups] = group_end;
         group_light[groups] = group_sum;
+        group_colour[groups] = group_kept.rgb / max(group_kept.a, 1e-30);
         ++groups;
     }
     group_sum = 0.0;
@@ -47,11 +53,15 @@ void close_group() {
 
 // A sample with luminance y and texel end into the open group's reservoir: kept with
 // probability y / (the group's sum so far), from the pixel's stream of numbers (an LCG).
-void keep_for_march(float y, vec3 end) {
+// The kept sample's colour c over its luminance y (> 0 where kept; divided at the group's
+// close, not in every sample) makes the group's visible light W v c / y an unbiased
+// estimate per channel.
+void keep_for_march(float y, vec3 colour, vec3 end) {
     group_sum += y;
     seed = seed * 1664525u + 1013904223u;
     bool keep = float(seed >> 8) * (1.0 / 16777216.0) * group_sum < y;
     group_end = keep ? end : group_end;
+    group_kept = keep ? vec4(colour, y) : group_kept;
 }
 
 // Every sample, kept or not, counts towards its group (first in each loop's body).
@@ -81,14 +91,30 @@ void keep_for_march(float y, vec3 end) {
 
 #ifdef VOXELS
 // The groups' light at x (normal n), all and visible: each group's kept segment marched.
-vec2 marched_light(vec3 x, vec3 n) {
+// Returned as (A, A s): A the groups' luminance, s per channel the visible light's share of
+// the gathered light `gathered` (any scale) in that channel (where that is 0, the share of
+// the luminance). (A, A s) sum over a window (and over lights) into the share A-weighted;
+// where all light has one colour s is the old scalar share, Σ W v / A, in every channel.
+vec4 marched_light(vec3 x, vec3 n, vec3 gathered) {
     close_group();
     vec3 start = x + (u_voxel_push * u_voxel) * n;
-    vec2 light = vec2(0.0);
+    float all_light = 0.0, seen = 0.0;
+    vec3 seen_rgb = vec3(0.0);
     for (int g = 0; g < groups; ++g) {
         float w = group_light[g];
-        if (w > 0.0) light += vec2(w, w * segment_visibility(x, start, kept_end[g], u_voxel_skip));
+        if (w > 0.0) {
+            float v = w * segment_visibility(x, start, kept_end[g], u_voxel_skip);
+            all_light += w;
+            seen += v;
+            seen_rgb += v * group_colour[g];
+        }
     }
-    return light;
+    float y = dot(gathered, vec3(0.2126, 0.7152, 0.0722));
+    vec3 share_a = vec3(seen);  // A s
+    if (y > 0.0) {
+        for (int c = 0; c < 3; ++c)
+            if (gathered[c] > 0.0) share_a[c] = seen_rgb[c] * y / gathered[c];
+    }
+    return vec4(all_light, share_a);
 }
 #endif

@@ -8,7 +8,7 @@
 // across edges or along grazing surfaces into far-away parts of the scene.
 #include "same_surface.glsl"
 uniform sampler2D u_source;    // irradiance; alpha > 0 where a gather ran
-uniform sampler2D u_marched;   // (all, visible): the gather's, or the first axis' output
+uniform sampler2D u_marched;   // (all, visible per channel): the gather's, or the first axis'
 uniform sampler2D g_position;
 uniform sampler2D g_normal;
 uniform int u_scale;           // G-buffer pixels per source pixel
@@ -32,7 +32,7 @@ void main() {
     float pixel = pixel_size(x4.w);
     float tolerance = 0.5 * float(u_scale) * pixel;
     float reach = u_reach * pixel;
-    vec2 sum = vec2(0.0);
+    vec4 sum = vec4(0.0);
     float falloff = -2.0 / float(u_radius * u_radius);
     for (int k = -RADIUS; k <= RADIUS; ++k) {
         ivec2 q = p + k * u_axis;
@@ -44,7 +44,7 @@ void main() {
             || !same_surface(tested_normal(texelFetch(g_normal, gq, 0)), n, delta, tolerance,
                              true))
             continue;
-        sum += exp(falloff * float(k * k)) * texelFetch(u_marched, q, 0).xy;
+        sum += exp(falloff * float(k * k)) * texelFetch(u_marched, q, 0);
     }
-    out_marched = vec4(sum, 0.0, 0.0);
+    out_marched = sum;
 }

@@ -153,8 +153,9 @@ class Frame:
 
     def gather_formats(self) -> list:
         """The gathers' outputs: irradiance, and with voxel occlusion the marched samples'
-        light (all, visible), which the denoise turns into the visible share."""
-        return [(4, "f4"), (2, "f4")] if self.occlusion == "VOXELS" else [(4, "f4")]
+        light (all, visible per channel: march_groups.glsl), which the denoise turns into
+        the visible share."""
+        return [(4, "f4"), (4, "f4")] if self.occlusion == "VOXELS" else [(4, "f4")]
 
     def material_define(self) -> dict:
         """The specular lobes' variants; a scene without any (every Lambertian scene)

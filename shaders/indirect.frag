@@ -327,7 +327,7 @@ void main() {
 #endif
     out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi
 #ifdef VOXELS
-    out_visibility = marched_light(x, n, sum) / PI;
+    out_visibility = marched_light(x, n) / PI;
 #elif defined(VISIBILITY_OUTPUT)
     out_visibility = vec4(0.0);
 #endif

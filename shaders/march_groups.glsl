@@ -91,30 +91,31 @@ void keep_for_march(float y, vec3 colour, vec3 end) {
 
 #ifdef VOXELS
 // The groups' light at x (normal n), all and visible: each group's kept segment marched.
-// Returned as (A, A s): A the groups' luminance, s per channel the visible light's share of
-// the gathered light `gathered` (any scale) in that channel (where that is 0, the share of
-// the luminance). (A, A s) sum over a window (and over lights) into the share A-weighted;
-// where all light has one colour s is the old scalar share, Σ W v / A, in every channel.
-vec4 marched_light(vec3 x, vec3 n, vec3 gathered) {
+// Returned as (A, A s): A the groups' luminance, s per channel the kept samples' visible
+// light over their whole light in that channel (where the channel has none, the share of
+// the luminance). Both sums come from the same kept samples, so where nothing blocks s is 1
+// in every channel (a share over the exact gathered colour varied with the kept samples'
+// colours: red and green blotches on a ceiling lit by both walls, in the viewport); where
+// all light has one colour s is the old scalar share, Σ W v / A. (A, A s) sum over a window
+// (and over lights) into the share A-weighted.
+vec4 marched_light(vec3 x, vec3 n) {
     close_group();
     vec3 start = x + (u_voxel_push * u_voxel) * n;
     float all_light = 0.0, seen = 0.0;
-    vec3 seen_rgb = vec3(0.0);
+    vec3 all_rgb = vec3(0.0), seen_rgb = vec3(0.0);
     for (int g = 0; g < groups; ++g) {
         float w = group_light[g];
         if (w > 0.0) {
             float v = w * segment_visibility(x, start, kept_end[g], u_voxel_skip);
             all_light += w;
             seen += v;
+            all_rgb += w * group_colour[g];
             seen_rgb += v * group_colour[g];
         }
     }
-    float y = dot(gathered, vec3(0.2126, 0.7152, 0.0722));
     vec3 share_a = vec3(seen);  // A s
-    if (y > 0.0) {
-        for (int c = 0; c < 3; ++c)
-            if (gathered[c] > 0.0) share_a[c] = seen_rgb[c] * y / gathered[c];
-    }
+    for (int c = 0; c < 3; ++c)
+        if (all_rgb[c] > 0.0) share_a[c] = all_light * seen_rgb[c] / all_rgb[c];
     return vec4(all_light, share_a);
 }
 #endif

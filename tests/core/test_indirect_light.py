@@ -215,6 +215,40 @@ def segments_hit_box(a, b, lo, hi):
     return (t_out >= np.maximum(t_in, 0)) & (t_in < 1 - 1e-6) & (t_out > 1e-6)
 
 
+BLOCK = (np.array([-0.3, -0.3, 0.0]), np.array([0.3, 0.3, 2.0]))  # blocked_wall's block
+
+
+def exact_past_block(maps, x):
+    """The brute-force bounce (rgb) at the wall point x, without the texels whose segment
+    to x passes through blocked_wall's block."""
+    normal = maps["normal"].reshape(-1, 4)
+    valid = normal[:, 3] > 0
+    position = maps["position"].reshape(-1, 4)[valid]
+    hidden = segments_hit_box(x, position[:, :3].astype(np.float64), *BLOCK)
+    visible = dict(maps, normal=normal[valid].copy(), position=position,
+                   flux=maps["flux"].reshape(-1, 4)[valid])
+    visible["normal"][hidden, 3] = 0.0
+    return brute_force_irradiance(visible, x, np.array([1.0, 0, 0]))
+
+
+def wall_against_exact(renderer, scene, rows, step, half_width=None, **settings):
+    """(ours, exact): the summed bounce per channel on the wall x = -2 at ``rows``, every
+    ``step``-th pixel (where |y| < half_width, if given), ours and exact_past_block."""
+    settings = dict(resolution=SIZE, samples=512, shadow_map_size=256, **settings)
+    ours = renderer.render(scene, fast_settings(**settings)).passes
+    maps = renderer.capture_light_maps(scene, fast_settings(**settings))
+    depth = ours["Depth"][..., 0]
+    total, exact = np.zeros(3), np.zeros(3)
+    for py in rows:
+        for px in range(0, SIZE[0], step):
+            x = pixel_world(scene, depth[py, px], px, py, SIZE)
+            if abs(x[0] + 2.0) > 1e-3 or (half_width is not None and abs(x[1]) > half_width):
+                continue  # not the wall, or not its middle
+            exact += exact_past_block(maps, x)
+            total += ours["Indirect"][py, px, :3] * math.pi / ALBEDO
+    return total, exact
+
+
 def test_screen_space_occlusion_moves_towards_exact_visibility(renderer):
     """Against a brute-force sum with exact segment-box visibility: the screen-space test
     removes a real part of the light the block stops (only the paths the camera can see
@@ -234,8 +268,6 @@ def test_screen_space_occlusion_moves_towards_exact_visibility(renderer):
     on = dict(frames[0], Indirect=np.mean([f["Indirect"] for f in frames], axis=0))
     off = renderer.render(scene, fast_settings(indirect_occlusion=False, **settings)).passes
     maps = renderer.capture_light_maps(scene, fast_settings(**settings))
-    valid = maps["normal"].reshape(-1, 4)[:, 3] > 0
-    texels = maps["position"].reshape(-1, 4)[valid, :3].astype(np.float64)
     depth = on["Depth"][..., 0]
     ours_on = ours_off = exact = 0.0
     for py in (40, 60):
@@ -243,14 +275,8 @@ def test_screen_space_occlusion_moves_towards_exact_visibility(renderer):
             x = pixel_world(scene, depth[py, px], px, py, SIZE)
             if abs(x[0] + 2.0) > 1e-3:
                 continue  # not the wall
-            hidden = segments_hit_box(x, texels, np.array([-0.3, -0.3, 0.0]),
-                                      np.array([0.3, 0.3, 2.0]))
             full = brute_force_irradiance(maps, x, np.array([1.0, 0, 0]))[0]
-            visible_maps = dict(maps, normal=maps["normal"].reshape(-1, 4)[valid].copy(),
-                                position=maps["position"].reshape(-1, 4)[valid],
-                                flux=maps["flux"].reshape(-1, 4)[valid])
-            visible_maps["normal"][hidden, 3] = 0.0
-            exact += brute_force_irradiance(visible_maps, x, np.array([1.0, 0, 0]))[0]
+            exact += exact_past_block(maps, x)[0]
             ours_on += on["Indirect"][py, px, 0] * math.pi / ALBEDO
             ours_off += off["Indirect"][py, px, 0] * math.pi / ALBEDO
             assert full > 0

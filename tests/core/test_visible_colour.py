@@ -7,17 +7,13 @@ behind it, which kept 55% too much of Suzanne's light there and lost the cube's 
 Here: the block between the spot-lit floor and the wall (test_indirect_light.blocked_wall),
 the floor's middle strip behind the block red, the strips beside it green; the wall's
 bounce per channel against a brute-force sum with exact segment-box visibility."""
-import math
-
 import numpy as np
 import pytest
 
 from rsm_engine.render import Instance, Material, Scene
-from tests.core.helpers import fast_settings, pixel_world, quad
-from tests.core.test_indirect_light import (ALBEDO, SIZE, blocked_wall, brute_force_irradiance,
-                                            segments_hit_box)
+from tests.core.helpers import fast_settings, quad
+from tests.core.test_indirect_light import ALBEDO, SIZE, blocked_wall, wall_against_exact
 
-BLOCK = (np.array([-0.3, -0.3, 0.0]), np.array([0.3, 0.3, 2.0]))
 HALF = 0.6  # the red strip's half width
 
 
@@ -41,26 +37,7 @@ def strips_behind_block() -> Scene:
 def wall_channels(renderer, scene, **settings):
     """(ours, exact): the wall's summed bounce per channel (rgb) over its middle, |y| < 0.5,
     at three rows."""
-    settings = dict(resolution=SIZE, samples=512, shadow_map_size=256, **settings)
-    ours = renderer.render(scene, fast_settings(**settings)).passes
-    maps = renderer.capture_light_maps(scene, fast_settings(**settings))
-    valid = maps["normal"].reshape(-1, 4)[:, 3] > 0
-    texels = maps["position"].reshape(-1, 4)[valid, :3].astype(np.float64)
-    depth = ours["Depth"][..., 0]
-    total, exact = np.zeros(3), np.zeros(3)
-    for py in (30, 45, 60):
-        for px in range(0, SIZE[0], 2):
-            x = pixel_world(scene, depth[py, px], px, py, SIZE)
-            if abs(x[0] + 2.0) > 1e-3 or abs(x[1]) > 0.5:
-                continue
-            hidden = segments_hit_box(x, texels, *BLOCK)
-            visible = dict(maps, normal=maps["normal"].reshape(-1, 4)[valid].copy(),
-                           position=maps["position"].reshape(-1, 4)[valid],
-                           flux=maps["flux"].reshape(-1, 4)[valid])
-            visible["normal"][hidden, 3] = 0.0
-            exact += brute_force_irradiance(visible, x, np.array([1.0, 0, 0]))
-            total += ours["Indirect"][py, px, :3] * math.pi / ALBEDO
-    return total, exact
+    return wall_against_exact(renderer, scene, (30, 45, 60), 2, half_width=0.5, **settings)
 
 
 def test_the_share_stops_the_blocked_colour_and_keeps_the_seen_one(renderer):

@@ -14,8 +14,8 @@ from rsm_engine.render import voxels as V
 from rsm_engine.render.frame import Device
 from rsm_engine.render.transforms import look_at, object_matrix, perspective
 from tests.core.helpers import box, fast_settings, pixel_world, quad, spot
-from tests.core.test_indirect_light import (ALBEDO, SIZE, blocked_wall, brute_force_irradiance,
-                                            floor_and_wall, segments_hit_box)
+from tests.core.test_indirect_light import (SIZE, blocked_wall, floor_and_wall,
+                                            segments_hit_box, wall_against_exact)
 
 WHITE = Material("White", (0.8, 0.8, 0.8))
 
@@ -334,27 +334,8 @@ def test_voxel_resolution_512_renders_a_cube_shaped_room(renderer):
 def wall_sums(renderer, scene, **settings):
     """Summed bounce on the wall x = -2 at two rows, ours and a brute-force sum with exact
     segment-box visibility (tests/core/test_indirect_light.py)."""
-    settings = dict(resolution=SIZE, samples=512, shadow_map_size=256, **settings)
-    ours = renderer.render(scene, fast_settings(**settings)).passes
-    maps = renderer.capture_light_maps(scene, fast_settings(**settings))
-    valid = maps["normal"].reshape(-1, 4)[:, 3] > 0
-    texels = maps["position"].reshape(-1, 4)[valid, :3].astype(np.float64)
-    depth = ours["Depth"][..., 0]
-    total = exact = 0.0
-    for py in (40, 60):
-        for px in range(0, SIZE[0], 3):
-            x = pixel_world(scene, depth[py, px], px, py, SIZE)
-            if abs(x[0] + 2.0) > 1e-3:
-                continue
-            hidden = segments_hit_box(x, texels, np.array([-0.3, -0.3, 0.0]),
-                                      np.array([0.3, 0.3, 2.0]))
-            visible = dict(maps, normal=maps["normal"].reshape(-1, 4)[valid].copy(),
-                           position=maps["position"].reshape(-1, 4)[valid],
-                           flux=maps["flux"].reshape(-1, 4)[valid])
-            visible["normal"][hidden, 3] = 0.0
-            exact += brute_force_irradiance(visible, x, np.array([1.0, 0, 0]))[0]
-            total += ours["Indirect"][py, px, 0] * math.pi / ALBEDO
-    return total, exact
+    total, exact = wall_against_exact(renderer, scene, (40, 60), 3, **settings)
+    return total[0], exact[0]
 
 
 def test_voxel_occlusion_matches_exact_visibility(renderer):

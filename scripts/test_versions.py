@@ -9,8 +9,9 @@ For every Blender line with a bpy wheel for Python 3.11, and for the manifest's
 blender_version_min, it makes a venv under .cache/versions/ (git-ignored; about 1 GB each,
 made once), builds the linux zip with scripts/build_extension.py and installs it with
 Blender's own extension install (``bpy.ops.extensions.package_install_files``, in a fresh
-BLENDER_USER_RESOURCES), then renders three fidelity scenes (tests/devkit/scenes: the
-Cornell box, which is also the demo scene, the sun room and the shadow shapes) at 128 px
+BLENDER_USER_RESOURCES), then renders four fidelity scenes (tests/devkit/scenes: the
+Cornell box, which is also the demo scene, the sun room, the shadow shapes and the textured
+Suzanne under a sun: 8-bit sRGB images) at 128 px
 with the default settings. Each frame is checked against
 - the Cycles one-bounce reference rendered by the same Blender (tests/devkit/reference.py,
   cached per version): its rRMSE must stay within CYCLES_DELTA of 5.0's;
@@ -37,12 +38,14 @@ CACHE = ROOT / ".cache" / "versions"
 # it installs the cp313 wheels into Python 3.11 (no per-Python wheel filter before 4.2.x).
 VERSIONS = ("4.2.23", "4.5.17", "5.0.1")
 BASELINE = "5.0.1"
-SCENES = ("cornell_spot", "sun_room", "shadow_shapes")  # cornell_spot is the demo scene
+SCENES = ("cornell_spot", "sun_room", "shadow_shapes", "textured_sun")  # cornell_spot is the
+# demo scene; textured_sun has image textures (8-bit sRGB: image_levels.frag on each GL)
 RES = 128
 MODULE = "bl_ext.user_default.rsm_vsm"
-# Measured (README, "Tested with"): the pip wheels 4.2-4.5 render 5.0's frames to rRMSE
-# <= 7e-6 on the same Mesa; Debian's 4.3.2 binary on Mesa 25.0 (5.0 here: Mesa 22.3) differs
-# by 0.015 on the Cornell box, at wall seams and one corner. Errors against each version's
+# Measured (README, "Tested with"; 2026-12-24): the pip wheels 4.2-4.5 render 5.0's frames to
+# rRMSE <= 4e-5 on the same Mesa (the textured Suzanne; 1.4e-5 the Cornell box); Debian's
+# 4.3.2 binary on Mesa 25.0 (5.0 here: Mesa 22.3) differs by 0.002 on the Cornell box (0.015
+# on 2026-12-22), at wall seams and one corner. Errors against each version's
 # Cycles stay within 0.0014 of 5.0's. A broken light, unit or material is far beyond both.
 BASELINE_TOLERANCE = 0.03  # rRMSE of a frame against 5.0's frame of the same scene
 CYCLES_DELTA = 0.005  # |rRMSE vs its own Cycles - 5.0's rRMSE vs 5.0's Cycles|

@@ -160,9 +160,9 @@ def settled(renderer, scene, size, settings, defines):
     and writes them first, which read 30-50 ms high in the next variant's Interpolation and
     Denoise at 1080p (the "now" row, always after "before"), so it is rendered again."""
     for _ in range(3):
-        held = {name: id(target) for name, target in renderer._targets.items()}
+        held = {name: id(target) for name, target in renderer.held_targets.items()}
         timings = render(renderer, scene, size, settings, defines).timings
-        if all(held.get(name) == id(target) for name, target in renderer._targets.items()):
+        if all(held.get(name) == id(target) for name, target in renderer.held_targets.items()):
             break
     return timings
 

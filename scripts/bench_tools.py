@@ -77,7 +77,7 @@ def gl_bytes(renderer) -> int:
         return faces * t.width * t.height * t.components * 4
 
     total = 0
-    for target in renderer._targets.values():
+    for target in renderer.held_targets.values():
         if hasattr(target, "textures"):
             total += sum(tex(t) for t in target.textures)
             if target.depth is not None:

@@ -77,7 +77,7 @@ class Renderer:
         return self.ctx
 
     @property
-    def _targets(self) -> dict:
+    def held_targets(self) -> dict:
         """Every target and cube map held, by name (tests and scripts/bench.py count them)."""
         return self.targets.resources if self.targets is not None else {}
 

@@ -161,10 +161,10 @@ def test_many_renders_do_not_grow_gl_objects(renderer):
     for _ in range(3):
         renderer.render(scene, settings)
     gc.collect()
-    before = renderer.ctx.gc_mode, len(renderer._targets), len(renderer.programs._cache)
+    before = renderer.ctx.gc_mode, len(renderer.held_targets), len(renderer.programs._cache)
     for _ in range(20):
         renderer.render(cornell_box((32, 24)), settings)  # new Mesh objects every frame
-    assert (renderer.ctx.gc_mode, len(renderer._targets), len(renderer.programs._cache)) == before
+    assert (renderer.ctx.gc_mode, len(renderer.held_targets), len(renderer.programs._cache)) == before
     assert len(renderer.geometry._meshes) == 3
     assert renderer.geometry._frame == []
 

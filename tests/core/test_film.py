@@ -342,4 +342,4 @@ def test_lights_beyond_the_kept_moments_budget_render_alike(renderer, monkeypatc
     again = renderer.render(scene, settings).passes
     for name, image in kept.items():
         np.testing.assert_array_equal(again[name], image)
-    assert not any(name.startswith("kept_moments/2d/1") for name in renderer._targets)
+    assert not any(name.startswith("kept_moments/2d/1") for name in renderer.held_targets)

@@ -22,10 +22,10 @@ uniform sampler2D u_emission_coarse;
 uniform bool u_emission_encoded;
 uniform float u_emission_strength;
 
-vec3 material_emission(vec2 uv) {
-    vec3 texel = image_rgb(u_emission_texture, u_emission_level0, u_emission_coarse,
-                           u_emission_encoded, uv);
-    return u_emission_textured ? texel * u_emission_strength : u_emission;
+vec3 material_emission(vec2 uv) {  // a uniform branch, as surface.glsl's base_color
+    if (!u_emission_textured) return u_emission;
+    return image_rgb(u_emission_texture, u_emission_level0, u_emission_coarse,
+                     u_emission_encoded, uv) * u_emission_strength;
 }
 #else
 vec3 material_emission(vec2 uv) { return u_emission; }

@@ -74,9 +74,11 @@ uniform sampler2D u_base_level0;
 uniform sampler2D u_base_coarse;
 uniform bool u_base_encoded;
 
+// u_textured is uniform, so the branch is uniform control flow and image_rgb's derivatives
+// stay defined; untextured materials in a textured scene skip its taps.
 vec3 base_color(vec2 uv) {
-    vec3 texel = image_rgb(u_base_texture, u_base_level0, u_base_coarse, u_base_encoded, uv);
-    return u_textured ? texel : u_albedo;
+    if (!u_textured) return u_albedo;
+    return image_rgb(u_base_texture, u_base_level0, u_base_coarse, u_base_encoded, uv);
 }
 #else
 vec3 base_color(vec2 uv) {

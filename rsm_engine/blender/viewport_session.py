@@ -16,7 +16,8 @@ that ends on the F12 frame.
      (Settings.sample_pass, shares 1/8, 1/8, 1/4, 1/2), and their weighted mean is shown;
      after the last it is the frame F12 computes, at the view's target (the camera frame
      in camera view, the whole region otherwise);
-  3. in camera view, the region around the camera frame once (the first pass's settings).
+  3. in camera view, the region around the camera frame once, with all the samples (F12's
+     settings at the region's size; a share of them left the bounce there blotchy).
   A job made stale by navigation or an edit stops at its next stage boundary (first frames
   finish, or continuous navigation would never show one). When a job ends, its frame is
   taken and the next job of the same request starts on the GL thread, and ``redraw()``
@@ -236,8 +237,11 @@ class ViewportSession:
                                            sample_pass=acc.passes[acc.done])
             self._start(want, PASS, view.target_camera(), settings, rect, view, final)
         elif view.target != region and self._surrounded != want:
+            # All the samples, as F12 at the region's size: the first pass's share alone
+            # (1/8) left the surround's bounce in streaks and blotches (the sample sets'
+            # low-frequency noise: ceiling structure 0.069 -> 0.009, out/viewport/surround.py).
             settings = dataclasses.replace(final, resolution=(view.width, view.height),
-                                           sample_pass=acc.passes[0])
+                                           sample_pass=(0, 1))
             self._start(want, SURROUND, view.camera, settings, region, view, final)
 
     def _start(self, want, quality, camera, settings, rect, view, final):
@@ -264,8 +268,9 @@ class ViewportSession:
             self._failed = (job.want, describe_error(e))
             return
         self._failed = None
+        gathered = job.settings.samples // job.settings.sample_pass[1]  # this job's share
         frame = Frame(job.want, job.quality, res.passes["Combined"], seconds, res.timings,
-                      res.warnings, samples=job.settings.samples, **job.placement)
+                      res.warnings, samples=gathered, **job.placement)
         if job.quality == FIRST:
             self._base, self._top = frame, None
             self._accumulation = _Accumulation(job.want, job.passes)

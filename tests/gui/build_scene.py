@@ -9,7 +9,8 @@ A Cornell box as in scripts/demo_scene.py: red and green side walls, a white flo
 wall and ceiling, a tall block whose left face is lit by light bounced off the red wall, a
 subdivided Suzanne and a spot light under the ceiling. 800x600 pixels (the camera frame the
 viewport test fits in the window), Standard view transform and no dither, so the viewport
-and an F12 render can be compared pixel for pixel in 8-bit sRGB.
+and an F12 render can be compared pixel for pixel in 8-bit sRGB. ``build(scene)`` is also
+imported by tests/bridge/test_viewport_surround.py.
 """
 import math
 import sys
@@ -103,4 +104,5 @@ def main():
     bpy.ops.wm.save_as_mainfile(filepath=out)
 
 
-main()
+if __name__ == "__main__":  # Blender runs --python scripts as __main__
+    main()

@@ -7,7 +7,7 @@ viewport (docs/images/gui_viewport.png): the surround gathered the first pass's 
 the samples alone (1/8: 50 of 400) and was never refined, and so few samples leave the
 bounce in streaks and blotches (the sample sets' low-frequency noise). The same frame with
 all the samples is smooth (out/viewport/surround.py, 1322x784 as in the gallery: structure 0.069
-with 1/8, 0.009 with all; this test reads 0.0185 before, 0.0033 now).
+with 1/8, 0.009 with all; this test reads 0.0184 before, 0.0033 now).
 """
 from __future__ import annotations
 
@@ -34,6 +34,7 @@ def cornell(addon):
     scene = bpy.context.scene
     build_scene.build(scene)
     scene.render.resolution_x, scene.render.resolution_y = FRAME
+    scene.rsm_vsm.shadow_map_size = 512  # (2048) light maps of a quarter-size view
     bpy.context.view_layer.update()
     yield SimpleNamespace(scene=scene, cam=scene.camera,
                           cache=mod("blender.scene_cache").SceneCache())

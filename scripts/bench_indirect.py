@@ -26,7 +26,9 @@ reach as before");
 cluster of the bounce map (light_maps.LAYER_CHANCE without "rsm_local": the reduce's cost of
 the chance; "Light maps" is that stage, all lights); "now, spread where two surfaces apart"
 keeps the normals' spread of a cluster whose mean lies in front of one member and behind
-another as any other's (light_maps.SPREAD_BEHIND 1, as before 2026-12-24 day 5). "now, list's 3x3 on every frame" runs
+another as any other's (light_maps.SPREAD_BEHIND 1, as before 2026-12-24 day 5); "now,
+texels without their coverage" the light's map without its multisample draw and resolve
+(light_maps.RSM_COVERAGE 0, as before 2026-12-24 day 6: the "Light maps" column). "now, list's 3x3 on every frame" runs
 the listed pixels' 3x3 fit (indirect.LIST_NARROW, on small frames only) on every frame, an
 upper bound of its cost. "now, light tree" is the
 study switch light_tree.ENABLED on, "now, uniform global samples" off_plane.ENABLED off (the
@@ -102,6 +104,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, voxels' reach as before": ({}, dict(OLD_REACH=1)),
     "now, majority layer on the 512 level": ({}, dict(MAJORITY_LOCAL=1)),
     "now, spread where two surfaces apart": ({}, dict(SPREAD_BEHIND_OFF=1)),
+    "now, texels without their coverage": ({}, dict(COVERAGE_OFF=1)),
     "now, screen space": (dict(occlusion_method="SCREEN"), {}),
     "now, no occlusion": (dict(indirect_occlusion=False), {}),
 }
@@ -136,6 +139,9 @@ def render(renderer, scene, size, settings, defines):
     behind = light_maps.SPREAD_BEHIND
     if "SPREAD_BEHIND_OFF" in defines:
         light_maps.SPREAD_BEHIND = 1.0
+    coverage = light_maps.RSM_COVERAGE
+    if "COVERAGE_OFF" in defines:
+        light_maps.RSM_COVERAGE = 0
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -151,6 +157,7 @@ def render(renderer, scene, size, settings, defines):
         sample_gather.ENABLED = own
         light_maps.LAYER_CHANCE = chance
         light_maps.SPREAD_BEHIND = behind
+        light_maps.RSM_COVERAGE = coverage
 
 
 def settled(renderer, scene, size, settings, defines):

@@ -27,10 +27,14 @@ uniform mat4 u_light_view;
 uniform float u_texel_size;  // spot/cube: texel width on the unit-distance plane; sun: metres
 uniform float u_texel_height;
 
+#ifdef COVERAGE_SAMPLES  // the multisample draw of the normals (rsm_coverage.frag)
+layout(location = 0) out vec4 out_normal;
+#else
 layout(location = 0) out vec4 out_position;  // xyz world, w = world area of the texel
 layout(location = 1) out vec4 out_normal;    // xyz facing the light, w = 1 on geometry
 layout(location = 2) out vec4 out_flux;      // rgb reflected flux in W
 layout(location = 3) out vec2 out_moments;   // (d, d^2) with the slope bias
+#endif
 
 void main() {
     vec3 n = surface_normal(v_normal, v_world);
@@ -95,8 +99,10 @@ void main() {
     float bias = min(0.25 * (dx * dx + dy * dy), 1e-4);
 
     if (cut_out(v_uv)) discard;  // leaves cast leaf-shaped shadows and bounce nothing
-    out_position = vec4(v_world, area);
     out_normal = vec4(mapped, 1.0);
+#ifndef COVERAGE_SAMPLES
     out_flux = vec4(flux, 0.0);
+    out_position = vec4(v_world, area);
     out_moments = vec2(d, d * d + bias);
+#endif
 }

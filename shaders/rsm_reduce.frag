@@ -59,20 +59,7 @@ int first_fine(int c, int n) {
     return int(ceil(float(c) * float(n) / float(u_coarse_size) - 0.5));
 }
 
-// The length of the mean normal whose first moment the wrap a gives.
-float mean_length(float a) {
-    return (1.0 + 1.5 * a - 0.5 * a * a * a) / ((1.0 + a) * (1.0 + a));
-}
-
-// The wrap a whose first moment is a mean normal of length L (bisection: L(a) falls).
-float wrap_of(float L) {
-    float lo = 0.0, hi = 1.0;
-    for (int k = 0; k < 20; ++k) {
-        float a = 0.5 * (lo + hi);
-        if (mean_length(a) > L) lo = a; else hi = a;
-    }
-    return 0.5 * (lo + hi);
-}
+#include "normal_spread.glsl"
 
 // A source texel's mean normal: as stored where w = 1 (the light's own map, a plain
 // cluster), else decoded from a reduced level's spread (|n| = 1 / (1 + a)^2).

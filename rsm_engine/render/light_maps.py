@@ -74,6 +74,15 @@ SPREAD_BEHIND = 0.25
 # light's texel centres then sample a thin object's facets at more phases (docs/design.md
 # "The pole's edge texels: which facet a texel centre lands on").
 RSM_SUPERSAMPLE = 1
+# A sun or spot map's texels with their coverage (rsm_coverage.frag): the normals and flux
+# also drawn with this many samples a texel (0: off), each texel's flux and mean normal then
+# taken from the points of its centre's surface inside it, and the points of other surfaces
+# given to the neighbours on them (docs/design.md "The pole's edge texels with their
+# coverage"; a device with fewer samples draws none); COVER_COS: how alike two points'
+# normals are on one surface (cos 87 degrees: a crease's faces, a pole and the floor apart).
+RSM_COVERAGE = 4
+COVER_COS = 0.05
+COVER_DEFINES = {}  # study defines of rsm_coverage.frag
 
 
 @dataclass(frozen=True)
@@ -147,25 +156,29 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     view = light_view(light, geometry.bounds, shadow_map_edge(frame, light))
     # an area light's flux from the whole emitter (light_view.frag), as its direct light
     polygon = EMITTER_FLUX and emitter(light) == "POLYGON"
-    program = device.programs.get("scene.vert", "light_view.frag", **frame.textures_define(),
-                                  **frame.material_define(), **frame.surface_define(),
-                                  **(emitter_define(light) if polygon else {}),
-                                  LIGHT_TYPE=LIGHT_TYPE_IDS[light.type],
-                                  **({"SPOT_DISC": 1} if light.type == "SPOT"
-                                     and emitter(light) != "POINT" else {}))
-    if polygon:
-        emitted = emitter_uniforms(light)
-        set_uniforms(program, **{k: emitted[k] for k in
-                                 ("u_emitter_radiance", "u_emitter_u", "u_emitter_v")})
+    defines = dict(**frame.textures_define(), **frame.material_define(),
+                   **frame.surface_define(), **(emitter_define(light) if polygon else {}),
+                   LIGHT_TYPE=LIGHT_TYPE_IDS[light.type],
+                   **({"SPOT_DISC": 1} if light.type == "SPOT"
+                      and emitter(light) != "POINT" else {}))
+    programs = [device.programs.get("scene.vert", "light_view.frag", **defines)]
+    if RSM_COVERAGE and not view.cube and device.ctx.max_samples >= RSM_COVERAGE:
+        programs.append(device.programs.get("scene.vert", "light_view.frag", **defines,
+                                            COVERAGE_SAMPLES=1))
     # closures set up per pixel need Cycles' tables
     tables = brdf_textures(device) if frame.pixel_closures else None
-    set_uniforms(program, **light_uniforms(view, frame.settings), u_texel_size=view.texel_size,
-                 u_texel_height=view.texel_height)
+    for program in programs:
+        if polygon:
+            emitted = emitter_uniforms(light)
+            set_uniforms(program, **{k: emitted[k] for k in
+                                     ("u_emitter_radiance", "u_emitter_u", "u_emitter_v")})
+        set_uniforms(program, **light_uniforms(view, frame.settings),
+                     u_texel_size=view.texel_size, u_texel_height=view.texel_height)
     edge = view.size
     target = device.targets.target("light_map", (edge, edge), LIGHT_MAP_FORMATS, depth=True)
     device.ctx.depth_func = "<"
 
-    def draw_face(face, target=target):
+    def draw_face(face, target=target, program=programs[0]):
         """The casters seen through one face (or the one 2D map) into ``target``."""
         target.fbo.use()
         target.fbo.clear(depth=1.0)
@@ -184,17 +197,36 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     if not view.cube:
         draw_face(0)
         fine = target
+        if len(programs) > 1:
+            fine = _with_coverage(device, target, lambda ms: draw_face(0, ms, programs[1]))
         if RSM_SUPERSAMPLE > 1:
             k = RSM_SUPERSAMPLE
             fine = device.targets.target("light_map_fine", (edge * k, edge * k),
                                          LIGHT_MAP_FORMATS, depth=True)
-            set_uniforms(program, u_texel_size=view.texel_size / k,
+            set_uniforms(programs[0], u_texel_size=view.texel_size / k,
                          u_texel_height=view.texel_height / k)
             draw_face(0, fine)
         levels = reduce_rsm(device, fine, edges)
         return LightMaps(view, *(_rsm_of(m, e) for m, e in zip(levels, edges)),
                          target.textures[3], None)
     return _cube_maps(device, view, target, draw_face, edges, keep)
+
+
+def _with_coverage(device, target, draw):
+    """The light map ``target`` with each texel's coverage (rsm_coverage.frag): the
+    normals drawn again (``draw``) into a multisample target, then resolved."""
+    edge = target.size[0]
+    ms = device.targets.target("light_map_samples", (edge, edge), LIGHT_MAP_FORMATS[1:2],
+                               depth=True, samples=RSM_COVERAGE)
+    draw(ms)
+    out = device.targets.target("light_map_coverage", (edge, edge), LIGHT_MAP_FORMATS[:3])
+    program = device.programs.get("fullscreen.vert", "rsm_coverage.frag",
+                                  SAMPLES=RSM_COVERAGE, COVER_COS=float(COVER_COS),
+                                  **COVER_DEFINES)
+    device.targets.draw_fullscreen(program, out, u_position=target.textures[0],
+                                   u_normal=target.textures[1], u_flux=target.textures[2],
+                                   u_ms_normal=ms.textures[0])
+    return out
 
 
 def _rsm_of(target: Target, edge) -> Rsm:

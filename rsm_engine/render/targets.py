@@ -15,16 +15,17 @@ import numpy as np
 class Target:
     """A framebuffer of nearest-filtered float (or 8-bit) textures, optionally with depth."""
 
-    def __init__(self, ctx, key, size, formats, depth):
+    def __init__(self, ctx, key, size, formats, depth, samples=0):
         self.key = key
         self.size = tuple(size)
         self.textures = []
         for components, dtype in formats:
-            tex = ctx.texture(self.size, components, dtype=dtype)
-            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-            tex.repeat_x = tex.repeat_y = False
+            tex = ctx.texture(self.size, components, dtype=dtype, samples=samples)
+            if not samples:  # a multisample texture is read per sample (texelFetch) only
+                tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+                tex.repeat_x = tex.repeat_y = False
             self.textures.append(tex)
-        self.depth = ctx.depth_texture(self.size) if depth else None
+        self.depth = ctx.depth_texture(self.size, samples=samples) if depth else None
         self.fbo = ctx.framebuffer(self.textures, self.depth)
 
     def read(self, attachment, components, dtype="f4"):
@@ -81,10 +82,12 @@ class TargetPool:
             resource = self.resources[name] = make()
         return resource
 
-    def target(self, name, size, formats, depth=False) -> Target:
-        """A framebuffer of float textures, reused while its size and layout hold."""
-        key = (tuple(size), tuple(formats), depth)
-        return self._reuse(name, key, lambda: Target(self.ctx, key, size, formats, depth))
+    def target(self, name, size, formats, depth=False, samples=0) -> Target:
+        """A framebuffer of float textures (``samples`` per texel: multisample ones),
+        reused while its size and layout hold."""
+        key = (tuple(size), tuple(formats), depth) + ((samples,) if samples else ())
+        return self._reuse(name, key,
+                           lambda: Target(self.ctx, key, size, formats, depth, samples))
 
     def keep(self, name, key, make):
         """Any resource with a ``key`` and ``release()`` (such as lookup tables), kept under

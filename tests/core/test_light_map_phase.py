@@ -6,14 +6,17 @@ same facets: shadow shapes' 6 cm, 16-facet pole takes three texels a row, with t
 the pole's whole cross-section 1.10x), and a quarter texel's shift of the map gives other
 facets and 2 or 3 texels a row (docs/design.md "The pole's edge texels: which facet a texel
 centre lands on"). That is the texels' phase, not a bias of the flux each texel takes: over
-the phases each facet gets its own cross-section, which this checks on the same pole
-(light_views.MAP_SHIFT, a study switch, moves the map's texels)."""
+the phases each facet gets its own cross-section, which the first test checks on the same
+pole with the texels as their centres alone take them (light_maps.RSM_COVERAGE 0; the
+study switch light_views.MAP_SHIFT moves the map's texels). With their coverage (on), each
+phase gives the pole its own cross-section and the first moment of its normals (the second
+test; "The pole's edge texels with their coverage")."""
 import math
 
 import numpy as np
 
 from rsm_engine.render import Mesh
-from rsm_engine.render import light_views
+from rsm_engine.render import light_maps, light_views
 from tests.core.helpers import fast_settings, plane_scene, sun, top_camera
 
 SIDES = 16
@@ -60,12 +63,20 @@ def facet_cross_sections(maps, w):
     return np.array(got), np.array(true)
 
 
-def test_poles_facets_get_their_own_cross_section_over_the_maps_phases(renderer, monkeypatch):
-    w = np.array([-math.cos(ELEVATION) * 0.5, -math.cos(ELEVATION) * math.sqrt(0.75),
-                  -math.sin(ELEVATION)])  # from the light, as shadow shapes' sun
-    scene = plane_scene(sun(direction=tuple(w)), size=22.0, camera=top_camera(half_width=1.0),
+W = np.array([-math.cos(ELEVATION) * 0.5, -math.cos(ELEVATION) * math.sqrt(0.75),
+              -math.sin(ELEVATION)])  # from the light, as shadow shapes' sun
+
+
+def pole_scene():
+    scene = plane_scene(sun(direction=tuple(W)), size=22.0, camera=top_camera(half_width=1.0),
                         extra=[(flat_pole(), np.eye(4))])
-    settings = fast_settings(shadow_map_size=1024, bounce_map_size=1024)
+    return scene, fast_settings(shadow_map_size=1024, bounce_map_size=1024)
+
+
+def test_poles_facets_get_their_own_cross_section_over_the_maps_phases(renderer, monkeypatch):
+    w = W
+    scene, settings = pole_scene()
+    monkeypatch.setattr(light_maps, "RSM_COVERAGE", 0)
     runs = []
     for i in range(SHIFTS):
         monkeypatch.setattr(light_views, "MAP_SHIFT", (i / SHIFTS, 0.0))
@@ -80,3 +91,50 @@ def test_poles_facets_get_their_own_cross_section_over_the_maps_phases(renderer,
     # over the phases: each facet its own cross-section, and the pole's whole one
     np.testing.assert_allclose(mean, 1.0, atol=FACET_TOL)
     assert abs(got.sum(1).mean() / true.sum() - 1.0) < 0.03
+
+
+def mean_normals(n4):
+    """The light map's normals as mean normals (rsm_reduce.frag's mean_normal: a spread's
+    code decoded where w > 1)."""
+    n = n4[..., :3].astype(np.float64)
+    scale = np.maximum(np.linalg.norm(n, axis=-1), 1e-12)
+    a = np.where(n4[..., 3] > 1.0, 1.0 / np.sqrt(scale) - 1.0, 0.0)
+    length = (1.0 + 1.5 * a - 0.5 * a ** 3) / (1.0 + a) ** 2
+    return np.where((n4[..., 3] > 1.0)[..., None], n * (length / scale)[..., None], n)
+
+
+def pole_flux_and_moment(maps, w):
+    """The pole's flux 0.1-0.9 m up and its first moment (flux times mean normal), both in
+    the floor's texels' flux (the same white), against the facets' true ones."""
+    p, f = maps["position"].astype(np.float64), maps["flux"][..., :3].sum(-1)
+    lit = maps["normal"][..., 3] > 0
+    floor = lit & (maps["normal"][..., 2] > 0.99)
+    texel = np.median(f[floor])
+    measure = np.median((p[..., 3] * -(maps["normal"][..., :3] @ w))[floor])  # texel^2
+    on = lit & (np.hypot(p[..., 0], p[..., 1]) < RADIUS * 1.5) & (p[..., 2] > 0.1) & (p[..., 2] < 0.9)
+    flux = f[on].sum() / texel
+    moment = (f[on][:, None] * mean_normals(maps["normal"])[on]).sum(0) / texel
+    width = 2 * RADIUS * math.sin(math.pi / SIDES)
+    true_flux, true_moment = 0.0, np.zeros(3)
+    for k in range(SIDES):
+        mid = 2 * math.pi * (k + 0.5) / SIDES
+        n = np.array([math.cos(mid), math.sin(mid), 0.0])
+        cross = max(-(n @ w), 0.0) * width * 0.8 / measure
+        true_flux += cross
+        true_moment += cross * n
+    return flux, moment, true_flux, true_moment
+
+
+def test_pole_gets_its_cross_section_and_normals_at_every_phase(renderer, monkeypatch):
+    """With the texels' coverage (light_maps.RSM_COVERAGE, on): at four phases of the map,
+    the pole's flux (0.90-1.01 of its own; without the coverage 0.50-1.01) and the first
+    moment of its normals per flux (off the true one by 0.025-0.089; without 0.12-0.31)."""
+    scene, settings = pole_scene()
+    for shift in (0.0, 0.25, 0.5, 0.75):
+        monkeypatch.setattr(light_views, "MAP_SHIFT", (shift, 0.0))
+        flux, moment, true_flux, true_moment = pole_flux_and_moment(
+            renderer.capture_light_maps(scene, settings), W)
+        off = np.linalg.norm(moment / flux - true_moment / true_flux)
+        print(f"shift {shift}: flux {flux / true_flux:.3f} of its own, moment off by {off:.3f}")
+        assert abs(flux / true_flux - 1.0) < 0.12
+        assert off < 0.15

@@ -74,13 +74,14 @@ SPREAD_BEHIND = 0.25
 # light's texel centres then sample a thin object's facets at more phases (docs/design.md
 # "The pole's edge texels: which facet a texel centre lands on").
 RSM_SUPERSAMPLE = 1
-# A sun or spot map's texels with their coverage (rsm_coverage.frag): the normals and flux
+# A sun or spot map's texels with their coverage (rsm_coverage.frag): the normals
 # also drawn with this many samples a texel (0: off), each texel's flux and mean normal then
 # taken from the points of its centre's surface inside it, and the points of other surfaces
 # given to the neighbours on them (docs/design.md "The pole's edge texels with their
 # coverage"; a device with fewer samples draws none); COVER_COS: how alike two points'
 # normals are on one surface (cos 87 degrees: a crease's faces, a pole and the floor apart).
 RSM_COVERAGE = 4
+COVERAGE_MAX_EDGE = 1024  # larger maps draw none (their multisample target: 64 MiB at 1024)
 COVER_COS = 0.05
 COVER_DEFINES = {}  # study defines of rsm_coverage.frag
 
@@ -162,7 +163,8 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
                    **({"SPOT_DISC": 1} if light.type == "SPOT"
                       and emitter(light) != "POINT" else {}))
     programs = [device.programs.get("scene.vert", "light_view.frag", **defines)]
-    if RSM_COVERAGE and not view.cube and device.ctx.max_samples >= RSM_COVERAGE:
+    if (RSM_COVERAGE and not view.cube and view.size <= COVERAGE_MAX_EDGE
+            and device.ctx.max_samples >= RSM_COVERAGE):
         programs.append(device.programs.get("scene.vert", "light_view.frag", **defines,
                                             COVERAGE_SAMPLES=1))
     # closures set up per pixel need Cycles' tables

@@ -11,8 +11,7 @@
 // edge texels with their coverage"). A crease's two faces (90 degrees) stay apart:
 // each face takes its own share.
 #include "normal_spread.glsl"
-uniform sampler2D u_position;  // the plain draw's (at the texel centre)
-uniform sampler2D u_normal;
+uniform sampler2D u_normal;  // the plain draw's (at the texel centre)
 uniform sampler2D u_flux;
 uniform sampler2DMS u_ms_normal;  // the multisample draw's
 #ifndef INSIDE_COS  // normals this alike are one normal (a plane's rounding)
@@ -22,9 +21,8 @@ uniform sampler2DMS u_ms_normal;  // the multisample draw's
 #define COVER_COS 0.05
 #endif
 
-layout(location = 0) out vec4 out_position;
-layout(location = 1) out vec4 out_normal;
-layout(location = 2) out vec4 out_flux;
+layout(location = 0) out vec4 out_normal;  // (the positions stay the plain draw's)
+layout(location = 1) out vec4 out_flux;
 
 // Whether a point of normal n lies on the surface of a texel's centre of normal c: their
 // normals less than 87 degrees apart (a faceted pole's are; a crease's, 90 degrees, and a
@@ -47,10 +45,8 @@ float claimants(ivec2 u, vec4 n, int size) {
 void main() {
     ivec2 c = ivec2(gl_FragCoord.xy);
     int size = textureSize(u_normal, 0).x;
-    vec4 p4 = texelFetch(u_position, c, 0);
     vec4 n4 = texelFetch(u_normal, c, 0);
     vec4 f4 = texelFetch(u_flux, c, 0);
-    out_position = p4;
     out_normal = n4;
     out_flux = f4;
     if (n4.w == 0.0) {  // no surface at the centre: its points go to the neighbours'

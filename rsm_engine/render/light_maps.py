@@ -214,21 +214,30 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
     return _cube_maps(device, view, target, draw_face, edges, keep)
 
 
-def _with_coverage(device, target, draw):
+@dataclass(frozen=True)
+class MapTextures:
+    """A light map's position, normal and flux textures as reduce_rsm reads a target's."""
+
+    textures: tuple
+    size: tuple
+
+
+def _with_coverage(device, target, draw) -> MapTextures:
     """The light map ``target`` with each texel's coverage (rsm_coverage.frag): the
-    normals drawn again (``draw``) into a multisample target, then resolved."""
+    normals drawn again (``draw``) into a multisample target, then resolved into new
+    normals and flux (the positions are the target's)."""
     edge = target.size[0]
     ms = device.targets.target("light_map_samples", (edge, edge), LIGHT_MAP_FORMATS[1:2],
                                depth=True, samples=RSM_COVERAGE)
     draw(ms)
-    out = device.targets.target("light_map_coverage", (edge, edge), LIGHT_MAP_FORMATS[:3])
+    out = device.targets.target("light_map_coverage", (edge, edge), LIGHT_MAP_FORMATS[1:3])
     program = device.programs.get("fullscreen.vert", "rsm_coverage.frag",
                                   SAMPLES=RSM_COVERAGE, COVER_COS=float(COVER_COS),
                                   **COVER_DEFINES)
-    device.targets.draw_fullscreen(program, out, u_position=target.textures[0],
-                                   u_normal=target.textures[1], u_flux=target.textures[2],
+    device.targets.draw_fullscreen(program, out, u_normal=target.textures[1],
+                                   u_flux=target.textures[2],
                                    u_ms_normal=ms.textures[0])
-    return out
+    return MapTextures((target.textures[0], *out.textures), target.size)
 
 
 def _rsm_of(target: Target, edge) -> Rsm:

@@ -74,12 +74,11 @@ SPREAD_BEHIND = 0.25
 # light's texel centres then sample a thin object's facets at more phases (docs/design.md
 # "The pole's edge texels: which facet a texel centre lands on").
 RSM_SUPERSAMPLE = 1
-# A sun or spot map's texels with their coverage (rsm_coverage.frag): the normals
-# also drawn with this many samples a texel (0: off), each texel's flux and mean normal then
-# taken from the points of its centre's surface inside it, and the points of other surfaces
-# given to the neighbours on them (docs/design.md "The pole's edge texels with their
-# coverage"; a device with fewer samples draws none); COVER_COS: how alike two points'
-# normals are on one surface (cos 87 degrees: a crease's faces, a pole and the floor apart).
+# A sun or spot map's texels with their coverage (rsm_coverage.frag): the normals also drawn
+# with this many samples a texel (0: off; a device with fewer draws none), a texel's flux and
+# mean normal from its centre's surface's points inside it, other surfaces' points given to
+# the neighbours on them (docs/design.md "The pole's edge texels with their coverage");
+# COVER_COS: normals this alike are one surface (87 degrees: a crease's faces are not).
 RSM_COVERAGE = 4
 COVERAGE_MAX_EDGE = 1024  # larger maps draw none (their multisample target: 64 MiB at 1024)
 COVER_COS = 0.05
@@ -215,9 +214,7 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
 
 
 @dataclass(frozen=True)
-class MapTextures:
-    """A light map's position, normal and flux textures as reduce_rsm reads a target's."""
-
+class MapTextures:  # a light map's position, normal, flux as reduce_rsm reads a target's
     textures: tuple
     size: tuple
 

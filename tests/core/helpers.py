@@ -71,4 +71,14 @@ def spot(location, direction=(0, 0, -1), power=1000.0, size_deg=60.0, blend=0.15
 
 
 __all__ = ["box", "merge", "quad", "top_camera", "plane_scene", "pixel_world",
-           "fast_settings", "sun", "point", "spot", "WHITE"]
+           "fast_settings", "sun", "point", "spot", "WHITE", "mean_normals"]
+
+
+def mean_normals(n4):
+    """The light map's normals as mean normals (rsm_reduce.frag's mean_normal: a spread's
+    code decoded where w > 1)."""
+    n = n4[..., :3].astype(np.float64)
+    scale = np.maximum(np.linalg.norm(n, axis=-1), 1e-12)
+    a = np.where(n4[..., 3] > 1.0, 1.0 / np.sqrt(scale) - 1.0, 0.0)
+    length = (1.0 + 1.5 * a - 0.5 * a ** 3) / (1.0 + a) ** 2
+    return np.where((n4[..., 3] > 1.0)[..., None], n * (length / scale)[..., None], n)

@@ -12,7 +12,8 @@ from rsm_engine.render import Camera, Mesh
 from rsm_engine.render import light_maps, light_views, off_plane
 from rsm_engine.render.transforms import look_at, perspective
 
-from tests.core.helpers import fast_settings, plane_scene, quad, sun, top_camera
+from tests.core.helpers import (fast_settings, mean_normals, plane_scene, quad, sun,
+                                top_camera)
 
 
 def cylinder(radius, height, sides=48) -> Mesh:
@@ -54,7 +55,8 @@ def test_spread_keeps_flux_and_first_moment_of_the_members(renderer):
     coarse = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=512,
                                                               bounce_map_size=256))
     weight = fine["flux"][..., :3].astype(np.float64).sum(-1)
-    normals = fine["normal"][..., :3].astype(np.float64) * weight[..., None]
+    # the fine map's mean normals (a texel over two facets codes its spread: its coverage)
+    normals = mean_normals(fine["normal"]) * weight[..., None]
     members = normals.reshape(256, 2, 256, 2, 3).sum((1, 3))
     weights = weight.reshape(256, 2, 256, 2).sum((1, 3))
     # clusters of one layer: those of several (the pole's edge and the floor behind it, at

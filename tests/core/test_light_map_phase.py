@@ -17,7 +17,7 @@ import numpy as np
 
 from rsm_engine.render import Mesh
 from rsm_engine.render import light_maps, light_views
-from tests.core.helpers import fast_settings, plane_scene, sun, top_camera
+from tests.core.helpers import fast_settings, mean_normals, plane_scene, sun, top_camera
 
 SIDES = 16
 RADIUS = 0.03
@@ -91,16 +91,6 @@ def test_poles_facets_get_their_own_cross_section_over_the_maps_phases(renderer,
     # over the phases: each facet its own cross-section, and the pole's whole one
     np.testing.assert_allclose(mean, 1.0, atol=FACET_TOL)
     assert abs(got.sum(1).mean() / true.sum() - 1.0) < 0.03
-
-
-def mean_normals(n4):
-    """The light map's normals as mean normals (rsm_reduce.frag's mean_normal: a spread's
-    code decoded where w > 1)."""
-    n = n4[..., :3].astype(np.float64)
-    scale = np.maximum(np.linalg.norm(n, axis=-1), 1e-12)
-    a = np.where(n4[..., 3] > 1.0, 1.0 / np.sqrt(scale) - 1.0, 0.0)
-    length = (1.0 + 1.5 * a - 0.5 * a ** 3) / (1.0 + a) ** 2
-    return np.where((n4[..., 3] > 1.0)[..., None], n * (length / scale)[..., None], n)
 
 
 def pole_flux_and_moment(maps, w):

@@ -2,6 +2,9 @@
 // of the film's sample positions inside each pixel (scene.vert's u_jitter), written as
 // surface_sample.glsl lays it out: position and view depth, the normal facing the viewer,
 // the diffuse weight, with SPECULAR the GGX lobes set up for this view, emission.
+#ifndef FILM_SAMPLE
+#define PIXEL_CENTRE  // images read as a grid over the pixel (surface.glsl image_rgb)
+#endif
 #include "surface.glsl"
 #define GBUFFER_WRITER
 #include "surface_sample.glsl"
@@ -22,10 +25,10 @@ uniform sampler2D u_emission_coarse;
 uniform bool u_emission_encoded;
 uniform float u_emission_strength;
 
-vec3 material_emission(vec2 uv) {
-    vec3 texel = image_rgb(u_emission_texture, u_emission_level0, u_emission_coarse,
-                           u_emission_encoded, uv);
-    return u_emission_textured ? texel * u_emission_strength : u_emission;
+vec3 material_emission(vec2 uv) {  // a uniform branch (base_color's note)
+    if (!u_emission_textured) return u_emission;
+    return image_rgb(u_emission_texture, u_emission_level0, u_emission_coarse,
+                     u_emission_encoded, uv) * u_emission_strength;
 }
 #else
 vec3 material_emission(vec2 uv) { return u_emission; }

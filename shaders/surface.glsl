@@ -17,23 +17,43 @@ const float SHADED_LOD_BIAS = -0.75;
 
 // Base colour and emission images are read anisotropically (as EXT_texture_filter_
 // anisotropic does): IMAGE_TAPS taps at most along the footprint's longer axis, each at the
-// level of its share of that axis, sharper by IMAGE_LOD_BIAS. Cycles' window averages point
+// level of its share of that axis, sharper by the read's bias. Cycles' window averages point
 // samples over the pixel's own footprint; one isotropic read, at the longer axis' level,
 // blurred Suzanne's grazing texture across the shorter one too (textured_sun, 128², albedo
 // rRMSE against Cycles' Diffuse Color, Suzanne / cube: 0.046 / 0.060 -> 0.045 / 0.052;
 // indirect 0.0701 -> 0.0663 over four sample patterns, direct 0.0146 -> 0.0138; 2 taps
-// 0.0671; 8 as 4; bias -0.75 0.0669, -1.75 0.0661: docs/fidelity.md "Image textures as
-// Cycles reads them").
-// The film's extra samples (FILM_SAMPLE), nine to an edge pixel (most of Suzanne's), stand
-// for Cycles' point samples under the window: one tap each, near level 0 (bias -3.25; -1.25
-// with one tap 0.0654, -2.25 0.0632, -20 as -3.25; four taps cost +2.6 s of film samples at
-// 1080p on the loaded host, and gave 0.0663).
+// 0.0671; 8 as 4: docs/fidelity.md "Image textures as Cycles reads them").
+// The film's extra samples (FILM_SAMPLE), nine to an edge pixel, stand for Cycles' point
+// samples under the window: one tap each, near level 0 (bias -3.25; -1.25 with one tap
+// 0.0654, -2.25 0.0632, -20 as -3.25; four taps cost +2.6 s of film samples at 1080p on the
+// loaded host, and gave 0.0663).
+// A pixel centre (the G-buffer) stands for its whole pixel in the film's window
+// (film_resolve.frag: the window integrated over each pixel), which then spreads it over
+// its neighbours: a grid of up to CENTRE_GRID x CENTRE_GRID anisotropic reads over the
+// middle CENTRE_SPAN of the pixel, as many a side as that span is texels long (cells of at
+// least CELL_TEXELS: a magnified image takes one read), each at its own cell's level, its
+// taps counting the shorter axis as at least a texel. With the film's spread the
+// pixel's whole box is too wide against Cycles' window (a least-squares screen kernel from
+// the centres to Cycles' Diffuse Color is narrower than the film's), and one sharp read
+// aliases (it was 1.25 levels sharper than the pixel): textured_sun albedo rRMSE Suzanne /
+// cube 0.040 / 0.041 -> 0.034 / 0.036, indirect over four sample patterns 0.0623 ->
+// 0.0595, direct 0.0126 -> 0.0116 (default pattern, one read a cell, spans 0.5 / 0.6 /
+// 0.75 / 1.0 / 1.25: 0.0638 / 0.0617 / 0.0599 / 0.0614 / 0.0669; 2x2 over 0.6: 0.0627;
+// docs/fidelity.md "The pixel centre's texture read"). Sharper cells alias where an image
+// is minified (test_textures' minified mean 1.4% high with cells 0.75 levels sharper).
+// Cost, textured frames only: on llvmpipe the loops cost even where one cell is read
+// (textured_sun at 1920x1080, G-buffer +0.1-0.2 s of 0.2-0.45 s on the loaded host).
 #ifdef FILM_SAMPLE
 const int IMAGE_TAPS = 1;
 const float IMAGE_LOD_BIAS = -3.25;
 #else
 const int IMAGE_TAPS = 4;
-const float IMAGE_LOD_BIAS = -1.25;
+const float IMAGE_LOD_BIAS = -1.25;  // the light views' and the material table's reads
+#endif
+#ifdef PIXEL_CENTRE
+const int CENTRE_GRID = 3;
+const float CENTRE_SPAN = 0.8;
+const float CELL_TEXELS = 1.0;
 #endif
 
 // An 8-bit sRGB image (geometry.cycles_encoded) as Cycles reads it, filtered as its bytes
@@ -47,17 +67,14 @@ vec3 encoded_rgb(sampler2D level0, sampler2D coarse, vec2 uv, float lod) {
     return mix(fine, far, clamp(lod, 0.0, 1.0));
 }
 
-// A shaded image's colour at uv: an encoded one through encoded_rgb, others from `mipped`
-// as the GL filters its levels; both anisotropically (above). The derivatives are taken
-// before any branch.
-vec3 image_rgb(sampler2D mipped, sampler2D level0, sampler2D coarse, bool encoded, vec2 uv) {
-    vec2 dx = dFdx(uv), dy = dFdy(uv);
-    vec2 size = vec2(textureSize(mipped, 0));
-    float lx = length(dx * size), ly = length(dy * size);
+// One anisotropic read at uv of the footprint dx, dy (lx, ly: their lengths in texels;
+// the shorter counted as at least `least` texels when choosing the taps).
+vec3 anisotropic_rgb(sampler2D mipped, sampler2D level0, sampler2D coarse, bool encoded,
+                     vec2 uv, vec2 dx, vec2 dy, float lx, float ly, float bias, float least) {
     vec2 axis = lx > ly ? dx : dy;
     float longer = max(lx, ly), shorter = min(lx, ly);
-    float taps = clamp(ceil(longer / max(shorter, 1e-8)), 1.0, float(IMAGE_TAPS));
-    float lod = log2(max(longer / taps, 1e-8)) + IMAGE_LOD_BIAS;
+    float taps = clamp(ceil(longer / max(shorter, least)), 1.0, float(IMAGE_TAPS));
+    float lod = log2(max(longer / taps, 1e-8)) + bias;
     vec3 sum = vec3(0.0);
     for (int i = 0; i < IMAGE_TAPS; ++i) {
         if (float(i) >= taps) break;
@@ -67,6 +84,33 @@ vec3 image_rgb(sampler2D mipped, sampler2D level0, sampler2D coarse, bool encode
     return sum / taps;
 }
 
+// A shaded image's colour at uv: an encoded one through encoded_rgb, others from `mipped`
+// as the GL filters its levels; a film sample's one read, a centre's grid (above). The
+// derivatives are taken before any branch.
+vec3 image_rgb(sampler2D mipped, sampler2D level0, sampler2D coarse, bool encoded, vec2 uv) {
+    vec2 dx = dFdx(uv), dy = dFdy(uv);
+    vec2 size = vec2(textureSize(mipped, 0));
+    float lx = length(dx * size), ly = length(dy * size);
+#ifdef PIXEL_CENTRE
+    float n = clamp(ceil(CENTRE_SPAN * max(lx, ly) / CELL_TEXELS), 1.0, float(CENTRE_GRID));
+    float cell = CENTRE_SPAN / n;
+    vec3 sum = vec3(0.0);
+    for (int j = 0; j < CENTRE_GRID; ++j) {
+        if (float(j) >= n) break;
+        for (int i = 0; i < CENTRE_GRID; ++i) {
+            if (float(i) >= n) break;
+            vec2 o = cell * (vec2(i, j) + 0.5 - 0.5 * n);
+            sum += anisotropic_rgb(mipped, level0, coarse, encoded, uv + dx * o.x + dy * o.y,
+                                   dx * cell, dy * cell, lx * cell, ly * cell, 0.0, 1.0);
+        }
+    }
+    return sum / (n * n);
+#else
+    return anisotropic_rgb(mipped, level0, coarse, encoded, uv, dx, dy, lx, ly,
+                           IMAGE_LOD_BIAS, 1e-8);
+#endif
+}
+
 #ifdef TEXTURES
 uniform bool u_textured;
 uniform sampler2D u_base_texture;
@@ -74,9 +118,11 @@ uniform sampler2D u_base_level0;
 uniform sampler2D u_base_coarse;
 uniform bool u_base_encoded;
 
+// u_textured is a uniform: the branch is uniform, so image_rgb's derivatives stay defined
+// (materials without an image skip its reads).
 vec3 base_color(vec2 uv) {
-    vec3 texel = image_rgb(u_base_texture, u_base_level0, u_base_coarse, u_base_encoded, uv);
-    return u_textured ? texel : u_albedo;
+    if (!u_textured) return u_albedo;
+    return image_rgb(u_base_texture, u_base_level0, u_base_coarse, u_base_encoded, uv);
 }
 #else
 vec3 base_color(vec2 uv) {

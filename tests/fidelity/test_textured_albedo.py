@@ -7,8 +7,10 @@ texel decoded first, one isotropic read at the footprint's longer axis, and the 
 at the film's samples) Suzanne's albedo was 1.008 and the cube's 1.015 of Cycles' mean
 (rRMSE 0.0445 / 0.0564), and the indirect light 0.0695 rRMSE, mean 1.019. Read as Cycles
 reads them (docs/design.md "Image textures"): 0.998 / 1.003 (0.040 / 0.041) and 0.0620,
-mean 1.009 (docs/fidelity.md "Image textures as Cycles reads them"; without the change
-these bounds fail)."""
+mean 1.009 (docs/fidelity.md "Image textures as Cycles reads them"). A pixel centre's
+read as a 3x3 grid over the middle 0.8 of the pixel rather than one read (surface.glsl
+image_rgb): 0.034 / 0.036, indirect 0.0624 -> 0.0597 (docs/fidelity.md "The pixel
+centre's texture read"; without these changes the bounds fail)."""
 import numpy as np
 import pytest
 
@@ -19,8 +21,8 @@ from tests.devkit import metrics as M  # noqa: E402
 from tests.devkit import reference as R  # noqa: E402
 
 RES = 128
-ALBEDO_RRMSE = {"Suzanne": 0.043, "Cube": 0.045}  # 0.0445 / 0.0564 -> 0.0399 / 0.0410
-INDIRECT_RRMSE = 0.065  # 0.0695 -> 0.0620 (four sample patterns: 0.0702 -> 0.0628)
+ALBEDO_RRMSE = {"Suzanne": 0.037, "Cube": 0.038}  # 0.0445 / 0.0564 -> 0.0399 / 0.0410 -> 0.0342 / 0.0359
+INDIRECT_RRMSE = 0.0610  # 0.0695 -> 0.0624 -> 0.0597 (four patterns: 0.0702 -> 0.0623 -> 0.0595)
 
 
 def test_textured_albedo_and_bounce_match_cycles(addon, tmp_path):

@@ -31,18 +31,18 @@ const float SHADED_LOD_BIAS = -0.75;
 // (film_resolve.frag: the window integrated over each pixel), which then spreads it over
 // its neighbours: a grid of up to CENTRE_GRID x CENTRE_GRID anisotropic reads over the
 // middle CENTRE_SPAN of the pixel, as many a side as that span is texels long (cells of at
-// least CELL_TEXELS: a magnified image takes one read), each at its own cell's level, its
-// taps counting the shorter axis as at least a texel. With the film's spread the
-// pixel's whole box is too wide against Cycles' window (a least-squares screen kernel from
-// the centres to Cycles' Diffuse Color is narrower than the film's), and one sharp read
-// aliases (it was 1.25 levels sharper than the pixel): textured_sun albedo rRMSE Suzanne /
-// cube 0.040 / 0.041 -> 0.034 / 0.036, indirect over four sample patterns 0.0623 ->
-// 0.0595, direct 0.0126 -> 0.0116 (default pattern, one read a cell, spans 0.5 / 0.6 /
-// 0.75 / 1.0 / 1.25: 0.0638 / 0.0617 / 0.0599 / 0.0614 / 0.0669; 2x2 over 0.6: 0.0627;
-// docs/fidelity.md "The pixel centre's texture read"). Sharper cells alias where an image
-// is minified (test_textures' minified mean 1.4% high with cells 0.75 levels sharper).
-// Cost, textured frames only: on llvmpipe the loops cost even where one cell is read
-// (textured_sun at 1920x1080, G-buffer +0.1-0.2 s of 0.2-0.45 s on the loaded host).
+// least CELL_TEXELS: a magnified image takes one read), each at its own cell's level. With
+// the film's spread the pixel's whole box is too wide against Cycles' window (a least-
+// squares screen kernel from the centres to Cycles' Diffuse Color is narrower than the
+// film's), and one sharp read aliases (it was 1.25 levels sharper than the pixel):
+// textured_sun albedo rRMSE Suzanne / cube 0.040 / 0.041 -> 0.034 / 0.036, indirect over
+// four sample patterns 0.0623 -> 0.0594, direct 0.0126 -> 0.0116 (default pattern, one
+// read a cell, spans 0.5 / 0.6 / 0.75 / 1.0 / 1.25: 0.0638 / 0.0617 / 0.0599 / 0.0614 /
+// 0.0669; 2x2 over 0.6: 0.0627; docs/fidelity.md "The pixel centre's texture read").
+// Sharper cells alias where an image is minified (test_textures' minified mean 1.4% high
+// with cells 0.75 levels sharper). Cost, textured frames only: on llvmpipe the loops cost
+// even where one cell is read (textured_sun at 1920x1080, G-buffer 0.41 / 0.49 -> 0.78 /
+// 0.91 s min / median on the loaded host).
 #ifdef FILM_SAMPLE
 const int IMAGE_TAPS = 1;
 const float IMAGE_LOD_BIAS = -3.25;
@@ -67,13 +67,12 @@ vec3 encoded_rgb(sampler2D level0, sampler2D coarse, vec2 uv, float lod) {
     return mix(fine, far, clamp(lod, 0.0, 1.0));
 }
 
-// One anisotropic read at uv of the footprint dx, dy (lx, ly: their lengths in texels;
-// the shorter counted as at least `least` texels when choosing the taps).
+// One anisotropic read at uv of the footprint dx, dy (lx, ly: their lengths in texels).
 vec3 anisotropic_rgb(sampler2D mipped, sampler2D level0, sampler2D coarse, bool encoded,
-                     vec2 uv, vec2 dx, vec2 dy, float lx, float ly, float bias, float least) {
+                     vec2 uv, vec2 dx, vec2 dy, float lx, float ly, float bias) {
     vec2 axis = lx > ly ? dx : dy;
     float longer = max(lx, ly), shorter = min(lx, ly);
-    float taps = clamp(ceil(longer / max(shorter, least)), 1.0, float(IMAGE_TAPS));
+    float taps = clamp(ceil(longer / max(shorter, 1e-8)), 1.0, float(IMAGE_TAPS));
     float lod = log2(max(longer / taps, 1e-8)) + bias;
     vec3 sum = vec3(0.0);
     for (int i = 0; i < IMAGE_TAPS; ++i) {
@@ -101,13 +100,13 @@ vec3 image_rgb(sampler2D mipped, sampler2D level0, sampler2D coarse, bool encode
             if (float(i) >= n) break;
             vec2 o = cell * (vec2(i, j) + 0.5 - 0.5 * n);
             sum += anisotropic_rgb(mipped, level0, coarse, encoded, uv + dx * o.x + dy * o.y,
-                                   dx * cell, dy * cell, lx * cell, ly * cell, 0.0, 1.0);
+                                   dx * cell, dy * cell, lx * cell, ly * cell, 0.0);
         }
     }
     return sum / (n * n);
 #else
     return anisotropic_rgb(mipped, level0, coarse, encoded, uv, dx, dy, lx, ly,
-                           IMAGE_LOD_BIAS, 1e-8);
+                           IMAGE_LOD_BIAS);
 #endif
 }
 

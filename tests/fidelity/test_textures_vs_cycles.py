@@ -78,9 +78,10 @@ def test_leaf_card_shadow_matches_cycles(addon):
 def test_emission_image_matches_cycles(addon, shader, interpolation, limit):
     """A plane whose Emission Color (a Principled BSDF's, over its light from a spot; or an
     Emission shader's) is a smooth sRGB image x 2.5, magnified 2x: the frame within 0.006
-    rRMSE of Cycles, point-sampled (measured 0.0028 / 0.0032: the bytes interpolated, then
-    decoded, as Cycles reads them; 0.0084 / 0.0096 when the GPU decoded each texel first,
-    ~1% brighter between texels), and within 0.005 with Closest texels (measured 0.0012 /
+    rRMSE of Cycles, point-sampled (measured 0.0025 / 0.0029: the bytes interpolated, then
+    decoded, as Cycles reads them; 0.0028 / 0.0032 with one read 1.25 levels sharper than
+    the pixel; 0.0084 / 0.0096 when the GPU decoded each texel first, ~1% brighter between
+    texels), and within 0.005 with Closest texels (measured 0.0012 /
     0.0013: the emission itself)."""
     sc, _ = S.emission_plane(shader, interpolation=interpolation)
     cycles, ours = both(sc, samples=16, blur_radius=0.0, film_samples=1)

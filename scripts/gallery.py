@@ -164,10 +164,9 @@ def gui_shots(out, numbers):
     finally:
         gui.cleanup()
     # The whole window at half size: the viewport converged ("Sample 400/400" at its top
-    # left), with the Outliner and the Properties editor.
-    last = [d["shot"] for d in viewport.result["draws"]
-            if d.get("shot", "").startswith("first_")]
-    shot = _read_png(viewport.dir / f"{last[-1]}.png")
+    # left, the surround around the camera frame in), with the Outliner and the Properties
+    # editor.
+    shot = _read_png(viewport.dir / "converged.png")
     D.write_png(out / "gui_viewport.png", D.downscale(shot, 2) / 255.0, bits=7)
     # Render Properties at full width, down to the last of our panels.
     shot = _read_png(panels.dir / "render_tab_large.png")

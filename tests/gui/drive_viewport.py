@@ -103,6 +103,10 @@ def fit_and_converge(h, v):
     yield from wait_converged(h, probe, t, "first")
     h.result["converged_wall_s"] = probe.last["t"] - t
     h.log(f"converged after {probe.last['t'] - t:.2f}s: {probe.last['status']}")
+    # The converged window as the user sees it: the surround (the region around the camera
+    # frame) comes in after the frame's last pass, under it, so no first_N shot has it.
+    yield 0.3
+    h.shot("converged")
 
     # The same frame without overlays, header, toolbar and gizmos (no new render: the view
     # and scene are unchanged, only the drawing over the image).

@@ -21,6 +21,8 @@ uniform sampler2DMS u_ms_normal;  // the multisample draw's
 #define COVER_COS 0.05
 #endif
 
+const ivec2 NEIGHBOURS[4] = ivec2[4](ivec2(1, 0), ivec2(-1, 0), ivec2(0, 1), ivec2(0, -1));
+
 layout(location = 0) out vec4 out_normal;  // (the positions stay the plain draw's)
 layout(location = 1) out vec4 out_flux;
 
@@ -35,7 +37,7 @@ bool same_surface(vec4 n, vec4 c) {
 float claimants(ivec2 u, vec4 n, int size) {
     float k = 0.0;
     for (int j = 0; j < 4; ++j) {
-        ivec2 v = u + ivec2(j == 0 ? 1 : j == 1 ? -1 : 0, j == 2 ? 1 : j == 3 ? -1 : 0);
+        ivec2 v = u + NEIGHBOURS[j];
         if (all(greaterThanEqual(v, ivec2(0))) && all(lessThan(v, ivec2(size)))
             && same_surface(n, texelFetch(u_normal, v, 0))) k += 1.0;
     }
@@ -57,8 +59,7 @@ void main() {
     // the multisample draw is read only along silhouettes, creases and curved surfaces.
     bool inside = true;
     for (int j = 0; j < 4; ++j) {
-        ivec2 u = clamp(c + ivec2(j == 0 ? 1 : j == 1 ? -1 : 0, j == 2 ? 1 : j == 3 ? -1 : 0),
-                        ivec2(0), ivec2(size - 1));
+        ivec2 u = clamp(c + NEIGHBOURS[j], ivec2(0), ivec2(size - 1));
         vec4 nu = texelFetch(u_normal, u, 0);
         inside = inside && nu.w > 0.0 && dot(nu.xyz, n4.xyz) > INSIDE_COS;
     }
@@ -79,7 +80,7 @@ void main() {
         points += 1.0;
     }
     for (int j = 0; j < 4; ++j) {  // its points in the neighbours whose centres are elsewhere
-        ivec2 u = c + ivec2(j == 0 ? 1 : j == 1 ? -1 : 0, j == 2 ? 1 : j == 3 ? -1 : 0);
+        ivec2 u = c + NEIGHBOURS[j];
         if (any(lessThan(u, ivec2(0))) || any(greaterThanEqual(u, ivec2(size)))) continue;
         vec4 nu = texelFetch(u_normal, u, 0);
         for (int s = 0; s < SAMPLES; ++s) {

@@ -94,6 +94,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
+    "now, one layer a cluster": ({}, dict(ONE_LAYER=1)),
     "now, grazes pass": ({}, dict(VOXEL_GRAZES=1)),
     "now, lockstep marches": ({}, dict(MARCH_LOCKSTEP=1)),
     "now, group test per sample": ({}, dict(MARCH_PER_SAMPLE=1)),
@@ -142,6 +143,9 @@ def render(renderer, scene, size, settings, defines):
     coverage = light_maps.RSM_COVERAGE
     if "COVERAGE_OFF" in defines:
         light_maps.RSM_COVERAGE = 0
+    both = light_maps.BOTH_LAYERS
+    if "ONE_LAYER" in defines:
+        light_maps.BOTH_LAYERS = ()
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -158,6 +162,7 @@ def render(renderer, scene, size, settings, defines):
         light_maps.LAYER_CHANCE = chance
         light_maps.SPREAD_BEHIND = behind
         light_maps.RSM_COVERAGE = coverage
+        light_maps.BOTH_LAYERS = both
 
 
 def settled(renderer, scene, size, settings, defines):

@@ -91,7 +91,14 @@ void off_plane_samples(vec2 shift) {
         if (np.w == 0.0) continue;
         float p_local = local_density(cell);
         vec4 xp = texelFetch(OFF_POSITION, t, 0);
-        vec3 light = texel_light(xp, np, texelFetch(OFF_FLUX, t, 0).rgb, OFF_NEAR);
+        vec4 flux = texelFetch(OFF_FLUX, t, 0);
+        vec3 light = texel_light(xp, np, flux.rgb, OFF_NEAR);
+#if defined(OTHER_LAYER) && !defined(OFF_PLANE_COARSE)
+        if (flux.a > 0.0)  // the texel's other layer, as in local_sample
+            light += texel_light(texelFetch(rsm_other_position, t, 0),
+                                 texelFetch(rsm_other_normal, t, 0),
+                                 texelFetch(rsm_other_flux, t, 0).rgb, true);
+#endif
 #endif
         add_sample(OFF_SHARE * light / (float(n_local) * p_local + n_global * p_off), xp.xyz,
                    np.xyz);

@@ -81,6 +81,11 @@ uniform MAP rsm_mid_flux;
 uniform MAP rsm_global_position;
 uniform MAP rsm_global_normal;
 uniform MAP rsm_global_flux;
+#ifdef OTHER_LAYER  // the bounce map's other layers (light_maps.BOTH_LAYERS; 2D maps)
+uniform sampler2D rsm_other_position;
+uniform sampler2D rsm_other_normal;
+uniform sampler2D rsm_other_flux;
+#endif
 #ifndef CUBE
 uniform mat4 u_light_view_proj;
 #endif
@@ -285,7 +290,7 @@ void main() {
         COUNT_FOR_MARCH();
         local_sample(max(fract((float(i) + 0.5) * inv_local + shift.x), 1e-6),
                      vec2(sin(angle), cos(angle)), rsm_local_position, rsm_local_normal,
-                     rsm_local_flux, u_local_map_size, 1.0);
+                     rsm_local_flux, u_local_map_size, 1.0, true);
     }
 #else
     int n_near = min(u_near_samples, n_local);
@@ -299,7 +304,7 @@ void main() {
         COUNT_IN_RUN();
         local_sample(max(near * fract((float(i) + 0.5) * inv_near + shift.x), 1e-6),
                      direction, rsm_local_position, rsm_local_normal, rsm_local_flux,
-                     u_local_map_size, 1.0);
+                     u_local_map_size, 1.0, true);
     }
     GROUP_RUNS_END
     float inv_far = 1.0 / float(max(n_local - n_near, 1));
@@ -309,7 +314,7 @@ void main() {
         COUNT_IN_RUN();
         local_sample(near + (1.0 - near) * fract((float(i - n_near) + 0.5) * inv_far + shift.x),
                      direction, rsm_mid_position, rsm_mid_normal, rsm_mid_flux,
-                     u_mid_map_size, mid_share);
+                     u_mid_map_size, mid_share, false);
     }
     GROUP_RUNS_END
 #endif

@@ -15,9 +15,10 @@ vec2 uv0;
 #endif
 
 // One local sample at radius (of r_max) along direction, read from one level of the map
-// (edge texels an edge; share: its texels per texel of the bounce map).
+// (edge texels an edge; share: its texels per texel of the bounce map; other: the level is
+// the bounce map, whose texels may hold a second layer).
 void local_sample(float radius, vec2 direction, MAP position_map, MAP normal_map,
-                  MAP flux_map, float edge, float share) {
+                  MAP flux_map, float edge, float share, bool other) {
     vec2 offset = (r_max * radius) * direction;
 #ifdef CUBE
     vec2 s = st0 + offset;
@@ -38,7 +39,17 @@ void local_sample(float radius, vec2 direction, MAP position_map, MAP normal_map
     if (np.w == 0.0) return;
     float p_local = 1.0 / (texels * 2.0 * PI * radius * r_max * r_max);
     vec4 xp = texelFetch(position_map, t, 0);
-    vec3 light = texel_light(xp, np, texelFetch(flux_map, t, 0).rgb, true);
+    vec4 flux = texelFetch(flux_map, t, 0);
+    vec3 light = texel_light(xp, np, flux.rgb, true);
+#ifdef OTHER_LAYER
+    // The texel's other layer (light_maps.BOTH_LAYERS), where its flux's alpha says it has
+    // one: its light joins the sample's, marched as the first layer's (a sample of its own
+    // and the extra read at every texel cost the bounce 22-29% more instructions).
+    if (other && flux.a > 0.0)
+        light += texel_light(texelFetch(rsm_other_position, t, 0),
+                             texelFetch(rsm_other_normal, t, 0),
+                             texelFetch(rsm_other_flux, t, 0).rgb, true);
+#endif
 #define LOCAL_WHERE uv
 #endif
     add_sample(share * light

@@ -13,6 +13,10 @@ uniform samplerCube u_flux;
 #else
 uniform sampler2D u_normal;
 uniform sampler2D u_flux;
+#ifdef OTHER_LAYER  // light_maps.BOTH_LAYERS: each texel's other layer is a member too
+uniform sampler2D u_other_normal;
+uniform sampler2D u_other_flux;
+#endif
 #endif
 uniform int u_edge;   // cells per map (or face) edge: the global level's
 
@@ -26,13 +30,22 @@ void main() {
     ivec2 cell = ivec2(c.x - face * u_edge, c.y);
     vec3 first = vec3(0.0);
     float least = 1.0, flux = 0.0, wrap = 0.0;
+#ifdef OTHER_LAYER
+    for (int k = 0; k < 2 * RATIO * RATIO; ++k) {
+        ivec2 t = cell * RATIO + ivec2(k % RATIO, (k / RATIO) % RATIO);
+        bool other = k >= RATIO * RATIO;
+#else
     for (int k = 0; k < RATIO * RATIO; ++k) {
         ivec2 t = cell * RATIO + ivec2(k % RATIO, k / RATIO);
+#endif
 #ifdef CUBE
         vec2 s = (vec2(t) + 0.5) / float(u_edge * RATIO) * 2.0 - 1.0;
         vec3 d = s.x * face_ds(face) + s.y * face_dt(face) + face_d0(face);
         vec4 n = texture(u_normal, d);
         vec3 f = texture(u_flux, d).rgb;
+#elif defined(OTHER_LAYER)
+        vec4 n = other ? texelFetch(u_other_normal, t, 0) : texelFetch(u_normal, t, 0);
+        vec3 f = (other ? texelFetch(u_other_flux, t, 0) : texelFetch(u_flux, t, 0)).rgb;
 #else
         vec4 n = texelFetch(u_normal, t, 0);
         vec3 f = texelFetch(u_flux, t, 0).rgb;

@@ -33,14 +33,21 @@ uniform int u_coarse_size;
 // over them unroll (the same members in the same order: the same sums, bit for bit), and
 // their texels are read once into arrays (main), not again in every loop over them.
 #ifdef RATIO
+#ifdef OTHER_MEMBERS  // a source with both layers (BOTH_LAYERS): each texel two members
+#define SPAN_X (2 * RATIO)
+uniform sampler2D u_other_position;
+uniform sampler2D u_other_normal;
+uniform sampler2D u_other_flux;
+#else
 #define SPAN_X RATIO
+#endif
 #define SPAN_Y RATIO
-vec4 m_normal[RATIO * RATIO];
-vec4 m_position[RATIO * RATIO];
-vec4 m_flux[RATIO * RATIO];
-vec4 member_normal(ivec2 t, int dx, int dy) { return m_normal[dy * RATIO + dx]; }
-vec4 member_position(ivec2 t, int dx, int dy) { return m_position[dy * RATIO + dx]; }
-vec4 member_flux(ivec2 t, int dx, int dy) { return m_flux[dy * RATIO + dx]; }
+vec4 m_normal[SPAN_X * RATIO];
+vec4 m_position[SPAN_X * RATIO];
+vec4 m_flux[SPAN_X * RATIO];
+vec4 member_normal(ivec2 t, int dx, int dy) { return m_normal[dy * SPAN_X + dx]; }
+vec4 member_position(ivec2 t, int dx, int dy) { return m_position[dy * SPAN_X + dx]; }
+vec4 member_flux(ivec2 t, int dx, int dy) { return m_flux[dy * SPAN_X + dx]; }
 #else
 #define SPAN_X (hi.x - lo.x)
 #define SPAN_Y (hi.y - lo.y)
@@ -52,6 +59,11 @@ vec4 member_flux(ivec2 t, int dx, int dy) { return texelFetch(u_flux, t, 0); }
 layout(location = 0) out vec4 out_position;
 layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_flux;
+#ifdef BOTH_LAYERS  // light_maps.BOTH_LAYERS: the other layer of a cluster of several
+layout(location = 3) out vec4 out_other_position;
+layout(location = 4) out vec4 out_other_normal;
+layout(location = 5) out vec4 out_other_flux;
+#endif
 
 // Fine texel i has its centre in coarse texel floor((i + 0.5) m / n): the first is
 // ceil(c n / m - 0.5).
@@ -210,9 +222,14 @@ void main() {
     for (int dy = 0; dy < RATIO; ++dy) {
         for (int dx = 0; dx < RATIO; ++dx) {
             ivec2 t = lo + ivec2(dx, dy);
-            m_normal[dy * RATIO + dx] = texelFetch(u_normal, t, 0);
-            m_position[dy * RATIO + dx] = texelFetch(u_position, t, 0);
-            m_flux[dy * RATIO + dx] = texelFetch(u_flux, t, 0);
+            m_normal[dy * SPAN_X + dx] = texelFetch(u_normal, t, 0);
+            m_position[dy * SPAN_X + dx] = texelFetch(u_position, t, 0);
+            m_flux[dy * SPAN_X + dx] = texelFetch(u_flux, t, 0);
+#ifdef OTHER_MEMBERS
+            m_normal[dy * SPAN_X + RATIO + dx] = texelFetch(u_other_normal, t, 0);
+            m_position[dy * SPAN_X + RATIO + dx] = texelFetch(u_other_position, t, 0);
+            m_flux[dy * SPAN_X + RATIO + dx] = texelFetch(u_other_flux, t, 0);
+#endif
         }
     }
 #endif
@@ -227,6 +244,11 @@ void main() {
     vec3 position_1 = vec3(0.0), normal_1 = vec3(0.0);
     float weight = 0.0;
     float texels = 0.0;  // fine texels on geometry
+#ifdef BOTH_LAYERS
+    // the other layer's sums: flux, area, flux-weighted position and normal, its weight
+    vec3 other_flux = vec3(0.0), other_position = vec3(0.0), other_normal = vec3(0.0);
+    float other_area = 0.0, other_weight = 0.0;
+#endif
     for (int dy = 0; dy < SPAN_Y; ++dy) {
         for (int dx = 0; dx < SPAN_X; ++dx) {
             ivec2 t = lo + ivec2(dx, dy);
@@ -236,7 +258,17 @@ void main() {
             vec3 f = member_flux(t, dx, dy).rgb;
             flux += f;
 #ifdef LAYERS
-            if (!kept(p4.xyz)) continue;
+            if (!kept(p4.xyz)) {
+#ifdef BOTH_LAYERS
+                float wo = f.r + f.g + f.b;
+                other_flux += f;
+                other_area += p4.w;
+                other_position += wo * p4.xyz;
+                other_normal += wo * mean_normal(n4);
+                other_weight += wo;
+#endif
+                continue;
+            }
             kept_flux += f;
 #endif
             float w = f.r + f.g + f.b;
@@ -250,6 +282,16 @@ void main() {
             texels += 1.0;
         }
     }
+#ifdef BOTH_LAYERS
+    // Each layer emits its own flux from its own place; the other as a plain emitter (its
+    // members' mean normal, no spread), none where the cluster is one layer or it is unlit
+    // (the first layer's flux alpha says which, so the gather reads the other only there).
+    bool other = other_weight > 0.0;
+    out_other_position = other ? vec4(other_position / other_weight, other_area) : vec4(0.0);
+    out_other_normal = other ? vec4(other_normal / other_weight, 1.0) : vec4(0.0);
+    out_other_flux = vec4(other_flux, 0.0);
+    flux = kept_flux;
+#endif
     if (texels == 0.0) {
         out_position = out_normal = out_flux = vec4(0.0);
         return;
@@ -291,5 +333,9 @@ void main() {
     if (by_chance && kept_sum > 0.0)
         flux = kept_flux * ((flux.r + flux.g + flux.b) / kept_sum);
 #endif
+#ifdef BOTH_LAYERS
+    out_flux = vec4(flux, other ? 1.0 : 0.0);  // alpha: the other layer is there to read
+#else
     out_flux = vec4(flux, 0.0);
+#endif
 }

@@ -14,7 +14,7 @@ from .brdf_tables import brdf_textures
 from .film_resolve import RESOLVED
 from .edges import GLOSSY_SAMPLE_ATTACHMENT
 from .frame import AUX_PASSES, LIGHT_ATTACHMENTS, glossy_attachment
-from .light_maps import read_texture
+from .map_readback import read_texture
 from .passes import PASS_BY_NAME
 from . import sample_gather
 from .targets import set_uniforms

@@ -137,7 +137,7 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
     uniforms.update(tree_uniforms)
     textures.update(tree_textures)
     define = dict(cube_define(maps.view), **frame.sample_pass_define(), **tree_define,
-                  **STUDY_DEFINES)
+                  **({"OTHER_LAYER": 1} if maps.local_rsm.other_layer else {}), **STUDY_DEFINES)
     if voxels is not None:
         define.update(VOXELS=1, **voxels.defines(), **march_define(frame))
         uniforms.update(voxels.uniforms(), **_march_uniforms(frame, voxels.box.voxel))
@@ -246,7 +246,9 @@ def _march_uniforms(frame, voxel, most: int | None = None) -> dict:
 def _gather_textures(gbuffer, maps) -> dict:
     occlusion = gbuffer.occlusion_depth
     local_rsm, mid_rsm, global_rsm = maps.local_rsm, maps.mid_rsm, maps.global_rsm
-    return dict(g_position=gbuffer.position, g_normal=gbuffer.normal,
+    other = dict(zip(("rsm_other_position", "rsm_other_normal", "rsm_other_flux"),
+                     local_rsm.other_layer))
+    return dict(g_position=gbuffer.position, g_normal=gbuffer.normal, **other,
                 # Without the occlusion test any texture will do: the shader skips it.
                 u_occlusion_depth=(occlusion.textures[0] if occlusion is not None
                                    else gbuffer.position),

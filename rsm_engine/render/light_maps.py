@@ -35,9 +35,7 @@ GLOBAL_MAP_DIVISOR = 4  # the global samples' map is this many times coarser tha
 # none coarser than this (a Bounce Map Size of 512 or less has no mid level).
 MID_MAP_MIN = 512
 # The share of the local samples' radius (and so of the samples) that reads the bounce map
-# itself; the rest read the mid level (rsm_edges). A study switch, off (1: all read the
-# bounce map): with Bounce Map Size 1024, 0.5 kept the means within 3% of Cycles' but the
-# bounce still cost about what 1024 did without it, +15-19% over 512 (docs/design.md).
+# itself, the rest the mid level (rsm_edges); a study switch, off (docs/design.md).
 NEAR_SHARE = 1.0
 # the levels whose clusters emit their normals' spread (rsm_reduce.frag); a study switch
 NORMAL_SPREAD = ("rsm_local", "rsm_mid", "rsm_global")
@@ -49,16 +47,17 @@ NORMAL_SPREAD = ("rsm_local", "rsm_mid", "rsm_global")
 LAYERS = {"LAYERS": 1, "LAYER_PLANE": 2.0}
 LAYER_LEVELS = ("rsm_local", "rsm_mid", "rsm_global")  # the levels LAYERS applies to
 # The levels whose several-layer clusters take a layer with the chance of its share of the
-# flux (a fixed hash, the same every frame), not the one with most of it, where the other
-# layer lies more than CHANCE_APART of the brightest member's sizes off its plane (nearer:
-# the majority, as before), keeping its own colour scaled to the whole flux's sum. On the
-# 512 level: the band under shadow shapes' orange sphere 0.95x -> 0.99x Cycles', shadow
-# shapes 0.080 -> 0.071, spheres area 0.058 -> 0.055, spheres spot 0.055 -> 0.054 (docs/
-# design.md "The 512 level's layer by chance, where its layers lie apart"); by chance also
-# where they lie near, the floor beside the pole's foot took a coin's blotch (0.084). The
-# global level stays on the majority ("Where a rolled pole's light goes": ("rsm_global",)
-# adds to the sun room ceiling's structure, 0.0093 -> 0.0111 unrolled; target 0.01).
+# flux (a fixed hash), not the majority, where the other layer lies more than CHANCE_APART
+# of the brightest member's sizes off its plane, keeping its own colour scaled to the whole
+# flux's sum (docs/design.md "The 512 level's layer by chance, where its layers lie apart";
+# the global level stays on the majority: "Where a rolled pole's light goes"). The 2D
+# maps' bounce level keeps both layers instead (BOTH_LAYERS); cube maps' take a chance.
 LAYER_CHANCE = ("rsm_local",)
+# The levels whose several-layer clusters keep both layers, the other one in three more
+# attachments the gather reads too (2D maps): one layer with the whole flux moved a lit
+# wall's light onto the floor at its foot, or the floor's onto the wall, cluster by cluster
+# along the foot: teeth (docs/design.md "The teeth along a block's base").
+BOTH_LAYERS = ("rsm_local",)
 CHANCE_APART = 3.0
 STUDY_DEFINES = {}  # study: {level name: {define: value}} for its reduce
 # study defines for the chance levels' reduce (CHANCE_SEED: other coins; CHANCE_WHOLE: the
@@ -70,9 +69,8 @@ SPREAD_AREAS = 1.0  # study switch: how far a cluster's mean may float, in membe
 # docs/design.md "Two surfaces apart in one cluster")
 SPREAD_BEHIND = 0.25
 # Study switch (1, off): a sun or spot map's bounce texels drawn at this many times the
-# shadow map's edge, then reduced as usual (the moments stay at the shadow map's edge): the
-# light's texel centres then sample a thin object's facets at more phases (docs/design.md
-# "The pole's edge texels: which facet a texel centre lands on").
+# shadow map's edge, then reduced (docs/design.md "The pole's edge texels: which facet a
+# texel centre lands on").
 RSM_SUPERSAMPLE = 1
 # A sun or spot map's texels with their coverage (rsm_coverage.frag): the normals also drawn
 # with this many samples a texel (0: off; a device with fewer draws none), a texel's flux and
@@ -93,6 +91,7 @@ class Rsm:
     normal: object  # w 0: no surface
     flux: object
     edge: int  # texels per edge (per face for cubes)
+    other_layer: tuple = ()  # BOTH_LAYERS: the other layer's position, normal, flux
 
 
 @dataclass(frozen=True)
@@ -207,7 +206,7 @@ def render_light_maps(device: Device, frame: Frame, geometry: Geometry, light,
             set_uniforms(programs[0], u_texel_size=view.texel_size / k,
                          u_texel_height=view.texel_height / k)
             draw_face(0, fine)
-        levels = reduce_rsm(device, fine, edges)
+        levels = reduce_rsm(device, fine, edges, BOTH_LAYERS)
         return LightMaps(view, *(_rsm_of(m, e) for m, e in zip(levels, edges)),
                          target.textures[3], None)
     return _cube_maps(device, view, target, draw_face, edges, keep)
@@ -238,7 +237,8 @@ def _with_coverage(device, target, draw) -> MapTextures:
 
 
 def _rsm_of(target: Target, edge) -> Rsm:
-    return Rsm(*target.textures[:3], edge)
+    both = len(target.textures) == 6  # a level with both layers (a light map's 4th: moments)
+    return Rsm(*target.textures[:3], edge, tuple(target.textures[3:6]) if both else ())
 
 
 def _cube_maps(device, view, target, draw_face, edges, keep) -> LightMaps:
@@ -264,31 +264,46 @@ def _cube_maps(device, view, target, draw_face, edges, keep) -> LightMaps:
     return LightMaps(view, *rsms, moments.texture, moments)
 
 
-def reduce_rsm(device: Device, light_map: Target, edges) -> tuple:
+def reduce_rsm(device: Device, light_map: Target, edges, both_layers=()) -> tuple:
     """The light map's position, normal and flux reduced to each of ``edges`` (local, mid,
     global) in turn, each from the one before (rsm_reduce.frag); an edge equal to its
-    source's reuses the source."""
-    levels = []
-    source = light_map
+    source's reuses the source. The levels named in ``both_layers`` (with LAYERS) have
+    three more attachments, the other layer's."""
+    levels, source = [], light_map
     for name, edge in zip(("rsm_local", "rsm_mid", "rsm_global"), edges):
         if edge < source.size[0]:
-            reduced = device.targets.target(name, (edge, edge), LIGHT_MAP_FORMATS[:3])
+            other = len(source.textures) == 6  # a level with both layers: two members a texel
+            if other and source.size[0] % edge:  # they need RATIO: from the light's map
+                source, other = light_map, False
+            both = bool(name in both_layers and name in LAYER_LEVELS and LAYERS)
+            reduced = device.targets.target(name, (edge, edge),
+                                            LIGHT_MAP_FORMATS[:3] * (1 + both))
             program = device.programs.get("fullscreen.vert", "rsm_reduce.frag",
-                                          **({"NORMAL_SPREAD": 1, "SPREAD_AREAS": float(SPREAD_AREAS),
-                                              "SPREAD_BEHIND": float(SPREAD_BEHIND)}
-                                             if name in NORMAL_SPREAD else {}),
-                                          **(LAYERS if name in LAYER_LEVELS else {}),
-                                          **({"LAYER_CHANCE": 1, "CHANCE_APART": float(CHANCE_APART),
-                                             **CHANCE_DEFINES} if name in LAYER_CHANCE else {}),
-                                          **(STUDY_DEFINES.get(name, {})),
+                                          **_reduce_defines(name, both, other),
                                           **_ratio_define(source.size[0], edge))
             set_uniforms(program, u_coarse_size=edge)
-            device.targets.draw_fullscreen(program, reduced, u_position=source.textures[0],
-                                           u_normal=source.textures[1],
-                                           u_flux=source.textures[2])
+            names = ("u_position", "u_normal", "u_flux") + (
+                ("u_other_position", "u_other_normal", "u_other_flux") if other else ())
+            device.targets.draw_fullscreen(program, reduced, **dict(zip(names, source.textures)))
             source = reduced
         levels.append(source)
     return tuple(levels)
+
+
+def _reduce_defines(name, both, other) -> dict:
+    """rsm_reduce.frag's defines for the level ``name`` (both: it keeps both layers; other:
+    its source does)."""
+    defines = dict(LAYERS) if name in LAYER_LEVELS else {}
+    if name in NORMAL_SPREAD:
+        defines.update(NORMAL_SPREAD=1, SPREAD_AREAS=float(SPREAD_AREAS),
+                       SPREAD_BEHIND=float(SPREAD_BEHIND))
+    if both:
+        defines["BOTH_LAYERS"] = 1
+    elif name in LAYER_CHANCE:
+        defines.update(LAYER_CHANCE=1, CHANCE_APART=float(CHANCE_APART), **CHANCE_DEFINES)
+    if other:
+        defines["OTHER_MEMBERS"] = 1
+    return dict(defines, **STUDY_DEFINES.get(name, {}))
 
 
 def _ratio_define(fine: int, coarse: int) -> dict:
@@ -379,22 +394,3 @@ def kept_name(view: LightView, keep: str) -> str:
 def moments_bytes(edge, cube) -> int:
     """GPU memory of one light's moments (shadow_map_edge), with their mip levels."""
     return int(edge * edge * 8 * (6 if cube else 1) * 4 / 3)
-
-
-def light_map_arrays(maps: LightMaps) -> dict:
-    """The maps as numpy arrays (cube maps stack 6 faces in GL order), under the names
-    Renderer.capture_light_maps returns: 'position', 'normal', 'flux' (the local samples'
-    map), 'far_position', 'far_normal', 'far_flux' (the global samples'), 'moments'."""
-    textures = {**{name: getattr(maps.local_rsm, name) for name in RSM_ATTACHMENTS},
-                **{"far_" + name: getattr(maps.global_rsm, name) for name in RSM_ATTACHMENTS},
-                "moments": maps.moments}
-    return {name: read_texture(texture, maps.view.cube, 2 if name == "moments" else 4)
-            for name, texture in textures.items()}
-
-
-def read_texture(texture, cube: bool, components: int) -> np.ndarray:
-    """A square float texture as (edge, edge, components), or a cube map as (6, ...)."""
-    edge = texture.size[0]
-    faces = [texture.read(f) for f in range(6)] if cube else [texture.read()]
-    arrays = [np.frombuffer(b, np.float32).reshape(edge, edge, components) for b in faces]
-    return np.stack(arrays) if cube else arrays[0].copy()

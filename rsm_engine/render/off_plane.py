@@ -75,11 +75,15 @@ def cells(device: Device, maps: LightMaps) -> tuple:
     faces = 6 if cube else 1
     target = device.targets.target("plane_cells", (faces * edge, edge),
                                    [(4, "f4"), (4, "f4"), (4, "f4")])
-    program = device.programs.get("fullscreen.vert", "plane_cells.frag", RATIO=fine // edge,
-                                  **({"CUBE": 1} if cube else {}))
-    set_uniforms(program, u_edge=edge)
     rsm = maps.local_rsm
-    device.targets.draw_fullscreen(program, target, u_normal=rsm.normal, u_flux=rsm.flux)
+    others = (dict(u_other_normal=rsm.other_layer[1], u_other_flux=rsm.other_layer[2])
+              if rsm.other_layer else {})
+    program = device.programs.get("fullscreen.vert", "plane_cells.frag", RATIO=fine // edge,
+                                  **({"CUBE": 1} if cube else {}),
+                                  **({"OTHER_LAYER": 1} if others else {}))
+    set_uniforms(program, u_edge=edge)
+    device.targets.draw_fullscreen(program, target, u_normal=rsm.normal, u_flux=rsm.flux,
+                                   **others)
     plane, on, lit = dominant_normal(target.read(0, 4), target.read(1, 4))
     if plane is None or on.sum() < MIN_SHARE * lit.sum():
         return {}, {}, {}

@@ -31,9 +31,10 @@ from .frame import (DEBUG_VIEWS, MAX_SAMPLES, PASS_NAMES, Device, Frame, Geometr
                     clear_accumulators, plan_frame)
 from .gbuffer import render_film_samples, render_gbuffer
 from .geometry import GeometryCache
-from .light_maps import (KEPT_PREFIX, blur_moments, kept_name, light_map_arrays,
-                         moments_bytes, render_light_maps, shadow_map_edge)
+from .light_maps import (KEPT_PREFIX, blur_moments, kept_name, moments_bytes,
+                         render_light_maps, shadow_map_edge)
 from .light_views import uses_cube
+from .map_readback import light_map_arrays
 from .material_table import build_material_table
 from .scene import Scene, Settings
 from .targets import TargetPool

@@ -8,12 +8,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from rsm_engine.render import Camera, Instance, Material, Scene
+from rsm_engine.render import Camera, Instance, Material, Scene, Settings
 from rsm_engine.render import indirect
 from rsm_engine.render.transforms import look_at, perspective
 
 from tests.core.helpers import fast_settings, pixel_world, quad, sun
 from tests.core.test_indirect_light import ALBEDO, SIZE, floor_and_wall, spot_irradiance
+from tests.devkit.bounce_scenes import FOOT_SIZE, foot_teeth, turned_foot
 
 E_SUN = 3.0
 N = 2000  # quadrature cells along each side of the 2 x 2 m floor
@@ -147,3 +148,22 @@ def test_grid_narrows_its_window_near_another_surface_only_on_small_frames(rende
                 # 8 cells of 44 mm clear of the floor and of the wall's top
                 far_changed += moved and 0.35 < x[2] < 1.65
     assert changed > 20 and far_changed == 0, (changed, far_changed)
+
+
+def test_foot_of_a_wall_the_light_sees_has_no_teeth(renderer):
+    """A wall on a floor, turned 20 degrees so the foot runs obliquely across the light
+    map's lattice (bounce_scenes.turned_foot, scripts/study_teeth.py), under a spot 13 cm
+    in front of the wall, so the light's map sees the wall at a grazing angle: the bounce
+    map's clusters along the foot hold floor and wall texels. Each took one layer with the
+    whole flux (by chance, light_maps.LAYER_CHANCE), so the wall's light sat on the floor
+    at the foot in some and the floor's on the wall in others: bright and dark teeth 0.33 /
+    0.16 (each band's spread along the foot over its mean, 0.5-1 / 1-2 texels up; 0.035 /
+    0.010 with the wall edge-on to the spot). With both layers (light_maps.BOTH_LAYERS):
+    0.27 / 0.13."""
+    scene, turn = turned_foot(20.0, "spot", 0.13)
+    settings = Settings(resolution=FOOT_SIZE, bounce_map_size=128, indirect_downscale=1,
+                        samples=800)
+    rows = foot_teeth(scene, turn, renderer.render(scene, settings), 128, "spot",
+                      bands=(0.5, 1, 2))
+    teeth = [t for _, _, t in rows]
+    assert teeth[0] < 0.29 and teeth[1] < 0.145, teeth

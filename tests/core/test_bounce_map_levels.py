@@ -113,11 +113,18 @@ def test_thin_pole_keeps_more_of_its_bounce_on_a_coarser_map(renderer, monkeypat
     assert spread > plain + 0.03
 
 
+def total_flux(maps) -> np.ndarray:
+    """The bounce map's flux per texel, both layers (light_maps.BOTH_LAYERS) summed."""
+    flux = maps["flux"][..., :3].astype(np.float64)
+    return flux + maps["other_flux"][..., :3] if "other_flux" in maps else flux
+
+
 def test_no_cluster_floats_between_layers(renderer):
     """A cluster of the pole's edge and the floor far behind it (seen by the sun at 15
-    degrees) takes one layer's shape: every lit reduced texel lies within two sizes of one
+    degrees) takes one layer's shape, and on the bounce map keeps the other as its second
+    (light_maps.BOTH_LAYERS): every lit reduced texel of each lies within two sizes of one
     of its lit members, but for a few of three layers (the mean between the layers floated
-    in the air: 252 clusters here before, 3 now), and the flux is kept exactly."""
+    in the air: 252 clusters here before, 3 then), and the flux is kept exactly."""
     scene = pole_scene()
     fine = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=1024,
                                                             bounce_map_size=1024))
@@ -128,16 +135,17 @@ def test_no_cluster_floats_between_layers(renderer):
         return a.astype(np.float64).reshape(512, 2, 512, 2, -1).transpose(0, 2, 1, 3, 4)
 
     pos, nrm, flux = members(fine["position"]), members(fine["normal"]), members(fine["flux"])
-    np.testing.assert_allclose(coarse["flux"][..., :3].astype(np.float64).sum((0, 1)),
+    np.testing.assert_allclose(total_flux(coarse).sum((0, 1)),
                                flux[..., :3].sum((0, 1, 2, 3)), rtol=1e-5)
-    lit = coarse["flux"][..., :3].sum(-1) > 0
-    p = coarse["position"][..., :3].astype(np.float64)
-    distance = np.linalg.norm(p[:, :, None, None, :] - pos[..., :3], axis=-1)
     size = np.sqrt(np.maximum(pos[..., 3], 1e-30))
     member_lit = (nrm[..., 3] > 0) & (flux[..., :3].sum(-1) > 0)
-    floating = lit & ~((distance <= 2 * size) & member_lit).any((2, 3))
-    assert lit.sum() > 1000
-    assert floating.sum() < 10, f"{floating.sum()} clusters float between layers"
+    for layer in ("", "other_"):  # each layer of a cluster (light_maps.BOTH_LAYERS)
+        lit = coarse[layer + "flux"][..., :3].sum(-1) > 0
+        p = coarse[layer + "position"][..., :3].astype(np.float64)
+        distance = np.linalg.norm(p[:, :, None, None, :] - pos[..., :3], axis=-1)
+        floating = lit & ~((distance <= 2 * size) & member_lit).any((2, 3))
+        assert lit.sum() > (1000 if layer == "" else 10), layer
+        assert floating.sum() < 10, f"{floating.sum()} clusters float between layers"
 
 
 def sunlit_corner():
@@ -183,7 +191,8 @@ def test_global_level_keeps_a_thin_poles_flux_by_chance(renderer, monkeypatch):
     def on_pole(maps, level):
         flux = maps[level + "flux"][..., :3].astype(np.float64).sum(-1)
         p = maps[level + "position"][..., :3].astype(np.float64)
-        return flux[(np.hypot(p[..., 0], p[..., 1]) < 0.05) & (p[..., 2] > 0.05)].sum()
+        kept = flux[(np.hypot(p[..., 0], p[..., 1]) < 0.05) & (p[..., 2] > 0.05)].sum()
+        return kept + (on_pole(maps, "other_") if level == "" and "other_flux" in maps else 0)
 
     own = renderer.capture_light_maps(scene, fast_settings(shadow_map_size=1024,
                                                            bounce_map_size=1024))

@@ -163,3 +163,64 @@ def march_seed_frames(renderer, scene, size, seeds: int) -> np.ndarray:
             indirect.STUDY_DEFINES.clear()
         out.append(luminance(res.passes["Indirect"]))
     return np.array(out)
+
+
+# -- the teeth along a wall's foot (scripts/study_teeth.py, tests/core/test_bounce_contact.py)
+FOOT_SIZE = (480, 270)
+FOOT_ALBEDO, FOOT_SUN = 0.8, 3.0
+_FOOT_FLOOR = np.array([[0, -1, 0], [2, -1, 0], [2, 1, 0], [0, 1, 0.0]])  # wall at x = 0
+
+
+def floor_form_factor(xl):
+    """The foot scene's floor quad's form factor at wall points xl (..., 3) in the wall's
+    frame, normal +x (Lambert's polygon formula)."""
+    v = _FOOT_FLOOR[None] - xl.reshape(-1, 1, 3)
+    u = v / np.linalg.norm(v, axis=-1, keepdims=True)
+    un = np.roll(u, -1, axis=1)
+    cr = np.cross(u, un)
+    angle = np.arccos(np.clip((u * un).sum(-1), -1, 1))
+    normal = cr / np.linalg.norm(cr, axis=-1, keepdims=True)
+    return np.abs((angle * normal[..., 0]).sum(-1)) / (2 * math.pi)
+
+
+def turned_foot(angle_deg=20.0, light="sun", spot_x=0.13):
+    """A 2 m wall on a 2 x 2 m floor, both turned by angle_deg about z so the foot runs
+    obliquely across the light map's lattice, seen from 1.6 m at FOOT_SIZE; a sun straight
+    down (the floor's exitance uniform), or a spot spot_x in front of the wall (0: edge-on
+    to it). Returns (scene, turn): turn takes the wall's frame to the world."""
+    c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
+    turn = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+    eye, target = turn[:3, :3] @ (1.6, 0.0, 0.25), turn[:3, :3] @ (0.0, 0.0, 0.05)
+    lamp = (Light("SUN", light_matrix((0, 0, 10), (0, 0, -1)), power=FOOT_SUN)
+            if light == "sun" else
+            Light("SPOT", light_matrix(tuple(turn[:3, :3] @ (spot_x, 0.0, 1.97)), (0, 0, -1)),
+                  power=150.0, spot_size=math.radians(130), spot_blend=0.3))
+    meshes = [quad((0, -1, 0), (2, 0, 0), (0, 2, 0), "Floor"),
+              quad((0, -1, 0), (0, 2, 0), (0, 0, 2), "Wall")]
+    scene = Scene(camera=_camera(tuple(eye), tuple(target), FOOT_SIZE, math.tan(math.radians(16))),
+                  meshes=meshes, instances=[Instance(0, turn, (0,)), Instance(1, turn, (0,))],
+                  materials=[Material("White", (FOOT_ALBEDO,) * 3)], lights=[lamp])
+    return scene, turn
+
+
+def foot_teeth(scene, turn, result, bounce_map, light="sun", bands=(0, 0.5, 1, 2, 4, 8)):
+    """Per height band on the wall (in bounce map texels, about: the map spans the scene's
+    bounds): (pixels, mean, teeth) of the bounce over the floor's light on the wall (its
+    form factor times the uniform exitance; with a spot each band's ratio over its mean),
+    teeth the spread along the foot after a quartic trend."""
+    bounce = result.passes["Indirect"][..., 0] * math.pi / FOOT_ALBEDO
+    depth = result.passes["Depth"][..., 0]
+    local = world_positions(scene, depth, FOOT_SIZE) @ turn[:3, :3]
+    on_wall = ((np.abs(local[..., 0]) < 1e-3) & (np.abs(local[..., 1]) < 0.8)
+               & (local[..., 2] < 0.25) & (depth > 0) & (depth < 40))
+    scale = FOOT_ALBEDO * (FOOT_SUN if light == "sun" else 1.0)
+    ratio = bounce[on_wall] / (scale * floor_form_factor(local[on_wall]))
+    along, height = local[..., 1][on_wall], local[..., 2][on_wall]
+    texel = 2.0 * math.sqrt(2) / bounce_map
+    rows = []
+    for lo, hi in zip(bands[:-1], bands[1:]):
+        band = (height >= lo * texel) & (height < hi * texel)
+        r = ratio[band] / (1.0 if light == "sun" else ratio[band].mean())
+        trend = np.polyval(np.polyfit(along[band], r, 4), along[band])
+        rows.append((int(band.sum()), float(r.mean()), float(np.std(r - trend))))
+    return rows

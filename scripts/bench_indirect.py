@@ -94,7 +94,7 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
-    "now, one layer a cluster": ({}, dict(ONE_LAYER=1)),
+    "now, both layers of a cluster": ({}, dict(BOTH_LAYERS_ON=1)),
     "now, grazes pass": ({}, dict(VOXEL_GRAZES=1)),
     "now, lockstep marches": ({}, dict(MARCH_LOCKSTEP=1)),
     "now, group test per sample": ({}, dict(MARCH_PER_SAMPLE=1)),
@@ -144,8 +144,8 @@ def render(renderer, scene, size, settings, defines):
     if "COVERAGE_OFF" in defines:
         light_maps.RSM_COVERAGE = 0
     both = light_maps.BOTH_LAYERS
-    if "ONE_LAYER" in defines:
-        light_maps.BOTH_LAYERS = ()
+    if "BOTH_LAYERS_ON" in defines:
+        light_maps.BOTH_LAYERS = ("rsm_local",)
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))

@@ -50,14 +50,15 @@ LAYER_LEVELS = ("rsm_local", "rsm_mid", "rsm_global")  # the levels LAYERS appli
 # flux (a fixed hash), not the majority, where the other layer lies more than CHANCE_APART
 # of the brightest member's sizes off its plane, keeping its own colour scaled to the whole
 # flux's sum (docs/design.md "The 512 level's layer by chance, where its layers lie apart";
-# the global level stays on the majority: "Where a rolled pole's light goes"). The 2D
-# maps' bounce level keeps both layers instead (BOTH_LAYERS); cube maps' take a chance.
+# the global level stays on the majority: "Where a rolled pole's light goes"); with
+# BOTH_LAYERS a 2D map's bounce level keeps both layers instead.
 LAYER_CHANCE = ("rsm_local",)
 # The levels whose several-layer clusters keep both layers, the other one in three more
 # attachments the gather reads too (2D maps): one layer with the whole flux moved a lit
 # wall's light onto the floor at its foot, or the floor's onto the wall, cluster by cluster
-# along the foot: teeth (docs/design.md "The teeth along a block's base").
-BOTH_LAYERS = ("rsm_local",)
+# along the foot: teeth (docs/design.md "The teeth along a block's base"). A study switch,
+# off (("rsm_local",): on) until it costs less: +20-27% of the bounce's instructions.
+BOTH_LAYERS = ()
 CHANCE_APART = 3.0
 STUDY_DEFINES = {}  # study: {level name: {define: value}} for its reduce
 # study defines for the chance levels' reduce (CHANCE_SEED: other coins; CHANCE_WHOLE: the

@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 
 from rsm_engine.render import Camera, Instance, Material, Scene, Settings
-from rsm_engine.render import indirect
+from rsm_engine.render import indirect, light_maps
 from rsm_engine.render.transforms import look_at, perspective
 
 from tests.core.helpers import fast_settings, pixel_world, quad, sun
@@ -150,7 +150,7 @@ def test_grid_narrows_its_window_near_another_surface_only_on_small_frames(rende
     assert changed > 20 and far_changed == 0, (changed, far_changed)
 
 
-def test_foot_of_a_wall_the_light_sees_has_no_teeth(renderer):
+def test_foot_of_a_wall_the_light_sees_has_no_teeth(renderer, monkeypatch):
     """A wall on a floor, turned 20 degrees so the foot runs obliquely across the light
     map's lattice (bounce_scenes.turned_foot, scripts/study_teeth.py), under a spot 13 cm
     in front of the wall, so the light's map sees the wall at a grazing angle: the bounce
@@ -158,8 +158,9 @@ def test_foot_of_a_wall_the_light_sees_has_no_teeth(renderer):
     whole flux (by chance, light_maps.LAYER_CHANCE), so the wall's light sat on the floor
     at the foot in some and the floor's on the wall in others: bright and dark teeth 0.33 /
     0.16 (each band's spread along the foot over its mean, 0.5-1 / 1-2 texels up; 0.035 /
-    0.010 with the wall edge-on to the spot). With both layers (light_maps.BOTH_LAYERS):
-    0.27 / 0.13."""
+    0.010 with the wall edge-on to the spot). With both layers (light_maps.BOTH_LAYERS, a
+    study switch, on here): 0.27 / 0.13."""
+    monkeypatch.setattr(light_maps, "BOTH_LAYERS", ("rsm_local",))
     scene, turn = turned_foot(20.0, "spot", 0.13)
     settings = Settings(resolution=FOOT_SIZE, bounce_map_size=128, indirect_downscale=1,
                         samples=800)

@@ -121,8 +121,8 @@ def total_flux(maps) -> np.ndarray:
 
 def test_no_cluster_floats_between_layers(renderer):
     """A cluster of the pole's edge and the floor far behind it (seen by the sun at 15
-    degrees) takes one layer's shape, and on the bounce map keeps the other as its second
-    (light_maps.BOTH_LAYERS): every lit reduced texel of each lies within two sizes of one
+    degrees) takes one layer's shape (with light_maps.BOTH_LAYERS the bounce map keeps the
+    other as its second): every lit reduced texel of each lies within two sizes of one
     of its lit members, but for a few of three layers (the mean between the layers floated
     in the air: 252 clusters here before, 3 then), and the flux is kept exactly."""
     scene = pole_scene()
@@ -139,7 +139,7 @@ def test_no_cluster_floats_between_layers(renderer):
                                flux[..., :3].sum((0, 1, 2, 3)), rtol=1e-5)
     size = np.sqrt(np.maximum(pos[..., 3], 1e-30))
     member_lit = (nrm[..., 3] > 0) & (flux[..., :3].sum(-1) > 0)
-    for layer in ("", "other_"):  # each layer of a cluster (light_maps.BOTH_LAYERS)
+    for layer in ("", "other_") if "other_flux" in coarse else ("",):  # BOTH_LAYERS: each
         lit = coarse[layer + "flux"][..., :3].sum(-1) > 0
         p = coarse[layer + "position"][..., :3].astype(np.float64)
         distance = np.linalg.norm(p[:, :, None, None, :] - pos[..., :3], axis=-1)

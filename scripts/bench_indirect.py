@@ -71,7 +71,8 @@ from rsm_engine.render.renderer import Renderer  # noqa: E402
 from tests.devkit import bounce_scenes  # noqa: E402
 
 BEFORE = dict(THREE_VALID=1, ONE_FORM_SHIFT=1, LEGACY_TRIG=1, CLAMPED_COSINE=1, ON_AXIS_DISC=1,
-              BOX_LIST=1, NORMAL_BLIND=1, OFF_PLANE_OFF=1, NO_SAMPLE_GATHER=1)
+              BOX_LIST=1, NORMAL_BLIND=1, OFF_PLANE_OFF=1, NO_SAMPLE_GATHER=1, ONE_LAYER=1,
+              NEAR_BLOCK_OFF=1)
 BOUNCE_STAGES = ("Interpolation", "Indirect", "Denoise")
 SCENES = {"cornell": cornell_box, "halo_room": lambda size: bounce_scenes.halo_room(size)[0],
           "sun_room": lambda size: bounce_scenes.sun_room(size)[0]}
@@ -94,7 +95,8 @@ VARIANTS = {  # name: (Settings fields, indirect.frag / interpolation_mask.frag 
     "now, no normal spread": ({}, dict(CLAMPED_COSINE=1)),
     "now, on-axis disc, box list": ({}, dict(ON_AXIS_DISC=1, BOX_LIST=1)),
     "now, one-sided disc": ({}, dict(ONE_SIDED_DISC=1)),
-    "now, both layers of a cluster": ({}, dict(BOTH_LAYERS_ON=1)),
+    "now, one layer a cluster, no near block": ({}, dict(ONE_LAYER=1, NEAR_BLOCK_OFF=1)),
+    "now, both layers read by every sample": ({}, dict(OTHER_EVERYWHERE=1)),
     "now, grazes pass": ({}, dict(VOXEL_GRAZES=1)),
     "now, lockstep marches": ({}, dict(MARCH_LOCKSTEP=1)),
     "now, group test per sample": ({}, dict(MARCH_PER_SAMPLE=1)),
@@ -143,9 +145,14 @@ def render(renderer, scene, size, settings, defines):
     coverage = light_maps.RSM_COVERAGE
     if "COVERAGE_OFF" in defines:
         light_maps.RSM_COVERAGE = 0
-    both = light_maps.BOTH_LAYERS
-    if "BOTH_LAYERS_ON" in defines:
-        light_maps.BOTH_LAYERS = ("rsm_local",)
+    both, each = light_maps.BOTH_LAYERS, light_maps.OTHER_EACH_SAMPLE
+    block = indirect.NEAR_BLOCK
+    if "ONE_LAYER" in defines:
+        light_maps.BOTH_LAYERS = ()
+    if "NEAR_BLOCK_OFF" in defines:
+        indirect.NEAR_BLOCK = 0
+    if "OTHER_EVERYWHERE" in defines:
+        light_maps.OTHER_EACH_SAMPLE = True
     try:
         return renderer.render(scene, Settings(resolution=size, passes=("Combined",),
                                                **settings))
@@ -162,7 +169,8 @@ def render(renderer, scene, size, settings, defines):
         light_maps.LAYER_CHANCE = chance
         light_maps.SPREAD_BEHIND = behind
         light_maps.RSM_COVERAGE = coverage
-        light_maps.BOTH_LAYERS = both
+        light_maps.BOTH_LAYERS, light_maps.OTHER_EACH_SAMPLE = both, each
+        indirect.NEAR_BLOCK = block
 
 
 def settled(renderer, scene, size, settings, defines):

@@ -6,9 +6,13 @@ down) and its spread along the foot after a smooth trend: the teeth, with the sa
 (at 0 degrees the lattice's phase along the foot is constant: the noise alone).
 
     .venv/bin/python scripts/study_teeth.py [--bounce-map 128] [--angle 20] [--light sun|spot]
-        [--spot-x 0.13] [--define NAME=VALUE ...] [--set field=value ...]
+        [--spot-x 0.13] [--layers one|both|block] [--block 4] [--no-patches]
+        [--define NAME=VALUE ...] [--set field=value ...]
 
 --spot-x: the spot's distance in front of the wall (0: the wall edge-on to it, unseen).
+--layers: light_maps.BOTH_LAYERS off (one), on with each layer its own flux everywhere
+(both), or on with the other layer's difference summed over a block of texels about the
+receiver's projection (block, --block texels a side; 0: none). --no-patches: indirect.NEAR_PATCHES off.
 --define: indirect.frag study defines."""
 from __future__ import annotations
 
@@ -19,7 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from rsm_engine.render import Settings, indirect  # noqa: E402
+from rsm_engine.render import Settings, indirect, light_maps  # noqa: E402
 from rsm_engine.render.renderer import Renderer  # noqa: E402
 from tests.devkit.bounce_scenes import FOOT_SIZE, foot_teeth, turned_foot  # noqa: E402
 
@@ -30,9 +34,16 @@ def main():
     ap.add_argument("--angle", type=float, default=20.0)
     ap.add_argument("--light", choices=("sun", "spot"), default="sun")
     ap.add_argument("--spot-x", type=float, default=0.13)
+    ap.add_argument("--layers", choices=("one", "both", "block"))
+    ap.add_argument("--block", type=int, default=indirect.NEAR_BLOCK)
+    ap.add_argument("--no-patches", action="store_true")
     ap.add_argument("--define", action="append", default=[])
     ap.add_argument("--set", action="append", default=[], help="an int Settings field=value")
     args = ap.parse_args()
+    if args.layers:
+        light_maps.BOTH_LAYERS = () if args.layers == "one" else ("rsm_local",)
+        light_maps.OTHER_EACH_SAMPLE = args.layers == "both"
+    indirect.NEAR_BLOCK, indirect.NEAR_PATCHES = args.block, not args.no_patches
     for d in args.define:
         k, v = d.split("=")
         indirect.STUDY_DEFINES[k] = v

@@ -92,12 +92,13 @@ void off_plane_samples(vec2 shift) {
         float p_local = local_density(cell);
         vec4 xp = texelFetch(OFF_POSITION, t, 0);
         vec4 flux = texelFetch(OFF_FLUX, t, 0);
+#if defined(OTHER_EACH_SAMPLE) && !defined(OFF_PLANE_COARSE)
+        vec3 light = other_layer_light(xp, np, flux, t, OFF_NEAR);
+#else
         vec3 light = texel_light(xp, np, flux.rgb, OFF_NEAR);
-#if defined(OTHER_LAYER) && !defined(OFF_PLANE_COARSE)
-        if (flux.a > 0.0)  // the texel's other layer, as in local_sample
-            light += texel_light(texelFetch(rsm_other_position, t, 0),
-                                 texelFetch(rsm_other_normal, t, 0),
-                                 texelFetch(rsm_other_flux, t, 0).rgb, true);
+#endif
+#if defined(NEAR_BLOCK) && !defined(OFF_PLANE_COARSE)
+        light *= 1.0 - near_weight(t, np);  // as in local_sample
 #endif
 #endif
         add_sample(OFF_SHARE * light / (float(n_local) * p_local + n_global * p_off), xp.xyz,

@@ -154,6 +154,36 @@ vec3 texel_light(vec4 xp, vec4 np, vec3 flux, bool local) {
     return flux * k;
 }
 
+#ifdef OTHER_EACH_SAMPLE
+// A texel t of the bounce map whose flux's alpha says it has another layer, each layer
+// with its own flux (light_maps.OTHER_EACH_SAMPLE, a study): its light joins the sample's,
+// marched as the first layer's. On llvmpipe the branch runs in every sample (masked): the
+// bounce's instructions +20-37%; else the samples read only the first layer, with the
+// whole flux, and near_texels.glsl adds the near difference.
+vec3 other_layer_light(vec4 xp, vec4 np, vec4 flux, ivec2 t, bool local) {
+    vec3 light = texel_light(xp, np, flux.rgb, local);
+    if (flux.a > 0.0)
+        light += texel_light(texelFetch(rsm_other_position, t, 0),
+                             texelFetch(rsm_other_normal, t, 0),
+                             texelFetch(rsm_other_flux, t, 0).rgb, true);
+    return light;
+}
+#endif
+
+#ifdef NEAR_BLOCK
+vec2 near_centre;  // x's projection on the bounce map, in texel centres' coordinates
+// A bounce map texel's share summed exactly in near_texels.glsl's block (the samples'
+// reads of it count 1 - that): flat texels only. A cluster with a spread of normals (a
+// pole's, a sphere's edge, a crease's) emits its wrapped cosine where its members do not
+// face, through a pole, which the samples' marches stop and the block, unmarched, did
+// not: pole_sun .0443 -> .0467 (not where x lay behind its mean plane: .0470).
+float near_weight(ivec2 t, vec4 np) {
+    if (np.w != 1.0) return 0.0;
+    vec2 w2 = clamp(float(NEAR_BLOCK / 2) - abs(vec2(t) - near_centre), 0.0, 1.0);
+    return w2.x * w2.y;
+}
+#endif
+
 vec3 sum = vec3(0.0);
 
 // A sample's contribution (its light over its density) added to the sum; with VOXELS
@@ -204,6 +234,9 @@ void write_nothing() {
 #include "local_samples.glsl"
 #include "light_tree_samples.glsl"
 #include "global_samples.glsl"
+#ifdef NEAR_BLOCK
+#include "near_texels.glsl"
+#endif
 
 void main() {
 #ifdef PIXEL_LIST
@@ -264,6 +297,9 @@ void main() {
     uv0 = clip.xy / max(clip.w, 1e-30) * 0.5 + 0.5;
     r_max = u_radius;
     n_local = clip.w > 0.0 ? u_local_samples : 0;
+#ifdef NEAR_BLOCK
+    near_centre = uv0 * u_local_map_size - 0.5;
+#endif
     p_global = 1.0 / texels;
 #endif
     n_global = float(u_samples - n_local);
@@ -328,11 +364,16 @@ void main() {
     uniform_samples(shift);
 #endif
 #ifdef SAMPLE_PASS
-    sum *= float(u_pass_modulus);
+    sum *= float(u_pass_modulus);  // each pass an estimate of the whole
+#endif
+    vec3 near_light = vec3(0.0);
+#ifdef NEAR_BLOCK
+    if (n_local > 0) near_light = near_texels();
+    sum += near_light;
 #endif
     out_irradiance = vec4(sum / PI, 1.0);  // the emitters' 1/pi
 #ifdef VOXELS
-    out_visibility = marched_light(x, n) / PI;
+    out_visibility = marched_light(x, n, near_light) / PI;
 #elif defined(VISIBILITY_OUTPUT)
     out_visibility = vec4(0.0);
 #endif

@@ -16,7 +16,8 @@ vec2 uv0;
 
 // One local sample at radius (of r_max) along direction, read from one level of the map
 // (edge texels an edge; share: its texels per texel of the bounce map; other: the level is
-// the bounce map, whose texels may hold a second layer).
+// the bounce map, whose texels may hold a second layer and whose near texels
+// near_texels.glsl sums).
 void local_sample(float radius, vec2 direction, MAP position_map, MAP normal_map,
                   MAP flux_map, float edge, float share, bool other) {
     vec2 offset = (r_max * radius) * direction;
@@ -40,15 +41,14 @@ void local_sample(float radius, vec2 direction, MAP position_map, MAP normal_map
     float p_local = 1.0 / (texels * 2.0 * PI * radius * r_max * r_max);
     vec4 xp = texelFetch(position_map, t, 0);
     vec4 flux = texelFetch(flux_map, t, 0);
+#ifdef OTHER_EACH_SAMPLE
+    vec3 light = other ? other_layer_light(xp, np, flux, t, true)
+                       : texel_light(xp, np, flux.rgb, true);
+#else
     vec3 light = texel_light(xp, np, flux.rgb, true);
-#ifdef OTHER_LAYER
-    // The texel's other layer (light_maps.BOTH_LAYERS), where its flux's alpha says it has
-    // one: its light joins the sample's, marched as the first layer's (a sample of its own
-    // and the extra read at every texel cost the bounce 22-29% more instructions).
-    if (other && flux.a > 0.0)
-        light += texel_light(texelFetch(rsm_other_position, t, 0),
-                             texelFetch(rsm_other_normal, t, 0),
-                             texelFetch(rsm_other_flux, t, 0).rgb, true);
+#endif
+#ifdef NEAR_BLOCK
+    if (other) light *= 1.0 - near_weight(t, np);  // near_texels.glsl sums the rest
 #endif
 #define LOCAL_WHERE uv
 #endif

@@ -98,11 +98,13 @@ void keep_for_march(float y, vec3 colour, vec3 end) {
 // colours: red and green blotches on a ceiling lit by both walls, in the viewport); where
 // all light has one colour s is the old scalar share, Σ W v / A. (A, A s) sum over a window
 // (and over lights) into the share A-weighted.
-vec4 marched_light(vec3 x, vec3 n) {
+// seen_light: light counted as visible, unmarched (near_texels.glsl's block: texels a
+// texel or two from x, whose segments were too short to be blocked).
+vec4 marched_light(vec3 x, vec3 n, vec3 seen_light) {
     close_group();
     vec3 start = x + (u_voxel_push * u_voxel) * n;
-    float all_light = 0.0, seen = 0.0;
-    vec3 all_rgb = vec3(0.0), seen_rgb = vec3(0.0);
+    float all_light = dot(seen_light, vec3(0.2126, 0.7152, 0.0722)), seen = all_light;
+    vec3 all_rgb = seen_light, seen_rgb = seen_light;
     for (int g = 0; g < groups; ++g) {
         float w = group_light[g];
         if (w > 0.0) {

@@ -290,7 +290,9 @@ void main() {
     out_other_position = other ? vec4(other_position / other_weight, other_area) : vec4(0.0);
     out_other_normal = other ? vec4(other_normal / other_weight, 1.0) : vec4(0.0);
     out_other_flux = vec4(other_flux, 0.0);
+#ifndef FIRST_WHOLE  // else the first layer keeps the whole flux, as with one layer
     flux = kept_flux;
+#endif
 #endif
     if (texels == 0.0) {
         out_position = out_normal = out_flux = vec4(0.0);
@@ -333,7 +335,11 @@ void main() {
     if (by_chance && kept_sum > 0.0)
         flux = kept_flux * ((flux.r + flux.g + flux.b) / kept_sum);
 #endif
-#ifdef BOTH_LAYERS
+#if defined(BOTH_LAYERS) && defined(FIRST_WHOLE)
+    // alpha: the other layer is there to read (2: the first was kept by chance, its colour
+    // scaled to the whole sum; near_layers.glsl takes the other's share off it)
+    out_flux = vec4(flux, other ? (by_chance ? 2.0 : 1.0) : 0.0);
+#elif defined(BOTH_LAYERS)
     out_flux = vec4(flux, other ? 1.0 : 0.0);  // alpha: the other layer is there to read
 #else
     out_flux = vec4(flux, 0.0);

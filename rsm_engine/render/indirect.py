@@ -76,6 +76,13 @@ CONTACT_BIAS = 0.0
 CREASE_BIAS = 0.1
 CONTACT_THICKNESS = 1.0
 LOOP_LIMIT = 65535  # llvmpipe's iterations per shader invocation, all loops together
+# The bounce map's NEAR_BLOCK x NEAR_BLOCK flat texels about a receiver's projection summed
+# exactly, not sampled (near_texels.glsl): a cluster's two layers each with its own flux
+# (light_maps.BOTH_LAYERS) and, with NEAR_PATCHES, a flat texel whose area is within
+# PATCH_WHOLE of its cell's footprint (shrunk to the texel's part) as that patch; 2D maps.
+NEAR_BLOCK = 4
+NEAR_PATCHES = True
+PATCH_WHOLE = 0.3
 # Defines added to the mask's and the gather's programs: empty but where a script measures
 # the passes as they were before issue 14 (scripts/bench.py: THREE_VALID, ONE_FORM_SHIFT).
 STUDY_DEFINES: dict = {}
@@ -123,6 +130,20 @@ def _pixel_list(device, frame, marked) -> PixelList | None:
     return PixelList(listed.count, listed.slots, values, listed.points)
 
 
+def _near_defines(maps: LightMaps) -> dict:
+    """The gather's defines for the bounce map's other layers (light_maps.BOTH_LAYERS) and
+    its near texels' block (NEAR_BLOCK, NEAR_PATCHES; 2D maps)."""
+    other = bool(maps.local_rsm.other_layer)
+    each = other and light_maps.OTHER_EACH_SAMPLE
+    defines = {"OTHER_LAYER": 1, **({"OTHER_EACH_SAMPLE": 1} if each else {})} if other else {}
+    patches = NEAR_PATCHES and not maps.view.cube
+    if NEAR_BLOCK and ((other and not each) or patches):
+        defines["NEAR_BLOCK"] = int(NEAR_BLOCK)
+        if patches:
+            defines.update(NEAR_PATCHES=1, PATCH_WHOLE=float(PATCH_WHOLE))
+    return defines
+
+
 # -- the gather ----------------------------------------------------------------------------
 def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
            accumulators: Accumulators, interpolation: Interpolation | None,
@@ -137,7 +158,7 @@ def gather(device: Device, frame: Frame, gbuffer: GBuffer, maps: LightMaps,
     uniforms.update(tree_uniforms)
     textures.update(tree_textures)
     define = dict(cube_define(maps.view), **frame.sample_pass_define(), **tree_define,
-                  **({"OTHER_LAYER": 1} if maps.local_rsm.other_layer else {}), **STUDY_DEFINES)
+                  **_near_defines(maps), **STUDY_DEFINES)
     if voxels is not None:
         define.update(VOXELS=1, **voxels.defines(), **march_define(frame))
         uniforms.update(voxels.uniforms(), **_march_uniforms(frame, voxels.box.voxel))

@@ -51,14 +51,15 @@ LAYER_LEVELS = ("rsm_local", "rsm_mid", "rsm_global")  # the levels LAYERS appli
 # of the brightest member's sizes off its plane, keeping its own colour scaled to the whole
 # flux's sum (docs/design.md "The 512 level's layer by chance, where its layers lie apart";
 # the global level stays on the majority: "Where a rolled pole's light goes"); with
-# BOTH_LAYERS a 2D map's bounce level keeps both layers instead.
+# BOTH_LAYERS the layer so taken is the first, and the other is kept too.
 LAYER_CHANCE = ("rsm_local",)
-# The levels whose several-layer clusters keep both layers, the other one in three more
-# attachments the gather reads too (2D maps): one layer with the whole flux moved a lit
-# wall's light onto the floor at its foot, or the floor's onto the wall, cluster by cluster
-# along the foot: teeth (docs/design.md "The teeth along a block's base"). A study switch,
-# off (("rsm_local",): on) until it costs less: +20-27% of the bounce's instructions.
-BOTH_LAYERS = ()
+# The levels whose several-layer clusters keep both layers (2D maps; 3 more attachments):
+# one layer with the whole flux put a lit wall's light on the floor at its foot, or the
+# floor's on the wall, cluster by cluster: teeth (docs/design.md "The teeth along a block's
+# base"). The first keeps the whole flux (alpha 1, 2 if kept by chance: there is another),
+# read by the samples as before; near_texels.glsl reads each layer with its own.
+BOTH_LAYERS = ("rsm_local",)
+OTHER_EACH_SAMPLE = False  # study: each its own flux in every sample (+20-37% instructions)
 CHANCE_APART = 3.0
 STUDY_DEFINES = {}  # study: {level name: {define: value}} for its reduce
 # study defines for the chance levels' reduce (CHANCE_SEED: other coins; CHANCE_WHOLE: the
@@ -273,7 +274,7 @@ def reduce_rsm(device: Device, light_map: Target, edges, both_layers=()) -> tupl
     levels, source = [], light_map
     for name, edge in zip(("rsm_local", "rsm_mid", "rsm_global"), edges):
         if edge < source.size[0]:
-            other = len(source.textures) == 6  # a level with both layers: two members a texel
+            other = len(source.textures) == 6 and OTHER_EACH_SAMPLE  # two members a texel
             if other and source.size[0] % edge:  # they need RATIO: from the light's map
                 source, other = light_map, False
             both = bool(name in both_layers and name in LAYER_LEVELS and LAYERS)
@@ -300,7 +301,9 @@ def _reduce_defines(name, both, other) -> dict:
                        SPREAD_BEHIND=float(SPREAD_BEHIND))
     if both:
         defines["BOTH_LAYERS"] = 1
-    elif name in LAYER_CHANCE:
+    if both and not OTHER_EACH_SAMPLE:
+        defines["FIRST_WHOLE"] = 1
+    if name in LAYER_CHANCE and not (both and OTHER_EACH_SAMPLE):
         defines.update(LAYER_CHANCE=1, CHANCE_APART=float(CHANCE_APART), **CHANCE_DEFINES)
     if other:
         defines["OTHER_MEMBERS"] = 1

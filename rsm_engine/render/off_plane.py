@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import light_maps
 from .targets import set_uniforms
 
 if TYPE_CHECKING:
@@ -76,8 +77,9 @@ def cells(device: Device, maps: LightMaps) -> tuple:
     target = device.targets.target("plane_cells", (faces * edge, edge),
                                    [(4, "f4"), (4, "f4"), (4, "f4")])
     rsm = maps.local_rsm
+    # each layer with its own flux: both are members (else the first holds the whole flux)
     others = (dict(u_other_normal=rsm.other_layer[1], u_other_flux=rsm.other_layer[2])
-              if rsm.other_layer else {})
+              if rsm.other_layer and light_maps.OTHER_EACH_SAMPLE else {})
     program = device.programs.get("fullscreen.vert", "plane_cells.frag", RATIO=fine // edge,
                                   **({"CUBE": 1} if cube else {}),
                                   **({"OTHER_LAYER": 1} if others else {}))

@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 
 from rsm_engine.render import Camera, Instance, Material, Scene, Settings
-from rsm_engine.render import indirect, light_maps
+from rsm_engine.render import indirect
 from rsm_engine.render.transforms import look_at, perspective
 
 from tests.core.helpers import fast_settings, pixel_world, quad, sun
@@ -150,21 +150,37 @@ def test_grid_narrows_its_window_near_another_surface_only_on_small_frames(rende
     assert changed > 20 and far_changed == 0, (changed, far_changed)
 
 
-def test_foot_of_a_wall_the_light_sees_has_no_teeth(renderer, monkeypatch):
-    """A wall on a floor, turned 20 degrees so the foot runs obliquely across the light
-    map's lattice (bounce_scenes.turned_foot, scripts/study_teeth.py), under a spot 13 cm
-    in front of the wall, so the light's map sees the wall at a grazing angle: the bounce
-    map's clusters along the foot hold floor and wall texels. Each took one layer with the
-    whole flux (by chance, light_maps.LAYER_CHANCE), so the wall's light sat on the floor
-    at the foot in some and the floor's on the wall in others: bright and dark teeth 0.33 /
-    0.16 (each band's spread along the foot over its mean, 0.5-1 / 1-2 texels up; 0.035 /
-    0.010 with the wall edge-on to the spot). With both layers (light_maps.BOTH_LAYERS, a
-    study switch, on here): 0.27 / 0.13."""
-    monkeypatch.setattr(light_maps, "BOTH_LAYERS", ("rsm_local",))
-    scene, turn = turned_foot(20.0, "spot", 0.13)
+def foot_rows(renderer, light, spot_x=0.13, bands=(0, 0.5, 1, 2)):
+    """(pixels, mean, teeth) per band of texels up the turned foot's wall
+    (bounce_scenes.turned_foot, scripts/study_teeth.py), 128 bounce map, Downscale 1."""
+    scene, turn = turned_foot(20.0, light, spot_x)
     settings = Settings(resolution=FOOT_SIZE, bounce_map_size=128, indirect_downscale=1,
                         samples=800)
-    rows = foot_teeth(scene, turn, renderer.render(scene, settings), 128, "spot",
-                      bands=(0.5, 1, 2))
-    teeth = [t for _, _, t in rows]
-    assert teeth[0] < 0.29 and teeth[1] < 0.145, teeth
+    return foot_teeth(scene, turn, renderer.render(scene, settings), 128, light, bands)
+
+
+def test_foot_of_a_wall_the_light_sees_has_no_teeth(renderer):
+    """A wall on a floor, turned 20 degrees so the foot runs obliquely across the light
+    map's lattice, under a spot 13 cm in front of the wall, so the light's map sees the
+    wall at a grazing angle: the bounce map's clusters along the foot hold floor and wall
+    texels. Each took one layer with the whole flux, so the wall's light sat on the floor
+    at the foot in some and the floor's on the wall in others: teeth 0.40 / 0.18 (each
+    band's spread along the foot over its mean, 0.5-1 / 1-2 texels up). With both layers
+    (light_maps.BOTH_LAYERS) read near the receiver and the near texels summed exactly
+    (indirect.NEAR_BLOCK, near_texels.glsl): 0.30 / 0.14."""
+    teeth = [t for _, _, t in foot_rows(renderer, "spot")[1:]]
+    assert teeth[0] < 0.34 and teeth[1] < 0.16, teeth
+
+
+def test_foot_of_a_wall_on_a_sunlit_floor_has_no_teeth(renderer):
+    """The turned foot under a sun straight down (the wall unseen, the floor's exitance
+    uniform, so the bounce on the wall is exact: floor_form_factor): the near texels read
+    as points at their centres summed a lattice whose phase moves along the foot, teeth
+    0.057 / 0.016 (0-0.5 / 0.5-1 texels up; 0.007 / 0.003 with the foot along the lattice,
+    the noise). As their patches (indirect.NEAR_PATCHES): 0.016 / 0.006, and the bands'
+    means within 4% of the exact light."""
+    rows = foot_rows(renderer, "sun")
+    teeth = [t for _, _, t in rows[:2]]
+    assert teeth[0] < 0.03 and teeth[1] < 0.01, teeth
+    for _, mean, _ in rows:
+        assert abs(mean - 1.0) < 0.04, rows

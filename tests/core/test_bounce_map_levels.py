@@ -114,9 +114,12 @@ def test_thin_pole_keeps_more_of_its_bounce_on_a_coarser_map(renderer, monkeypat
 
 
 def total_flux(maps) -> np.ndarray:
-    """The bounce map's flux per texel, both layers (light_maps.BOTH_LAYERS) summed."""
+    """The bounce map's flux per texel: the first layer's, which holds the cluster's whole
+    flux (light_maps.BOTH_LAYERS), or both summed where each holds its own (the study
+    light_maps.OTHER_EACH_SAMPLE)."""
     flux = maps["flux"][..., :3].astype(np.float64)
-    return flux + maps["other_flux"][..., :3] if "other_flux" in maps else flux
+    each = "other_flux" in maps and light_maps.OTHER_EACH_SAMPLE
+    return flux + maps["other_flux"][..., :3] if each else flux
 
 
 def test_no_cluster_floats_between_layers(renderer):

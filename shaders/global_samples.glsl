@@ -98,7 +98,7 @@ void off_plane_samples(vec2 shift) {
         vec3 light = texel_light(xp, np, flux.rgb, OFF_NEAR);
 #endif
 #if defined(NEAR_BLOCK) && !defined(OFF_PLANE_COARSE)
-        light *= 1.0 - near_weight(t, np);  // as in local_sample
+        light *= 1.0 - near_weight(t, np, flux.a);  // as in local_sample
 #endif
 #endif
         add_sample(OFF_SHARE * light / (float(n_local) * p_local + n_global * p_off), xp.xyz,

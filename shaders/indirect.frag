@@ -173,12 +173,13 @@ vec3 other_layer_light(vec4 xp, vec4 np, vec4 flux, ivec2 t, bool local) {
 #ifdef NEAR_BLOCK
 vec2 near_centre;  // x's projection on the bounce map, in texel centres' coordinates
 // A bounce map texel's share summed exactly in near_texels.glsl's block (the samples'
-// reads of it count 1 - that): flat texels only. A cluster with a spread of normals (a
-// pole's, a sphere's edge, a crease's) emits its wrapped cosine where its members do not
-// face, through a pole, which the samples' marches stop and the block, unmarched, did
-// not: pole_sun .0443 -> .0467 (not where x lay behind its mean plane: .0470).
-float near_weight(ivec2 t, vec4 np) {
-    if (np.w != 1.0) return 0.0;
+// reads of it count 1 - that; flux_a: its flux's alpha). Not a convex cluster with a
+// spread of normals (a pole's, a sphere's edge; rsm_reduce.frag marks it -1): its wrapped
+// cosine emits where its members do not face, through the pole, which the samples'
+// marches stop and the block, unmarched, did not (pole_sun .0443 -> .0467; .0470 without
+// it only where x lay behind its mean plane). A crease's spread is read there.
+float near_weight(ivec2 t, vec4 np, float flux_a) {
+    if (np.w == 0.0 || (np.w != 1.0 && flux_a < 0.0)) return 0.0;
     vec2 w2 = clamp(float(NEAR_BLOCK / 2) - abs(vec2(t) - near_centre), 0.0, 1.0);
     return w2.x * w2.y;
 }

@@ -48,7 +48,7 @@ void local_sample(float radius, vec2 direction, MAP position_map, MAP normal_map
     vec3 light = texel_light(xp, np, flux.rgb, true);
 #endif
 #ifdef NEAR_BLOCK
-    if (other) light *= 1.0 - near_weight(t, np);  // near_texels.glsl sums the rest
+    if (other) light *= 1.0 - near_weight(t, np, flux.a);  // near_texels.glsl sums the rest
 #endif
 #define LOCAL_WHERE uv
 #endif

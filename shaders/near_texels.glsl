@@ -1,7 +1,8 @@
 // indirect.frag's near texels: the NEAR_BLOCK x NEAR_BLOCK block of the bounce map about
 // x's projection (2D maps) summed exactly, each texel weighed by near_weight (1 within a
 // texel of the projection along each axis, 0 where it leaves the block, so the sum moves
-// smoothly with x) and the samples' reads of it by 1 - near_weight. The near field is then
+// smoothly with x; 0 for a convex cluster's spread) and the samples' reads of it by
+// 1 - near_weight. The near field is then
 // free of the samples' noise, and the block is where the near texels are more than points.
 // A block of texels a pixel, not a test in every sample: llvmpipe runs a branch's body in
 // every sample, masked (the other layer read in every sample cost the bounce 20-37% more
@@ -64,10 +65,10 @@ vec3 near_texels() {
         ivec2 t = first + ivec2(k % NEAR_BLOCK, k / NEAR_BLOCK);
         if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, ivec2(edge)))) continue;
         vec4 np = texelFetch(rsm_local_normal, t, 0);
-        float weight = near_weight(t, np);
-        if (weight == 0.0) continue;  // no surface, or a spread
-        vec4 xp = texelFetch(rsm_local_position, t, 0);
         vec4 flux = texelFetch(rsm_local_flux, t, 0);
+        float weight = near_weight(t, np, flux.a);
+        if (weight == 0.0) continue;
+        vec4 xp = texelFetch(rsm_local_position, t, 0);
         vec3 own = flux.rgb;  // the first layer's own flux
         vec3 exact = vec3(0.0);
 #ifdef OTHER_LAYER

@@ -299,6 +299,7 @@ void main() {
         return;
     }
     bool lit = weight > 0.0;
+    bool behind = false;  // the mean behind a member's surface: convex (a pole's edge)
     out_position = vec4(lit ? position_w / weight : position_1 / texels, area);
     vec3 mean = lit ? normal_w / weight : normal_1 / texels;
 #ifdef NORMAL_SPREAD
@@ -321,6 +322,7 @@ void main() {
     // (33, 60) 0.07 against Cycles' 0.011; docs/design.md "Two surfaces apart in one
     // cluster"). Its spread fades SPREAD_BEHIND times as soon.
     vec2 floating = lit ? floating_range(lo, hi, out_position.xyz) : vec2(0.0);
+    behind = floating.y > 0.05 * sqrt(area / texels);
     float member = sqrt(area / texels) * (floating.y > 0.0 ? SPREAD_BEHIND : 1.0);
     out_normal = mix(vec4(mean, 1.0), spread,
                      clamp(2.0 - floating.x / max(SPREAD_AREAS * member, 1e-30), 0.0, 1.0));
@@ -337,8 +339,9 @@ void main() {
 #endif
 #if defined(BOTH_LAYERS) && defined(FIRST_WHOLE)
     // alpha: the other layer is there to read (2: the first was kept by chance, its colour
-    // scaled to the whole sum; near_layers.glsl takes the other's share off it)
-    out_flux = vec4(flux, other ? (by_chance ? 2.0 : 1.0) : 0.0);
+    // scaled to the whole sum; near_texels.glsl takes the other's share off it); -1: one
+    // layer, convex (near_texels.glsl's block leaves its spread to the samples)
+    out_flux = vec4(flux, other ? (by_chance ? 2.0 : 1.0) : (behind ? -1.0 : 0.0));
 #elif defined(BOTH_LAYERS)
     out_flux = vec4(flux, other ? 1.0 : 0.0);  // alpha: the other layer is there to read
 #else

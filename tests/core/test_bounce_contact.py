@@ -167,9 +167,9 @@ def test_foot_of_a_wall_the_light_sees_has_no_teeth(renderer):
     at the foot in some and the floor's on the wall in others: teeth 0.40 / 0.18 (each
     band's spread along the foot over its mean, 0.5-1 / 1-2 texels up). With both layers
     (light_maps.BOTH_LAYERS) read near the receiver and the near texels summed exactly
-    (indirect.NEAR_BLOCK, near_texels.glsl): 0.30 / 0.14."""
+    (indirect.NEAR_BLOCK, near_texels.glsl): 0.24 / 0.12."""
     teeth = [t for _, _, t in foot_rows(renderer, "spot")[1:]]
-    assert teeth[0] < 0.34 and teeth[1] < 0.16, teeth
+    assert teeth[0] < 0.29 and teeth[1] < 0.145, teeth
 
 
 def test_foot_of_a_wall_on_a_sunlit_floor_has_no_teeth(renderer):

@@ -180,7 +180,8 @@ vec2 near_centre;  // x's projection on the bounce map, in texel centres' coordi
 // it only where x lay behind its mean plane). A crease's spread is read there.
 float near_weight(ivec2 t, vec4 np, float flux_a) {
     if (np.w == 0.0 || (np.w != 1.0 && flux_a < 0.0)) return 0.0;
-    vec2 w2 = clamp(float(NEAR_BLOCK / 2) - abs(vec2(t) - near_centre), 0.0, 1.0);
+    // 1 within NEAR_BLOCK / 2 - 1 texels of the projection along each axis
+    vec2 w2 = clamp(0.5 * float(NEAR_BLOCK) - abs(vec2(t) - near_centre), 0.0, 1.0);
     return w2.x * w2.y;
 }
 #endif

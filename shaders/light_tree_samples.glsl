@@ -55,7 +55,11 @@ void tree_samples(vec2 shift, ivec2 pixel) {
         if (np.w == 0.0) continue;
         float p_local = local_density(s);
         vec4 xp = texelFetch(TREE_POSITION, t, 0);
-        vec3 light = texel_light(xp, np, texelFetch(TREE_FLUX, t, 0).rgb, false);
+        vec4 flux = texelFetch(TREE_FLUX, t, 0);
+        vec3 light = texel_light(xp, np, flux.rgb, false);
+#if defined(NEAR_BLOCK) && defined(TREE_FINE)
+        light *= 1.0 - near_weight(t, np, flux.a);  // as in local_sample
+#endif
 #endif
         add_sample(global_share * light
                    / (float(n_local) * p_local + n_global * tree_share[c] * cluster_density),

@@ -1,8 +1,7 @@
 // indirect.frag's near texels: the NEAR_BLOCK x NEAR_BLOCK block of the bounce map about
-// x's projection (2D maps) summed exactly, each texel weighed by near_weight (1 within a
-// texel of the projection along each axis, 0 where it leaves the block, so the sum moves
-// smoothly with x; 0 for a convex cluster's spread) and the samples' reads of it by
-// 1 - near_weight. The near field is then
+// x's projection (2D maps) summed exactly, each texel weighed by near_weight (1 near the
+// projection, falling to 0 where the texel leaves the block, so the sum moves smoothly
+// with x; 0 for a convex cluster's spread) and the samples' reads of it by 1 - that. The near field is then
 // free of the samples' noise, and the block is where the near texels are more than points.
 // A block of texels a pixel, not a test in every sample: llvmpipe runs a branch's body in
 // every sample, masked (the other layer read in every sample cost the bounce 20-37% more
@@ -13,7 +12,8 @@
 //   at its foot or the floor's on the wall. Here each layer emits its own flux.
 // - NEAR_PATCHES: a flat, whole texel near x is its patch, its cell's footprint on its
 //   plane, not a point at its centre: the points' sum along a foot moved with the
-//   lattice's phase.
+//   lattice's phase. (Not the other layer, a part of its cell: a patch there cost the
+//   bounce 5% more instructions for nothing measured.)
 // Needs near_centre, near_weight and texel_light (indirect.frag).
 #ifdef NEAR_PATCHES
 #include "area_lights.glsl"
@@ -59,7 +59,7 @@ vec3 near_layer_light(vec4 xp, vec4 np, vec3 flux, ivec2 t) {
 
 vec3 near_texels() {
     vec3 light = vec3(0.0);
-    ivec2 first = ivec2(floor(near_centre)) - (NEAR_BLOCK / 2 - 1);
+    ivec2 first = ivec2(floor(near_centre - 0.5 * float(NEAR_BLOCK) + 1.0));
     int edge = int(u_local_map_size);
     for (int k = 0; k < NEAR_BLOCK * NEAR_BLOCK; ++k) {
         ivec2 t = first + ivec2(k % NEAR_BLOCK, k / NEAR_BLOCK);
@@ -79,8 +79,8 @@ vec3 near_texels() {
             own -= flux.a > 1.5
                 ? flux.rgb * (dot(other, vec3(1.0)) / max(dot(flux.rgb, vec3(1.0)), 1e-30))
                 : other;
-            exact = near_layer_light(texelFetch(rsm_other_position, t, 0),
-                                     texelFetch(rsm_other_normal, t, 0), other, t);
+            exact = texel_light(texelFetch(rsm_other_position, t, 0),  // a part: no patch
+                                texelFetch(rsm_other_normal, t, 0), other, true);
         }
 #endif
         exact += near_layer_light(xp, np, own, t);

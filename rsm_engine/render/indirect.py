@@ -80,7 +80,8 @@ LOOP_LIMIT = 65535  # llvmpipe's iterations per shader invocation, all loops tog
 # exactly, not sampled (near_texels.glsl): a cluster's two layers each with its own flux
 # (light_maps.BOTH_LAYERS) and, with NEAR_PATCHES, a flat texel whose area is within
 # PATCH_WHOLE of its cell's footprint (shrunk to the texel's part) as that patch; 2D maps.
-NEAR_BLOCK = 4
+# 3: a texel within 0.5 of the projection wholly, to 1.5 in part (4: as good, +4% instructions)
+NEAR_BLOCK = 3
 NEAR_PATCHES = True
 PATCH_WHOLE = 0.3
 # Defines added to the mask's and the gather's programs: empty but where a script measures

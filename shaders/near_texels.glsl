@@ -1,8 +1,9 @@
 // indirect.frag's near texels: the NEAR_BLOCK x NEAR_BLOCK block of the bounce map about
 // x's projection (2D maps) summed exactly, each texel weighed by near_weight (1 near the
 // projection, falling to 0 where the texel leaves the block, so the sum moves smoothly
-// with x; 0 for a convex cluster's spread) and the samples' reads of it by 1 - that. The near field is then
-// free of the samples' noise, and the block is where the near texels are more than points.
+// with x; 0 for a convex cluster's spread) and the samples' reads of it by 1 - that. The
+// near field is then free of the samples' noise, and the block is where the near texels
+// are more than points.
 // A block of texels a pixel, not a test in every sample: llvmpipe runs a branch's body in
 // every sample, masked (the other layer read in every sample cost the bounce 20-37% more
 // instructions). What the block reads better (docs/design.md "The teeth along a block's base"):
@@ -12,8 +13,8 @@
 //   at its foot or the floor's on the wall. Here each layer emits its own flux.
 // - NEAR_PATCHES: a flat, whole texel near x is its patch, its cell's footprint on its
 //   plane, not a point at its centre: the points' sum along a foot moved with the
-//   lattice's phase. (Not the other layer, a part of its cell: a patch there cost the
-//   bounce 5% more instructions for nothing measured.)
+//   lattice's phase. (Not the other layer, a part of its cell: with its patch too, and
+//   a 4x4 block, the bounce cost twice the instructions for the same teeth.)
 // Needs near_centre, near_weight and texel_light (indirect.frag).
 #ifdef NEAR_PATCHES
 #include "area_lights.glsl"

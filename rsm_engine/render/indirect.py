@@ -76,11 +76,11 @@ CONTACT_BIAS = 0.0
 CREASE_BIAS = 0.1
 CONTACT_THICKNESS = 1.0
 LOOP_LIMIT = 65535  # llvmpipe's iterations per shader invocation, all loops together
-# The bounce map's NEAR_BLOCK x NEAR_BLOCK flat texels about a receiver's projection summed
+# The bounce map's NEAR_BLOCK x NEAR_BLOCK texels about a receiver's projection summed
 # exactly, not sampled (near_texels.glsl): a cluster's two layers each with its own flux
 # (light_maps.BOTH_LAYERS) and, with NEAR_PATCHES, a flat texel whose area is within
 # PATCH_WHOLE of its cell's footprint (shrunk to the texel's part) as that patch; 2D maps.
-# 3: a texel within 0.5 of the projection wholly, to 1.5 in part (4: as good, +4% instructions)
+# 3: a texel within 0.5 of the projection wholly, to 1.5 in part (4x4: the same teeth).
 NEAR_BLOCK = 3
 NEAR_PATCHES = True
 PATCH_WHOLE = 0.3

@@ -14,7 +14,8 @@
 // - NEAR_PATCHES: a flat, whole texel near x is its patch, its cell's footprint on its
 //   plane, not a point at its centre: the points' sum along a foot moved with the
 //   lattice's phase. (Not the other layer, a part of its cell: with its patch too, and
-//   a 4x4 block, the bounce cost twice the instructions for the same teeth.)
+//   a 4x4 block, the block cost +14% of the bounce's instructions, not +7%, for the same
+//   teeth.)
 // Needs near_centre, near_weight and texel_light (indirect.frag).
 #ifdef NEAR_PATCHES
 #include "area_lights.glsl"
